@@ -1,0 +1,8 @@
+# ADD, acceleration-driven damper: hard if zs'' z_def' > 0 (no integration needed).
+controller:
+  ros__parameters:
+    strategy: add
+    control_period_s: 0.001
+    i_min_a: 0.0
+    i_max_a: 2.5
+    failsafe_current_a: 1.25  # not published: mid-range, firm enough for road holding, not harsh

@@ -1,0 +1,12 @@
+# SH-ADD, mixed Skyhook-ADD (Savaresi and Spelta 2007): Skyhook below alpha, ADD above.
+controller:
+  ros__parameters:
+    strategy: sh_add
+    control_period_s: 0.001
+    i_min_a: 0.0
+    i_max_a: 2.5
+    failsafe_current_a: 1.25  # not published: mid-range, firm enough for road holding, not harsh
+    use_true_velocity: false
+    integrator_cutoff_hz: 0.1  # see mix1.yaml
+    sh_add:
+      alpha_radps: 12.57  # see mix1.yaml: same crossover

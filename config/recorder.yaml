@@ -1,0 +1,27 @@
+# Recorder node (suspension_sim.nodes.recorder_node): what to record and how.
+# Use: recorder --ros-args --params-file config/recorder.yaml -p output:=runs/my_run
+recorder:
+  ros__parameters:
+    # Bag directory to create; empty = ./suspension_<UTC date_time>. Must not exist yet.
+    output: ""
+    topics: [/suspension/state, /suspension/command, /suspension/status, /clock]
+    # Explicit types let the recorder subscribe before the simulator starts, so the first
+    # states of a lockstep run are never missed. Topics not listed here are typed from
+    # the ROS graph once a publisher appears.
+    topic_types:
+      - /suspension/state=suspension_msgs/msg/SuspensionState
+      - /suspension/command=suspension_msgs/msg/DamperCommand
+      - /suspension/status=suspension_msgs/msg/SimStatus
+      - /clock=rosgraph_msgs/msg/Clock
+    stop_on_finished: true
+    # Time after FINISHED to still record the commands answering the last states
+    # (a command arrives within one control period; 0.5 s is generous on a loaded PC).
+    finish_grace_s: 0.5
+    # zstd: best ratio at a CPU cost still far below one core at 5 kHz; lz4: faster, bigger.
+    compression: zstd
+    # 1 MiB uncompressed, rosbag2's order of magnitude: about 4000 states per chunk.
+    chunk_size_bytes: 1048576
+    # A SIGKILL loses at most this much recording (the chunk in progress).
+    flush_period_s: 1.0
+    # Subscription queue: 1000 messages = 0.2 s of 5 kHz states absorbed without loss.
+    queue_depth: 1000

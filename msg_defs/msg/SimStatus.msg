@@ -1,0 +1,29 @@
+# Simulator status, published on every state change and at a low rate while running.
+
+uint8 STATE_IDLE = 0         # loaded, waiting to start
+uint8 STATE_RUNNING = 1
+uint8 STATE_FINISHED = 2     # end of scenario reached: recorders may close
+uint8 STATE_ABORTED = 3      # stopped before the end (shutdown, error)
+
+std_msgs/Header header       # stamp = simulation time
+uint8 state                  # one of STATE_*
+string scenario              # scenario name
+string plant                 # plant/preset name
+string mode                  # "lockstep", "realtime" or "free"
+string controller            # controller name seen on the last accepted command
+uint32 run_id                # increments on every reset
+uint64 step                  # control steps completed
+float64 t_s                  # simulation time [s]
+float64 duration_s           # scenario duration [s]
+
+# Fault counters since the last reset
+uint32 commands_accepted          # commands applied to the plant
+uint32 commands_rejected_invalid   # NaN/inf/out-of-range current
+uint32 commands_rejected_seq       # wrong sequence number
+uint32 command_timeouts            # times the fail-safe current was engaged
+bool failsafe_active               # fail-safe current is being applied now
+uint32 current_clamps              # commands clamped to the damper's range
+uint32 deadline_misses             # realtime mode: steps started late
+float64 command_age_max_s          # realtime mode: oldest command applied [s]
+float64 real_time_factor           # simulated seconds per wall second so far
+string message                     # human-readable note (last fault, reason for ABORTED)

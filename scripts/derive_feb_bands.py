@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Derive the FEB controller's soft/hard frequency bands from the open-loop map (SPEC sec. 5).
+
+Runs the stepped-sine map of the plant at the soft (I_min) and hard (I_max) currents, finds
+where hard has the lower body-acceleration gain (comfort), the lower tire-deflection gain
+(road holding) and the lower weighted geometric mean of both (the balance FEB aims at), and
+prints the soft bands in the form of ``feb.soft_bands_hz`` in config/controllers/feb.yaml. The gains are the geometric mean over the map's amplitudes
+(the plant is nonlinear, so each amplitude is also shown on its own).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from suspension_sim.analysis.feb_bands import derive_feb_bands
+from suspension_sim.analysis.frequency_response import DEFAULT_GRID_FILE, current_label, current_map, load_grid
+from suspension_sim.params import ParameterError, check_range
+from suspension_sim.plant.presets import load_preset
+
+
+def _fmt(bands) -> str:
+    return ", ".join(f"{lo:.2f}-{hi:.2f} Hz" for lo, hi in bands) or "none"
+
+
+def soft_bands_param(soft, f_max_hz: float) -> list[float]:
+    """Flat [lo1, hi1, ...] list; a band reaching the top of the map stays soft above it (inf)."""
+    flat: list[float] = []
+    for lo, hi in soft:
+        flat += [round(lo, 2), float("inf") if hi >= f_max_hz else round(hi, 2)]
+    return flat
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--plant", default="sedan_mr", help="plant preset name or YAML path (default: sedan_mr)")
+    ap.add_argument("--grid", default=str(DEFAULT_GRID_FILE), help="frequency grid params file")
+    ap.add_argument("--n-frequencies", type=int, default=None, help="override the grid's n_frequencies")
+    ap.add_argument("--soft-current", type=float, default=None, help="soft current [A] (default: preset minimum)")
+    ap.add_argument("--hard-current", type=float, default=None, help="hard current [A] (default: preset maximum)")
+    ap.add_argument("--comfort-weight", type=float, default=0.5,
+                    help="weight w of comfort in the balance a_s^w z_t^(1-w) (default 0.5)")
+    ap.add_argument("--csv", type=Path, default=None, help="also write the soft/hard map to this CSV")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    try:
+        check_range("--comfort-weight", args.comfort_weight, 0.0, 1.0)
+        params = load_preset(args.plant)
+        lo, hi = params.current_range_a
+        soft_a = lo if args.soft_current is None else args.soft_current
+        hard_a = hi if args.hard_current is None else args.hard_current
+        grid = load_grid(args.grid, n_frequencies=args.n_frequencies, currents_a=[soft_a, hard_a])
+        fr = current_map(params, grid, progress=not args.no_progress)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.csv:
+        fr.write_csv(args.csv)
+    f = fr.frequencies_hz
+    soft_lbl, hard_lbl = current_label(soft_a), current_label(hard_a)
+    curves = {}
+    for label in (soft_lbl, hard_lbl):
+        per_amp = [fr.magnitude(label, a) for a in fr.amplitudes_m]
+        curves[label] = {r: np.exp(np.mean([np.log(m[r]) for m in per_amp], axis=0)) for r in per_amp[0]}
+    print(f"plant {params.name}: soft = {soft_lbl}, hard = {hard_lbl}, {len(f)} frequencies {f[0]:g}-{f[-1]:g} Hz")
+    for amp in fr.amplitudes_m:
+        b = derive_feb_bands(f, fr.magnitude(soft_lbl, amp), fr.magnitude(hard_lbl, amp), args.comfort_weight)
+        print(f"  amplitude {amp * 1000:g} mm: hard better for comfort {_fmt(b['hard_comfort'])}; "
+              f"for road holding {_fmt(b['hard_road_holding'])}; balance {_fmt(b['hard'])}")
+    bands = derive_feb_bands(f, curves[soft_lbl], curves[hard_lbl], args.comfort_weight)
+    print("all amplitudes (geometric-mean gain):")
+    print(f"  hard better for comfort (a_s gain):      {_fmt(bands['hard_comfort'])}")
+    print(f"  hard better for road holding (z_t gain): {_fmt(bands['hard_road_holding'])}")
+    print(f"  hard bands (balance, comfort weight {args.comfort_weight:g}): {_fmt(bands['hard'])}")
+    print(f"  soft bands: {_fmt(bands['soft'])}")
+    print(f"feb.soft_bands_hz: {soft_bands_param(bands['soft'], float(f[-1]))}".replace("inf", ".inf"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

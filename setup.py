@@ -1,0 +1,61 @@
+"""ament_python package `semiactive_suspension` (Python packages suspension_sim, suspension_ctrl).
+
+The same file serves `colcon build` in a ROS 2 workspace and `pip install -e .` in the
+project's virtual environment (see scripts/bootstrap.py for the venv's ros2-run layout).
+"""
+from pathlib import Path
+
+from setuptools import find_packages, setup
+
+PACKAGE = "semiactive_suspension"
+HERE = Path(__file__).parent
+
+
+def tree(folder: str):
+    """data_files entries installing ``folder`` under share/<package>/ keeping sub-folders."""
+    entries = {}
+    for path in sorted((HERE / folder).rglob("*")):
+        if path.is_file():
+            rel = path.relative_to(HERE)
+            entries.setdefault(str(Path("share") / PACKAGE / rel.parent), []).append(str(rel))
+    return list(entries.items())
+
+
+# Node executables (installed under lib/<package>/ for `ros2 run`) and offline tools.
+NODES = {
+    "simulator": "suspension_sim.nodes.simulator_node:main",
+    "controller": "suspension_ctrl.nodes.controller_node:main",
+    "passive_controller": "suspension_ctrl.nodes.controller_node:passive_main",
+    "feb_controller": "suspension_ctrl.nodes.controller_node:feb_main",
+    "mix1_controller": "suspension_ctrl.nodes.controller_node:mix1_main",
+    "skyhook_controller": "suspension_ctrl.nodes.controller_node:skyhook_main",
+    "groundhook_controller": "suspension_ctrl.nodes.controller_node:groundhook_main",
+    "add_controller": "suspension_ctrl.nodes.controller_node:add_main",
+    "sh_add_controller": "suspension_ctrl.nodes.controller_node:sh_add_main",
+    "recorder": "suspension_sim.nodes.recorder_node:main",
+    "replay": "suspension_sim.nodes.replay_node:main",
+}
+TOOLS = {
+    "suspension_demo": "suspension_sim.demo:main",
+}
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=["suspension_sim*", "suspension_ctrl*"]),
+    package_data={"": ["*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        *tree("config"),
+        *tree("launch"),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Semi-active suspension maintainers",
+    maintainer_email="maintainers@semiactive-suspension.invalid",
+    description="Semi-active suspension control in the loop (ROS 2)",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": [f"{k} = {v}" for k, v in {**NODES, **TOOLS}.items()]},
+)

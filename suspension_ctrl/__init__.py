@@ -1,0 +1,1 @@
+"""Semi-active damper control laws (plain Python) and their ROS 2 nodes."""

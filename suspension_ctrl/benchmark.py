@@ -1,0 +1,98 @@
+"""Controller-side cost per control step: core laws alone, and the ROS node in a lockstep
+round trip (a driver publishes a state, waits for the command), one process, EventsExecutor.
+
+Run: ``python -m suspension_ctrl.benchmark [steps]``. Prints microseconds per step and the
+ratio to the budget (100 us per step at 1 kHz for ~5x real time including the simulator side).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from types import SimpleNamespace
+
+from .registry import STRATEGIES, make_controller
+
+BUDGET_US = 100.0
+DT_S = 0.001
+
+
+def _sample(k: int) -> SimpleNamespace:
+    t = k * DT_S
+    return SimpleNamespace(a_s_mps2=2.0 * math.sin(2 * math.pi * 1.5 * t) + 0.5 * math.sin(2 * math.pi * 10.0 * t),
+                           z_def_m=0.0, v_def_mps=0.1 * math.cos(2 * math.pi * 1.7 * t), a_u_mps2=0.0)
+
+
+def core_us_per_step(strategy: str, steps: int) -> float:
+    controller = make_controller(strategy, None, DT_S)
+    samples = [_sample(k) for k in range(steps)]
+    t0 = time.perf_counter()
+    for s in samples:
+        controller.step_state(s)
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
+    """(the node's own state callback incl. publish, the full lockstep round trip) in us/step."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from suspension_msgs.msg import DamperCommand, SuspensionState
+
+    from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
+
+    from .nodes.controller_node import ControllerNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = ControllerNode(strategy, context=context)
+        driver = rclpy.create_node("controller_bench_driver", context=context)
+        answered = []
+        publisher = driver.create_publisher(SuspensionState, STATE_TOPIC, CONTROL_QOS)
+        driver.create_subscription(DamperCommand, COMMAND_TOPIC, lambda m: answered.append(m.seq), CONTROL_QOS)
+        executor = EventsExecutor(context=context)
+        executor.add_node(node)
+        executor.add_node(driver)
+        while publisher.get_subscription_count() == 0:
+            executor.spin_once(timeout_sec=0.01)
+        msg = SuspensionState()
+        t0 = time.perf_counter()
+        for k in range(steps):
+            msg.seq, msg.t_s = k, k * DT_S
+            node._on_state(msg)
+        callback = (time.perf_counter() - t0) / steps * 1e6
+        executor.spin_once(timeout_sec=0.01)
+        answered.clear()  # the round trip below starts again at seq 0: the node restarts its estimators
+        t0 = time.perf_counter()
+        for k in range(steps):
+            s = _sample(k)
+            msg.seq, msg.t_s, msg.a_s_mps2, msg.v_def_mps = k, k * DT_S, s.a_s_mps2, s.v_def_mps
+            publisher.publish(msg)
+            while len(answered) <= k:
+                executor.spin_once(timeout_sec=1.0)
+        elapsed = time.perf_counter() - t0
+        executor.shutdown()
+        node.destroy_node()
+        driver.destroy_node()
+        return callback, elapsed / steps * 1e6
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    steps = int(argv[0]) if argv else 5000
+    print(f"{'strategy':<12}{'core us':>9}{'budget/core':>13}{'node cb us':>12}{'budget/cb':>11}"
+          f"{'round trip us':>15}{'budget/trip':>13}")
+    for strategy in STRATEGIES:
+        core = core_us_per_step(strategy, steps)
+        callback, trip = node_us_per_step(strategy, steps)
+        print(f"{strategy:<12}{core:>9.1f}{BUDGET_US / core:>13.1f}{callback:>12.1f}{BUDGET_US / callback:>11.1f}"
+              f"{trip:>15.1f}{BUDGET_US / trip:>13.2f}")
+    print("core: Measurements + law; node cb: + fill and publish the DamperCommand; round trip: + the driver's "
+          "publish, both executor dispatches and the driver's callback (a stand-in for the simulator side)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

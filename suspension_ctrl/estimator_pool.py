@@ -1,0 +1,24 @@
+"""Hand the running filters/estimators of one controller over to the next one.
+
+When the node switches law or a parameter changes, the new controller takes over every
+estimator of the old one that has the same configuration (same key), so e.g. the body
+velocity estimate continues without a start-up transient. Estimators the old one lacked
+start from rest.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable, Hashable
+
+
+class EstimatorPool:
+    def __init__(self, previous: "EstimatorPool | None" = None):
+        self._previous = previous._objects if previous is not None else {}
+        self._objects: dict[Hashable, Any] = {}
+
+    def get(self, key: Hashable, factory: Callable[[], Any]) -> Any:
+        """The estimator for ``key``: the previous controller's if it had one, else ``factory()``."""
+        obj = self._previous.get(key)
+        if obj is None:
+            obj = factory()
+        self._objects[key] = obj
+        return obj

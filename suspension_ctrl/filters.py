@@ -1,0 +1,59 @@
+"""Tiny per-sample recursive filters and the band-limited integrator of the body accelerometer.
+
+Filters are designed once with scipy.signal and then run one sample per control step as
+second-order sections in plain Python floats: one call costs about a microsecond, cheaper
+than any numpy/numba call overhead for a single scalar.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+from suspension_sim.params import ParameterError, check_int, check_positive
+
+
+class RecursiveFilter:
+    """A discrete filter given as second-order sections, stepped one sample at a time
+    (transposed direct form II, zero initial state)."""
+
+    __slots__ = ("_sections", "_state")
+
+    def __init__(self, sos: np.ndarray):
+        sos = np.atleast_2d(np.asarray(sos, dtype=float))
+        # Normalised so that a0 == 1; kept as tuples of Python floats for fast scalar arithmetic.
+        self._sections = [tuple(float(c) for c in (row[:3] / row[3]).tolist() + (row[4:] / row[3]).tolist())
+                          for row in sos]
+        self._state = [[0.0, 0.0] for _ in self._sections]
+
+    def step(self, x: float) -> float:
+        for (b0, b1, b2, a1, a2), z in zip(self._sections, self._state):
+            y = b0 * x + z[0]
+            z[0] = b1 * x - a1 * y + z[1]
+            z[1] = b2 * x - a2 * y
+            x = y
+        return x
+
+
+def band_limited_integrator(order: int, cutoff_hz: float, dt_s: float) -> RecursiveFilter:
+    """``order`` integrations of the input, made drift-free below ``cutoff_hz``.
+
+    The transfer function is ``1/s^order`` times a Butterworth high-pass of order
+    ``order + 1`` at ``cutoff_hz``: ``s / B(s)`` with one zero left at the origin, so a
+    constant accelerometer offset gives zero velocity (and position) in steady state.
+    Well above the cut-off ``w_c`` it tends to the ideal integral; the relative error
+    (mostly phase lead) is about ``sqrt(2) w_c / w`` for order 1 and ``2 w_c / w`` for
+    order 2. Discretised by the bilinear transform at the control rate.
+    """
+    order = check_int("integrator order", order, 1, 2)
+    cutoff_hz = check_positive("integrator_cutoff_hz", cutoff_hz, "Hz")
+    dt_s = check_positive("dt_s", dt_s, "s")
+    if cutoff_hz >= 0.25 / dt_s:
+        raise ParameterError(f"integrator_cutoff_hz = {cutoff_hz} Hz is too high for dt_s = {dt_s} s; "
+                             f"it must be below a quarter of the sample rate ({0.25 / dt_s} Hz)")
+    _, poles, gain = signal.butter(order + 1, 2.0 * math.pi * cutoff_hz, btype="highpass", analog=True,
+                                   output="zpk")
+    zeros = np.zeros(1)  # order + 1 zeros at s = 0 of the high-pass, `order` of them cancelled by 1/s^order
+    z, p, k = signal.bilinear_zpk(zeros, poles, gain, fs=1.0 / dt_s)
+    return RecursiveFilter(signal.zpk2sos(z, p, k))

@@ -1,0 +1,24 @@
+"""Passive: a constant current, the reference every semi-active law is compared with."""
+from __future__ import annotations
+
+from suspension_sim.params import ParamSpec
+
+from ..measurements import ControlOutput, Measurements
+from .base import CURRENT_SPECS, Law, check_current_within
+
+
+class PassiveLaw(Law):
+    """Reads nothing; commands ``passive.current_a`` every step."""
+
+    name = "passive"
+    specs = CURRENT_SPECS + (
+        ParamSpec("passive.current_a", 0.0, "constant damper current, within [i_min_a, i_max_a]",
+                  min=0.0, max=10.0, unit="A"),
+    )
+
+    def __init__(self, values, dt_s, pool):
+        super().__init__(values, dt_s, pool)
+        self._output = self.constant(check_current_within("passive.current_a", values["passive.current_a"], values))
+
+    def step(self, m: Measurements) -> ControlOutput:
+        return self._output

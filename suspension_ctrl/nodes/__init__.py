@@ -1,0 +1,1 @@
+"""ROS 2 nodes of the controllers (the only rclpy code of suspension_ctrl)."""

@@ -1,0 +1,133 @@
+"""The controller node: SuspensionState in, one DamperCommand per state out.
+
+One generic node serves every law; its ``strategy`` parameter selects the law and may
+be changed while running (takes effect at the next state, logged, visible in the
+``controller`` field of the commands). The per-law executables (``feb_controller``, ...)
+are the same node with another default strategy. Every law parameter is declared (the
+union over all laws, see :mod:`suspension_ctrl.registry`), each with a descriptor; an
+invalid value is refused with the reason and the old value stays.
+
+The law's filters are designed for a fixed sample time, taken from the parameter
+``control_period_s`` (not from consecutive ``t_s``, which would make the filter design
+depend on message timing); a warning is logged once if the states arrive at another period.
+A state whose seq does not increase (simulator reset) restarts the law's estimators.
+"""
+from __future__ import annotations
+
+import math
+
+from rclpy.node import Node
+from suspension_msgs.msg import DamperCommand, SuspensionState
+
+from suspension_sim.params import ParamSpec
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
+from suspension_sim.ros.parameters import declare_specs, validating_callback
+from suspension_sim.ros.spin import run_node
+
+from ..measurements import MODE_FAILSAFE, Measurements
+from ..registry import NODE_SPECS, all_law_specs, check_params, make_controller
+
+#: Relative deviation of the observed state period from control_period_s that is warned about.
+PERIOD_TOLERANCE = 0.01
+
+
+def node_specs(default_strategy: str) -> tuple[ParamSpec, ...]:
+    strategy, period = NODE_SPECS
+    return (ParamSpec(strategy.name, default_strategy, strategy.description, choices=strategy.choices),
+            period) + all_law_specs()
+
+
+class ControllerNode(Node):
+    def __init__(self, strategy: str = "passive", node_name: str = "controller", **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._specs = node_specs(strategy)
+        self._values = declare_specs(self, self._specs)
+        self._dt_s = self._values["control_period_s"]
+        check_params(self._law_values(self._values), self._dt_s)  # a bad preset fails at start, for any law
+        self._controller = self._build(self._values)
+        self.add_on_set_parameters_callback(validating_callback(self._specs, self._on_change))
+        self._command = DamperCommand()
+        self._command.controller = self._controller.strategy
+        self._last_seq = -1
+        self._last_t_s = math.nan
+        self._failsafe_logged = False
+        self._period_warned = False
+        self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)
+        self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, self._on_state, CONTROL_QOS)
+        self.get_logger().info(f"controller '{self._controller.strategy}' at {self._dt_s} s control period")
+
+    @staticmethod
+    def _law_values(values: dict) -> dict:
+        return {s.name: values[s.name] for s in all_law_specs()}
+
+    @classmethod
+    def _build(cls, values: dict, previous=None):
+        return make_controller(values["strategy"], cls._law_values(values), values["control_period_s"], previous)
+
+    def _on_change(self, changed: dict) -> None:
+        values = {**self._values, **changed}
+        old = self._controller
+        # ParameterError from either call -> the set is refused and the old values stay
+        check_params(self._law_values(values), values["control_period_s"],
+                     None if "control_period_s" in changed else set(changed))
+        new = self._build(values, old)
+        self._controller, self._values, self._dt_s = new, values, values["control_period_s"]
+        self._command.controller = new.strategy
+        if new.strategy != old.strategy:
+            self.get_logger().info(f"strategy switched: {old.strategy} -> {new.strategy} (from the next state)")
+        else:
+            self.get_logger().info(f"parameters changed: {', '.join(f'{k}={v}' for k, v in changed.items())}")
+
+    def _on_state(self, state: SuspensionState) -> None:
+        controller = self._controller
+        if state.seq <= self._last_seq:
+            self.get_logger().info(f"state seq went back to {state.seq}: new run, estimators restarted")
+            controller = self._controller = self._build(self._values)
+        elif state.seq == self._last_seq + 1 and not self._period_warned:
+            self._check_period(state.t_s - self._last_t_s)
+        self._last_seq, self._last_t_s = state.seq, state.t_s
+        out = controller.step(Measurements.from_state(state, self._dt_s, controller.true_motion))
+        command = self._command
+        command.header = state.header
+        command.seq = state.seq
+        command.current_a = out.current_a
+        command.mode = out.mode
+        command.estimated_frequency_hz = out.estimated_frequency_hz
+        command.body_velocity_estimate_mps = out.body_velocity_estimate_mps
+        command.switching_function = out.switching_function
+        command.invalid_input_count = controller.invalid_input_count
+        self._publisher.publish(command)
+        if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
+            self._failsafe_logged = True
+            self.get_logger().warning(
+                f"invalid measurements at seq {state.seq} (NaN/inf in {', '.join(controller.law.uses)}): "
+                f"fail-safe current {out.current_a} A; further invalid samples are only counted "
+                "(invalid_input_count in the commands)")
+
+    def _check_period(self, observed_s: float) -> None:
+        if abs(observed_s - self._dt_s) > PERIOD_TOLERANCE * self._dt_s:
+            self._period_warned = True
+            self.get_logger().warning(f"states arrive every {observed_s} s but control_period_s = {self._dt_s} s; "
+                                      "set control_period_s to the simulator's control period")
+
+
+def main(args=None, strategy: str = "passive") -> int:
+    """Generic ``controller`` executable (default strategy passive)."""
+    return run_node(lambda: ControllerNode(strategy), args)
+
+
+def _law_main(strategy: str):
+    def law_main(args=None) -> int:
+        return main(args, strategy)
+
+    law_main.__doc__ = f"``{strategy}_controller`` executable: the controller node with strategy {strategy}."
+    return law_main
+
+
+passive_main = _law_main("passive")
+mix1_main = _law_main("mix1")
+feb_main = _law_main("feb")
+skyhook_main = _law_main("skyhook")
+groundhook_main = _law_main("groundhook")
+add_main = _law_main("add")
+sh_add_main = _law_main("sh_add")

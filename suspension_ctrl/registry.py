@@ -1,0 +1,106 @@
+"""Strategy name -> law, parameter lists, and building a (fail-safe) controller.
+
+Parameter names: the current limits, the fail-safe current and the body-velocity options
+(``i_min_a``, ``i_max_a``, ``failsafe_current_a``, ``use_true_velocity``,
+``integrator_cutoff_hz``) are shared by every law that uses them; a law's own parameters
+are namespaced by its strategy name (``mix1.alpha_radps``, ``feb.soft_bands_hz``, ...).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+from suspension_sim.params import (ParameterError, ParamSpec, check_choice, check_positive, config_path, flatten,
+                                   load_params_file, validate_all)
+
+from .estimator_pool import EstimatorPool
+from .failsafe import Controller
+from .laws.add import AddLaw
+from .laws.feb import FebLaw
+from .laws.groundhook import GroundhookLaw
+from .laws.mix1 import Mix1Law
+from .laws.passive import PassiveLaw
+from .laws.sh_add import ShAddLaw
+from .laws.skyhook import SkyhookLaw
+
+LAWS = {law.name: law for law in (PassiveLaw, Mix1Law, FebLaw, SkyhookLaw, GroundhookLaw, AddLaw, ShAddLaw)}
+STRATEGIES = tuple(LAWS)
+
+#: Node-level parameters of a preset file (not law parameters).
+NODE_SPECS = (
+    ParamSpec("strategy", "passive", "control law; may be changed while running", choices=STRATEGIES),
+    ParamSpec("control_period_s", 0.001, "control period: the sample time the law's filters are designed for",
+              min=1e-5, max=1.0, unit="s"),
+)
+
+
+def law_specs(strategy: str) -> tuple[ParamSpec, ...]:
+    """The parameters the law ``strategy`` reads."""
+    return LAWS[check_choice("strategy", strategy, STRATEGIES)].specs
+
+
+def all_law_specs() -> tuple[ParamSpec, ...]:
+    """The union of every law's parameters (each name once), e.g. for the generic node."""
+    return tuple({s.name: s for law in LAWS.values() for s in law.specs}.values())
+
+
+def make_controller(strategy: str, params: Mapping[str, Any] | None = None, dt_s: float = 0.001,
+                    previous: Controller | None = None) -> Controller:
+    """The fail-safe controller of law ``strategy``.
+
+    ``params``: dotted names (``{"mix1.alpha_radps": 10.0}``) or nested dicts as read from
+    a params file; names of other laws are accepted and ignored, unknown names are an
+    error; missing ones take their defaults. ``previous``: the controller being replaced;
+    the new one continues its estimators that have the same configuration and its
+    invalid-input count (``previous`` must not be stepped afterwards).
+    """
+    law_cls = LAWS[check_choice("strategy", strategy, STRATEGIES)]
+    dt_s = check_positive("dt_s", dt_s, "s")
+    flat = _flat_known(params or {})
+    own = {s.name for s in law_cls.specs}
+    values = validate_all(law_cls.specs, {k: v for k, v in flat.items() if k in own})
+    pool = EstimatorPool(previous.pool if previous is not None else None)
+    return Controller(law_cls(values, dt_s, pool), dt_s, pool,
+                      previous.invalid_input_count if previous is not None else 0)
+
+
+def _flat_known(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted names of ``params``; unknown names are an error (catches typos in presets)."""
+    flat = flatten(params)
+    known = {s.name for s in all_law_specs()}
+    unknown = sorted(set(flat) - known)
+    if unknown:
+        raise ParameterError(f"unknown controller parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+    return flat
+
+
+def check_params(params: Mapping[str, Any], dt_s: float, names: set[str] | None = None) -> None:
+    """Raise ParameterError unless every law reading one of ``names`` (default: all given
+    names) accepts ``params``. Builds those laws once, so the cross-parameter checks
+    (current limits, band edges, filter edges vs the control rate) apply to inactive laws
+    too, e.g. before a node accepts a new ``feb.soft_bands_hz`` while running Skyhook."""
+    flat = _flat_known(params)
+    names = set(flat) if names is None else set(names)
+    for strategy, law_cls in LAWS.items():
+        if names & {s.name for s in law_cls.specs}:
+            make_controller(strategy, flat, dt_s)
+
+
+def preset_path(name: str | Path) -> Path:
+    """A preset name (``feb``) -> config/controllers/feb.yaml; a path stays a path."""
+    path = Path(name)
+    return path if path.suffix in (".yaml", ".yml") else config_path("controllers", f"{name}.yaml")
+
+
+def load_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
+    """``(strategy, control_period_s, law params)`` of a preset (node section ``controller``)."""
+    path = preset_path(name)
+    params = flatten(load_params_file(path, node="controller"))
+    node_values = validate_all(NODE_SPECS, {s.name: params.pop(s.name) for s in NODE_SPECS if s.name in params})
+    return node_values["strategy"], node_values["control_period_s"], params
+
+
+def controller_from_preset(name: str | Path, dt_s: float | None = None) -> Controller:
+    """A controller from a preset; ``dt_s`` overrides the preset's control_period_s."""
+    strategy, period_s, params = load_preset(name)
+    return make_controller(strategy, params, period_s if dt_s is None else dt_s)

@@ -1,0 +1,156 @@
+"""Command-line tools of the offline analysis (argparse; each prints --help).
+
+suspension_metrics        metrics of recorded runs (bag folders, trajectory .npz/.csv files)
+suspension_freq_response  stepped-sine gain maps per current and per controller + report
+suspension_matrix         controllers x scenarios table, plots and report
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+from ..params import ParameterError
+
+
+def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentParser,
+         argv: Sequence[str] | None) -> int:
+    args = parser.parse_args(argv)
+    try:
+        return main(args)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+# --- metrics ----------------------------------------------------------------------------
+def _metrics(args: argparse.Namespace) -> int:
+    from ..plant.presets import load_preset
+    from ..runner import Trajectory
+    from .metrics import METRIC_INFO, compute_metrics, metrics_from_bag
+    from .report import Report
+    from .scenario_matrix import plant_reference
+
+    rows = []
+    for source in args.inputs:
+        path = Path(source)
+        if path.is_dir():   # a rosbag2 folder
+            plant = args.plant
+            if plant is None:
+                raise ParameterError(f"--plant is required for bag {path} (static load and stroke come from the preset)")
+            static, stroke = plant_reference(load_preset(plant))
+            m = metrics_from_bag(path, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)
+        else:
+            traj = Trajectory.load(path)
+            plant = args.plant or str(traj["plant"][0])
+            static, stroke = plant_reference(load_preset(plant))
+            m = compute_metrics(traj.columns, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)
+        rows.append((path.name, plant, m))
+    header = ["run", "plant", *METRIC_INFO]
+    table = [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows]
+    for name, plant, m in rows:
+        print(f"{name} ({plant})")
+        for key, (unit, meaning) in METRIC_INFO.items():
+            print(f"  {key:22s} {m[key]:12.5g} {unit:6s} {meaning}")
+    if args.out:
+        rep = Report("Ride and handling metrics")
+        rep.heading("Metrics")
+        rep.table(header, table)
+        md, page = rep.write(args.out, "metrics")
+        print(f"report: {md} and {page}")
+    return 0
+
+
+def metrics_main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="suspension_metrics", description=(
+        "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
+        "/suspension/state, or a trajectory .npz/.csv written by the offline runner."))
+    p.add_argument("inputs", nargs="+", help="bag folders or trajectory files")
+    p.add_argument("--plant", help="plant preset (static load, stroke); default: the trajectory's plant column")
+    p.add_argument("--t-start", type=float, default=0.0, help="ignore samples before this time [s]")
+    p.add_argument("--out", type=Path, help="also write metrics.md/.html into this folder")
+    return _run(_metrics, p, argv)
+
+
+# --- frequency response -----------------------------------------------------------------
+def _freq_response(args: argparse.Namespace) -> int:
+    from suspension_ctrl.registry import load_preset as load_controller
+
+    from ..plant.presets import load_preset
+    from .frequency_response import controller_map, current_map, load_grid
+    from .report import frequency_report
+
+    params = load_preset(args.plant)
+    grid = load_grid(args.grid, n_frequencies=args.n_frequencies, amplitudes_m=args.amplitudes,
+                     currents_a=args.currents)
+    progress = not args.no_progress
+    open_loop = None if args.no_currents else current_map(params, grid, control_period_s=args.control_period,
+                                                          substeps=args.substeps, progress=progress)
+    closed_loop = None
+    if args.controllers:
+        specs = {}
+        for name in args.controllers:
+            strategy, _, law_params = load_controller(name)
+            specs[Path(name).stem] = (strategy, law_params)
+        closed_loop = controller_map(params, specs, grid, control_period_s=args.control_period,
+                                     substeps=args.substeps, workers=args.workers, progress=progress)
+    md, page = frequency_report(args.out, open_loop, closed_loop, grid,
+                                title=f"Frequency response of {params.name}")
+    print(f"report: {md} and {page}")
+    return 0
+
+
+def freq_response_main(argv: Sequence[str] | None = None) -> int:
+    from .frequency_response import DEFAULT_GRID_FILE
+
+    p = argparse.ArgumentParser(prog="suspension_freq_response", description=(
+        "Stepped-sine frequency response (gains of zs'', zs, zdef, zt over zr) of a plant preset per constant "
+        "current (batched plant) and per controller preset (offline runner), with CSVs, PNG plots and a report."))
+    p.add_argument("--plant", default="sedan_mr", help="plant preset name or YAML (default: sedan_mr)")
+    p.add_argument("--grid", default=str(DEFAULT_GRID_FILE), help="grid params file (default: %(default)s)")
+    p.add_argument("--n-frequencies", type=int, help="override the grid's number of frequencies")
+    p.add_argument("--amplitudes", type=float, nargs="+", metavar="M", help="override amplitudes [m]")
+    p.add_argument("--currents", type=float, nargs="+", metavar="A", help="override constant currents [A]")
+    p.add_argument("--no-currents", action="store_true", help="skip the open-loop (per current) map")
+    p.add_argument("--controllers", nargs="*", default=[], metavar="PRESET",
+                   help="controller presets (config/controllers names or YAML) for the closed-loop map")
+    p.add_argument("--workers", type=int, default=1, help="processes for the closed-loop runs (default 1)")
+    p.add_argument("--control-period", type=float, default=0.001, help="control period [s] (default 0.001)")
+    p.add_argument("--substeps", type=int, default=10, help="RK4 substeps per control period (default 10)")
+    p.add_argument("--out", type=Path, default=Path("frequency_response_report"), help="output folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return _run(_freq_response, p, argv)
+
+
+# --- scenario matrix --------------------------------------------------------------------
+def _matrix(args: argparse.Namespace) -> int:
+    from .report import matrix_report
+    from .scenario_matrix import load_matrix, run_matrix
+
+    scenarios, controllers = load_matrix(args.matrix, args.scenarios, args.controllers)
+    results, notes = run_matrix(scenarios, controllers, duration_s=args.duration, save_dir=args.out / "runs",
+                                save_format=args.save, progress=not args.no_progress)
+    md, page = matrix_report(results, notes, args.out)
+    for note in notes:
+        print(f"note: {note}")
+    print(f"report: {md} and {page}")
+    return 0
+
+
+def matrix_main(argv: Sequence[str] | None = None) -> int:
+    from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS
+
+    p = argparse.ArgumentParser(prog="suspension_matrix", description=(
+        "Run controllers x scenarios offline and write a table (CSV, Markdown), plots and a report. "
+        "Default matrix: MR Test 1 bump, MR Test 2 ISO D, sweeper bumps A/B/C at 5/10/15 km/h."))
+    p.add_argument("--matrix", default=str(DEFAULT_MATRIX_FILE), help="matrix params file (default: %(default)s)")
+    p.add_argument("--scenarios", nargs="+", metavar="SCENARIO",
+                   help="scenario names (config/scenarios) or YAML files, instead of the matrix file's")
+    p.add_argument("--controllers", nargs="+", metavar="PRESET", help="controller presets instead of the file's")
+    p.add_argument("--duration", type=float, help="cap every scenario's duration [s]")
+    p.add_argument("--save", choices=SAVE_FORMATS, default="none",
+                   help="save each run: rosbag2 bag (NPZ if bags cannot be written here) or NPZ")
+    p.add_argument("--out", type=Path, default=Path("scenario_matrix_report"), help="output folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return _run(_matrix, p, argv)

@@ -1,0 +1,69 @@
+"""Soft/hard frequency bands for the FEB controller from the open-loop map at I_min and I_max (SPEC sec. 5).
+
+At each frequency hard is compared with soft for comfort (body-acceleration gain a_s), for
+road holding (tire-deflection gain z_t) and for the balance of both, scored by the weighted
+geometric mean ``a_s^w * z_t^(1-w)`` of the two gains (w = comfort weight). FEB goes hard
+where hard wins the balance and soft everywhere else. Crossings are interpolated linearly
+in frequency on the log-gain ratio.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import ParameterError, check_range
+
+Band = tuple[float, float]
+
+
+def better_bands(frequency_hz: np.ndarray, gain_candidate: np.ndarray, gain_reference: np.ndarray) -> list[Band]:
+    """Frequency intervals where ``gain_candidate < gain_reference`` (both |gain| per frequency)."""
+    f = np.asarray(frequency_hz, dtype=float)
+    if f.ndim != 1 or f.size < 2 or np.any(np.diff(f) <= 0):
+        raise ParameterError(f"frequency_hz has shape {f.shape}; at least 2 strictly increasing values are required")
+    r = np.log(np.asarray(gain_candidate, dtype=float) / np.asarray(gain_reference, dtype=float))
+    wins = r < 0
+    bands: list[Band] = []
+    start = f[0] if wins[0] else None
+    for i in range(1, f.size):
+        if wins[i] != wins[i - 1]:
+            crossing = float(f[i - 1] + (f[i] - f[i - 1]) * r[i - 1] / (r[i - 1] - r[i]))
+            if wins[i]:
+                start = crossing
+            else:
+                bands.append((float(start), crossing))
+                start = None
+    if start is not None:
+        bands.append((float(start), float(f[-1])))
+    return bands
+
+
+def complement(bands: list[Band], f_min: float, f_max: float) -> list[Band]:
+    """Intervals of [f_min, f_max] not covered by ``bands`` (sorted, non-overlapping)."""
+    out: list[Band] = []
+    lo = f_min
+    for b_lo, b_hi in bands:
+        if b_lo > lo:
+            out.append((lo, b_lo))
+        lo = max(lo, b_hi)
+    if lo < f_max:
+        out.append((lo, f_max))
+    return out
+
+
+def derive_feb_bands(frequency_hz: np.ndarray, soft: dict[str, np.ndarray], hard: dict[str, np.ndarray],
+                     comfort_weight: float = 0.5) -> dict[str, list[Band]]:
+    """Bands from |gain| arrays keyed by response field ("a_s_mps2", "z_t_m") at I_min (soft) and I_max (hard).
+
+    Returns ``hard_comfort`` and ``hard_road_holding`` (where hard wins that criterion alone),
+    ``hard`` (where hard wins the weighted balance) and ``soft`` (the rest of the range).
+    """
+    w = check_range("comfort_weight", comfort_weight, 0.0, 1.0)
+    f = np.asarray(frequency_hz, dtype=float)
+
+    def score(g: dict[str, np.ndarray]) -> np.ndarray:
+        return np.asarray(g["a_s_mps2"], dtype=float) ** w * np.asarray(g["z_t_m"], dtype=float) ** (1.0 - w)
+
+    hard_bands = better_bands(f, score(hard), score(soft))
+    return {"hard_comfort": better_bands(f, hard["a_s_mps2"], soft["a_s_mps2"]),
+            "hard_road_holding": better_bands(f, hard["z_t_m"], soft["z_t_m"]),
+            "hard": hard_bands, "soft": complement(hard_bands, float(f[0]), float(f[-1]))}

@@ -1,0 +1,128 @@
+"""Ride and handling metrics of one run (SPEC sec. 7), from arrays named as in SuspensionState.msg.
+
+The input is any mapping of equally long numpy arrays by SuspensionState field name: the
+offline runner's trajectory, a bag read by ``suspension_sim.bag.reader`` or synthetic
+signals. Static wheel load and stroke are arguments (from the plant preset) so the
+metrics never guess model data.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..params import ParameterError, check_nonnegative, check_positive
+from .iso2631 import sample_rate_of, weighted_rms
+
+STATE_TOPIC = "/suspension/state"
+
+#: SuspensionState fields the metrics read.
+REQUIRED_FIELDS = ("t_s", "a_s_mps2", "z_def_m", "v_def_mps", "z_t_m", "tire_force_n", "damper_force_n",
+                   "wheel_contact", "command_a")
+
+#: Metric name -> (unit, one-line meaning); the order is the column order of tables.
+METRIC_INFO: dict[str, tuple[str, str]] = {
+    "a_s_rms_mps2": ("m/s^2", "RMS body acceleration"),
+    "a_s_peak_mps2": ("m/s^2", "peak |body acceleration|"),
+    "a_w_rms_mps2": ("m/s^2", "ISO 2631-1 Wk-weighted RMS body acceleration"),
+    "z_def_rms_m": ("m", "RMS suspension deflection"),
+    "z_def_peak_m": ("m", "peak |suspension deflection|"),
+    "stroke_usage": ("-", "peak |z_def| / stroke"),
+    "z_t_rms_m": ("m", "RMS tire deflection"),
+    "z_t_peak_m": ("m", "peak |tire deflection|"),
+    "tire_force_rms_n": ("N", "RMS dynamic tire load"),
+    "tire_force_peak_n": ("N", "peak |dynamic tire load|"),
+    "tire_load_rms_ratio": ("-", "RMS dynamic tire load / static wheel load"),
+    "tire_load_peak_ratio": ("-", "peak |dynamic tire load| / static wheel load"),
+    "lift_off_time_s": ("s", "time with the wheel off the road"),
+    "lift_off_events": ("-", "number of lift-offs"),
+    "damper_energy_j": ("J", "energy dissipated by the damper, integral of F_d v_def dt"),
+    "switching_rate_hz": ("1/s", "command (current or mode) changes per second"),
+    "duration_s": ("s", "evaluated duration"),
+}
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _peak(x: np.ndarray) -> float:
+    return float(np.max(np.abs(x)))
+
+
+def _fields(state: Mapping[str, np.ndarray], t_start_s: float) -> dict[str, np.ndarray]:
+    missing = [name for name in REQUIRED_FIELDS if name not in state]
+    if missing:
+        raise ParameterError(f"state is missing field(s) {', '.join(missing)}; required: {', '.join(REQUIRED_FIELDS)}")
+    arrays = {name: np.asarray(state[name]) for name in REQUIRED_FIELDS}
+    if "mode" in state:
+        arrays["mode"] = np.asarray(state["mode"])
+    n = arrays["t_s"].size
+    bad = {name: a.shape for name, a in arrays.items() if a.shape != (n,)}
+    if bad:
+        raise ParameterError(f"state fields {bad} differ in shape from t_s {(n,)}; all must be 1-D of equal length")
+    keep = arrays["t_s"] >= t_start_s
+    if np.count_nonzero(keep) < 3:
+        raise ParameterError(f"t_start_s = {t_start_s} leaves {np.count_nonzero(keep)} samples; at least 3 are required")
+    return {name: a[keep] for name, a in arrays.items()}
+
+
+def switching_rate(t_s: np.ndarray, command: np.ndarray, tol: float = 1e-9) -> float:
+    """Changes of ``command`` (current in A, or a mode code) per second of ``t_s``."""
+    changes = np.count_nonzero(np.abs(np.diff(np.asarray(command, dtype=float))) > tol)
+    return changes / float(t_s[-1] - t_s[0])
+
+
+def compute_metrics(state: Mapping[str, np.ndarray], *, static_load_n: float, stroke_m: float,
+                    t_start_s: float = 0.0) -> dict[str, float]:
+    """All metrics of :data:`METRIC_INFO` for one run.
+
+    ``static_load_n`` is the static wheel load (m_s + m_u) g; ``stroke_m`` the stroke to the
+    end stop (one side). Samples before ``t_start_s`` are ignored (e.g. a settling phase).
+    A ``mode`` array (DamperCommand.mode), if present, is used for the switching rate
+    instead of ``command_a``.
+    """
+    static_load_n = check_positive("static_load_n", static_load_n, "N")
+    stroke_m = check_positive("stroke_m", stroke_m, "m")
+    t_start_s = check_nonnegative("t_start_s", t_start_s, "s")
+    s = _fields(state, t_start_s)
+    t = s["t_s"].astype(float)
+    dt = np.diff(t)
+    # Left-rectangle rule for the contact flag: each sample holds until the next one.
+    lifted = ~s["wheel_contact"].astype(bool)
+    lift_off_time = float(np.sum(dt[lifted[:-1]]))
+    lift_off_events = int(np.count_nonzero(np.diff(lifted.astype(np.int8)) == 1) + int(lifted[0]))
+    tire_rms = _rms(s["tire_force_n"])
+    tire_peak = _peak(s["tire_force_n"])
+    z_def_peak = _peak(s["z_def_m"])
+    return {
+        "a_s_rms_mps2": _rms(s["a_s_mps2"]),
+        "a_s_peak_mps2": _peak(s["a_s_mps2"]),
+        "a_w_rms_mps2": weighted_rms(s["a_s_mps2"], sample_rate_of(t)),
+        "z_def_rms_m": _rms(s["z_def_m"]),
+        "z_def_peak_m": z_def_peak,
+        "stroke_usage": z_def_peak / stroke_m,
+        "z_t_rms_m": _rms(s["z_t_m"]),
+        "z_t_peak_m": _peak(s["z_t_m"]),
+        "tire_force_rms_n": tire_rms,
+        "tire_force_peak_n": tire_peak,
+        "tire_load_rms_ratio": tire_rms / static_load_n,
+        "tire_load_peak_ratio": tire_peak / static_load_n,
+        "lift_off_time_s": lift_off_time,
+        "lift_off_events": float(lift_off_events),
+        "damper_energy_j": float(np.trapezoid(s["damper_force_n"] * s["v_def_mps"], t)),
+        "switching_rate_hz": switching_rate(t, s["mode"] if "mode" in s else s["command_a"]),
+        "duration_s": float(t[-1] - t[0]),
+    }
+
+
+def metrics_from_bag(path: str | Path, *, static_load_n: float, stroke_m: float,
+                     t_start_s: float = 0.0, topic: str = STATE_TOPIC) -> dict[str, float]:
+    """:func:`compute_metrics` of the SuspensionState topic of a recorded bag."""
+    from ..bag.reader import read_bag  # lazy: only bag users need the bag stack
+
+    topics = read_bag(path)
+    if topic not in topics:
+        raise ParameterError(f"bag {path} has no topic {topic}; topics: {', '.join(sorted(topics))}")
+    return compute_metrics(topics[topic], static_load_n=static_load_n, stroke_m=stroke_m, t_start_s=t_start_s)

@@ -1,0 +1,87 @@
+"""PNG figures for the analysis reports (matplotlib, Agg backend: no display needed)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from .metrics import METRIC_INFO  # noqa: E402
+from .transfer_function import RESPONSES  # noqa: E402
+
+#: Time-history panels: SuspensionState field -> axis label.
+TIME_FIELDS = {"a_s_mps2": "zs'' [m/s^2]", "z_def_m": "z_def [m]", "z_t_m": "z_t [m]", "current_a": "current [A]"}
+
+
+def _save(fig: plt.Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_gain_map(frequency_hz: np.ndarray, curves: Mapping[str, Mapping[str, np.ndarray]], title: str,
+                  path: str | Path, reference: Mapping[str, np.ndarray] | None = None,
+                  reference_label: str = "analytic") -> Path:
+    """Gain vs frequency (log gain), one panel per response of RESPONSES, one curve per label.
+
+    ``curves``: label (e.g. "0.5 A", "feb") -> response field -> |gain| per frequency.
+    ``reference``: optional response field -> |gain| drawn dashed (e.g. the linear model).
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
+    for ax, (field, label) in zip(axes.flat, RESPONSES.items()):
+        for curve, gains in curves.items():
+            ax.semilogy(frequency_hz, gains[field], marker=".", ms=3, lw=1.2, label=curve)
+        if reference is not None:
+            ax.semilogy(frequency_hz, reference[field], "k--", lw=1, label=reference_label)
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("frequency [Hz]")
+    axes[0, 0].legend(fontsize=8, ncol=2)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_metric_bars(rows: Sequence[Mapping[str, object]], metrics: Sequence[str], path: str | Path,
+                     title: str) -> Path:
+    """Grouped bars: one group per scenario, one bar per controller, one panel per metric."""
+    scenarios = list(dict.fromkeys(str(r["scenario"]) for r in rows))
+    controllers = list(dict.fromkeys(str(r["controller"]) for r in rows))
+    value = {(str(r["scenario"]), str(r["controller"])): r for r in rows}
+    fig, axes = plt.subplots(len(metrics), 1, figsize=(max(8, 1.2 * len(scenarios) * len(controllers) / 2), 2.6 * len(metrics)),
+                             squeeze=False)
+    width = 0.8 / len(controllers)
+    x = np.arange(len(scenarios))
+    for ax, metric in zip(axes[:, 0], metrics):
+        for i, ctrl in enumerate(controllers):
+            heights = [float(value[(s, ctrl)][metric]) if (s, ctrl) in value else np.nan for s in scenarios]
+            ax.bar(x + (i - (len(controllers) - 1) / 2) * width, heights, width, label=ctrl)
+        unit, meaning = METRIC_INFO[metric]
+        ax.set_ylabel(f"{metric}\n[{unit}]", fontsize=8)
+        ax.set_title(meaning, fontsize=9)
+        ax.set_xticks(x, scenarios, fontsize=8, rotation=15)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0, 0].legend(fontsize=8, ncol=min(len(controllers), 6))
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_time_histories(runs: Mapping[str, Mapping[str, np.ndarray]], title: str, path: str | Path) -> Path:
+    """Body acceleration, deflections and current vs time, one curve per run label."""
+    fig, axes = plt.subplots(len(TIME_FIELDS), 1, figsize=(10, 8), sharex=True)
+    for ax, (field, label) in zip(axes, TIME_FIELDS.items()):
+        for run, state in runs.items():
+            ax.plot(state["t_s"], state[field], lw=0.9, label=run)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(fontsize=8, ncol=min(len(runs), 6))
+    fig.suptitle(title)
+    return _save(fig, path)

@@ -1,0 +1,181 @@
+"""Controllers x scenarios: run every pair offline, compute the metrics, tabulate, optionally save runs.
+
+The matrix comes from a params file (config/analysis/scenario_matrix.yaml): controller
+presets, scenario names/files, and a generated bump family (every standard bump at every
+speed, the street-sweeper study's categories A/B/C at 5/10/15 km/h).
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from tqdm import tqdm
+
+from ..params import (ParameterError, check_choice, check_positive, config_path, load_params_file, require)
+from ..plant.presets import load_preset as load_plant
+from ..road.bumps import standard_bumps
+from ..runner import Trajectory, run_offline
+from ..scenario import Scenario, load_scenario
+from .metrics import METRIC_INFO, STATE_TOPIC, compute_metrics
+
+DEFAULT_MATRIX_FILE = config_path("analysis", "scenario_matrix.yaml")
+SAVE_FORMATS = ("none", "npz", "bag")
+KPH = 1.0 / 3.6
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    controller: str
+    plant: str
+    metrics: dict[str, float]
+    trajectory: Trajectory
+    saved: Path | None = None
+
+    def row(self) -> dict[str, Any]:
+        return {"scenario": self.scenario, "controller": self.controller, "plant": self.plant, **self.metrics}
+
+
+def bump_family(spec: Mapping[str, Any], where: str = "bump_family") -> dict[str, Scenario]:
+    """Every bump of ``spec['bumps']`` at every speed of ``spec['speeds_kph']``; each run lasts
+    until ``settle_s`` after the wheel has left the bump."""
+    table = standard_bumps()
+    prefix = str(require(spec, "name_prefix", where))
+    start = float(spec.get("start_m", 1.0))
+    settle = check_positive(f"{where}.settle_s", spec.get("settle_s", 2.0), "s")
+    out = {}
+    for bump in require(spec, "bumps", where):
+        chord = table[check_choice(f"{where}.bumps", bump, table)]["chord_m"]
+        for kph in require(spec, "speeds_kph", where):
+            v = check_positive(f"{where}.speeds_kph", kph, "km/h") * KPH
+            name = f"{prefix}_{str(bump).rsplit('_', 1)[-1]}_{kph:g}kph"
+            out[name] = Scenario(name, str(require(spec, "plant", where)),
+                                 {"type": "standard_bump", "standard_bump": bump, "start_m": start},
+                                 v, (start + chord) / v + settle, float(spec.get("control_period_s", 0.001)),
+                                 int(spec.get("substeps", 10)))
+    return out
+
+
+def load_matrix(path: str | Path = DEFAULT_MATRIX_FILE, scenarios: Sequence[str] | None = None,
+                controllers: Sequence[str] | None = None) -> tuple[dict[str, Scenario], list[str]]:
+    """(scenarios by name, controller preset names). Given ``scenarios`` (names or YAML paths)
+    replace the file's scenarios and bump family; given ``controllers`` replace its list."""
+    d = load_params_file(path)
+    if scenarios is None:
+        found = {s.name: s for s in map(load_scenario, d.get("scenarios", []))}
+        if "bump_family" in d:
+            found.update(bump_family(d["bump_family"]))
+    else:
+        found = {s.name: s for s in map(load_scenario, scenarios)}
+    ctrl = list(controllers) if controllers is not None else [str(c) for c in require(d, "controllers", str(path))]
+    if not found or not ctrl:
+        raise ParameterError(f"matrix {path}: {len(found)} scenarios x {len(ctrl)} controllers; at least one of each is required")
+    return found, ctrl
+
+
+def plant_reference(params) -> tuple[float, float]:
+    """(static wheel load (m_s + m_u) g [N], stroke to the nearer end stop [m]) of a plant preset."""
+    stops = params.end_stops
+    return params.static_tire_load_n, min(stops.stroke_ext_m, stops.stroke_comp_m)
+
+
+def save_run(traj: Trajectory, stem: Path, fmt: str) -> tuple[Path, str]:
+    """Write a run as a bag or NPZ; returns (path, note). A bag that cannot be written here
+    (message package not built, no bag writer) falls back to NPZ and the note says why."""
+    check_choice("save_format", fmt, SAVE_FORMATS[1:])
+    if fmt == "bag":
+        try:
+            return write_state_bag(traj, stem), ""
+        except (ImportError, ParameterError) as exc:
+            note = f"bag not written ({exc}); saved NPZ instead"
+    else:
+        note = ""
+    path = stem.with_suffix(".npz")
+    traj.save_npz(path)
+    return path, note
+
+
+def write_state_bag(traj: Trajectory, path: Path) -> Path:
+    """rosbag2 (MCAP) bag with the run's SuspensionState messages on /suspension/state."""
+    from types import SimpleNamespace
+
+    from ..bag.definition import message_class
+    from ..bag.writer import BagWriter
+    from ..ros.convert import fill_state
+    from ..ros.interface import CONTROL_QOS
+
+    state_cls = message_class("suspension_msgs/msg/SuspensionState")
+    columns = [(name, traj[name].tolist()) for name in traj.fields]
+    with BagWriter(path) as bag:
+        bag.add_topic(STATE_TOPIC, state_cls, CONTROL_QOS)
+        for k in range(len(traj)):
+            sample = SimpleNamespace(**{name: values[k] for name, values in columns})
+            msg = state_cls()
+            fill_state(msg, sample)
+            bag.write(STATE_TOPIC, msg, round(sample.t_s * 1e9))
+    return path
+
+
+def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *, duration_s: float | None = None,
+               save_dir: str | Path | None = None, save_format: str = "none",
+               progress: bool = False) -> tuple[list[RunResult], list[str]]:
+    """Run every controller preset on every scenario; returns (results, notes).
+
+    ``duration_s`` caps every scenario's duration (for quick looks and tests).
+    """
+    from suspension_ctrl.registry import controller_from_preset
+
+    check_choice("save_format", save_format, SAVE_FORMATS)
+    if save_format != "none" and save_dir is None:
+        raise ParameterError(f"save_format = {save_format!r} needs save_dir")
+    results, notes = [], []
+    plants = {}
+    pairs = [(s, c) for s in scenarios for c in controllers]
+    for scen_name, ctrl_name in tqdm(pairs, desc="scenario matrix", disable=not progress):
+        scenario = scenarios[scen_name]
+        if duration_s is not None:
+            scenario = replace(scenario, duration_s=min(scenario.duration_s,
+                                                        check_positive("duration_s", duration_s, "s")))
+        if scenario.plant not in plants:
+            plants[scenario.plant] = load_plant(scenario.plant)
+        params = plants[scenario.plant]
+        label = Path(ctrl_name).stem
+        traj = run_offline(scenario, controller_from_preset(ctrl_name, scenario.control_period_s), params=params)
+        static_load, stroke = plant_reference(params)
+        result = RunResult(scen_name, label, params.name,
+                           compute_metrics(traj.columns, static_load_n=static_load, stroke_m=stroke), traj)
+        if save_format != "none":
+            folder = Path(save_dir)
+            folder.mkdir(parents=True, exist_ok=True)
+            result.saved, note = save_run(traj, folder / f"{scen_name}__{label}", save_format)
+            if note and note not in notes:
+                notes.append(note)
+        results.append(result)
+    return results, notes
+
+
+#: Columns of the Markdown summary (the CSV holds every metric).
+SUMMARY_METRICS = ("a_w_rms_mps2", "a_s_rms_mps2", "a_s_peak_mps2", "z_def_peak_m", "stroke_usage", "z_t_rms_m",
+                   "tire_load_rms_ratio", "tire_load_peak_ratio", "lift_off_time_s", "damper_energy_j",
+                   "switching_rate_hz")
+
+
+def write_csv(results: Sequence[RunResult], path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = ["scenario", "controller", "plant", *METRIC_INFO]
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, header)
+        w.writeheader()
+        for r in results:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.row().items()})
+    return path
+
+
+def summary_table(results: Sequence[RunResult]) -> tuple[list[str], list[list[Any]]]:
+    """(header, rows) of the Markdown summary: scenario, controller and SUMMARY_METRICS."""
+    header = ["scenario", "controller"] + [f"{m} [{METRIC_INFO[m][0]}]" for m in SUMMARY_METRICS]
+    rows = [[r.scenario, r.controller] + [r.metrics[m] for m in SUMMARY_METRICS] for r in results]
+    return header, rows

@@ -1,0 +1,40 @@
+"""Analytic frequency response of the linear 2-DOF quarter car (SPEC sec. 1 with F_d = c_s z_def').
+
+Independent truth for the simulated frequency response: per frequency the equations
+
+    (m_s s^2 + c_s s + k_s) Z_s - (c_s s + k_s) Z_u = 0
+    -(c_s s + k_s) Z_s + (m_u s^2 + c_s s + k_s + k_t) Z_u = k_t Z_r
+
+are solved exactly for Z_s/Z_r and Z_u/Z_r, with s = j 2 pi f.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import check_nonnegative, check_positive
+
+#: Response field (SuspensionState name) -> label of its gain over the road input.
+RESPONSES: dict[str, str] = {
+    "a_s_mps2": "zs''/zr [1/s^2]",
+    "z_s_m": "zs/zr [-]",
+    "z_def_m": "zdef/zr [-]",
+    "z_t_m": "zt/zr [-]",
+}
+
+
+def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float, k_s_npm: float,
+                         k_t_npm: float, c_s_nspm: float) -> dict[str, np.ndarray]:
+    """Complex transfer functions over z_r for every key of :data:`RESPONSES`."""
+    m_s = check_positive("m_s_kg", m_s_kg, "kg")
+    m_u = check_positive("m_u_kg", m_u_kg, "kg")
+    k_s = check_positive("k_s_npm", k_s_npm, "N/m")
+    k_t = check_positive("k_t_npm", k_t_npm, "N/m")
+    c_s = check_nonnegative("c_s_nspm", c_s_nspm, "N s/m")
+    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    coupling = c_s * s + k_s
+    a11 = m_s * s ** 2 + coupling
+    a22 = m_u * s ** 2 + coupling + k_t
+    det = a11 * a22 - coupling ** 2
+    h_s = coupling * k_t / det     # Cramer's rule
+    h_u = a11 * k_t / det
+    return {"a_s_mps2": s ** 2 * h_s, "z_s_m": h_s, "z_def_m": h_s - h_u, "z_t_m": h_u - 1.0}

@@ -1,0 +1,5 @@
+"""rosbag2-compatible MCAP bags: writing, reading into numpy, restoring, replay timing, re-runs.
+
+Start with :func:`suspension_sim.bag.reader.read_bag` and
+:class:`suspension_sim.bag.writer.BagWriter`; see docs/bags.md.
+"""

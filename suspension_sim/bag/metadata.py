@@ -1,0 +1,115 @@
+"""``metadata.yaml`` of a rosbag2 bag directory (format version 9, as Jazzy/Kilted write it).
+
+Counts and times are the writer's own tallies; :mod:`suspension_sim.bag.restore`
+recomputes them from the MCAP file. The file is written atomically (temp + rename) so a
+crash never leaves a half-written metadata.yaml.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from suspension_sim.params import ParameterError
+
+METADATA_FILE = "metadata.yaml"
+FORMAT_VERSION = 9  # rosbag2 Jazzy/Kilted; rosbags reads versions <= 9
+ROS_DISTRO = "kilted"
+
+
+@dataclass
+class TopicRecord:
+    """One recorded topic: what rosbag2 calls ``topic_metadata`` plus its message count."""
+
+    name: str
+    type: str
+    offered_qos_profiles: list[dict[str, Any]]
+    type_description_hash: str
+    message_count: int = 0
+    serialization_format: str = "cdr"
+
+
+@dataclass
+class BagSummary:
+    """What metadata.yaml states about a single-file bag."""
+
+    file_name: str
+    topics: list[TopicRecord] = field(default_factory=list)
+    start_ns: int | None = None
+    end_ns: int | None = None
+
+    @property
+    def message_count(self) -> int:
+        return sum(t.message_count for t in self.topics)
+
+    def add_time(self, log_time_ns: int) -> None:
+        if self.start_ns is None or log_time_ns < self.start_ns:
+            self.start_ns = log_time_ns
+        if self.end_ns is None or log_time_ns > self.end_ns:
+            self.end_ns = log_time_ns
+
+    def as_dict(self) -> dict[str, Any]:
+        start = self.start_ns or 0
+        duration = 0 if self.start_ns is None else self.end_ns - self.start_ns
+        return {
+            "version": FORMAT_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": self.message_count,
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": t.name,
+                        "type": t.type,
+                        "serialization_format": t.serialization_format,
+                        "offered_qos_profiles": t.offered_qos_profiles,
+                        "type_description_hash": t.type_description_hash,
+                    },
+                    "message_count": t.message_count,
+                }
+                for t in self.topics
+            ],
+            # MCAP chunk compression is storage-internal: rosbag2 leaves these empty for it.
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self.file_name],
+            "files": [
+                {
+                    "path": self.file_name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": self.message_count,
+                }
+            ],
+            "custom_data": None,
+            "ros_distro": ROS_DISTRO,
+        }
+
+    def yaml_text(self) -> str:
+        """The body of metadata.yaml without the top-level key (also embedded in the MCAP)."""
+        return yaml.safe_dump(self.as_dict(), default_flow_style=False, sort_keys=False)
+
+
+def write_metadata(bag_dir: str | Path, summary: BagSummary) -> Path:
+    path = Path(bag_dir) / METADATA_FILE
+    tmp = path.with_suffix(".yaml.tmp")
+    text = yaml.safe_dump({"rosbag2_bagfile_information": summary.as_dict()},
+                          default_flow_style=False, sort_keys=False)
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
+
+
+def read_metadata(bag_dir: str | Path) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` mapping of a bag directory."""
+    path = Path(bag_dir) / METADATA_FILE
+    if not path.is_file():
+        raise ParameterError(f"bag {bag_dir} has no {METADATA_FILE}; if it was interrupted run: bag_restore {bag_dir}")
+    doc = yaml.safe_load(path.read_text()) or {}
+    info = doc.get("rosbag2_bagfile_information")
+    if not isinstance(info, dict):
+        raise ParameterError(f"{path} has no 'rosbag2_bagfile_information' mapping; not a rosbag2 bag")
+    return info

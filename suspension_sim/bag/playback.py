@@ -1,0 +1,54 @@
+"""Timing of a bag replay: when each recorded message is due, like ``ros2 bag play``.
+
+Message ``k`` is due at ``wall_start + (log_time_k - t_begin) / rate`` where ``t_begin``
+is the first log time plus ``start_offset_s``; messages before ``t_begin`` are skipped.
+Due times are absolute (not sleeps between messages), so lateness never accumulates.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable, Iterable, Iterator
+
+from suspension_sim.bag.reader import BagSource, RawMessage
+from suspension_sim.params import ParameterError, check_nonnegative, check_positive
+
+_MAX_SLEEP_S = 0.05  # wake at least this often to notice a stop request
+
+
+def load_messages(path, topics: Iterable[str] | None = None) -> tuple[BagSource, list[RawMessage]]:
+    """The bag's messages (optionally only ``topics``) in log-time order."""
+    source = BagSource(path)
+    messages = sorted(source.messages(topics), key=lambda m: m.log_time_ns)
+    if topics is not None:
+        missing = sorted(set(topics) - set(source.topics))
+        if missing:
+            raise ParameterError(f"topics = {missing} are not in bag '{path}'; it has: {', '.join(source.topics)}")
+    return source, messages
+
+
+def schedule(messages: list[RawMessage], *, rate: float = 1.0, start_offset_s: float = 0.0, loop: bool = False,
+             should_stop: Callable[[], bool] = lambda: False,
+             clock: Callable[[], float] = time.monotonic) -> Iterator[tuple[float, RawMessage]]:
+    """Wait for each message's due time and yield ``(due wall time, message)``."""
+    rate = check_positive("rate", rate)
+    offset_ns = int(check_nonnegative("start_offset_s", start_offset_s, "s") * 1e9)
+    if not messages:
+        return
+    begin_ns = messages[0].log_time_ns + offset_ns
+    selected = [m for m in messages if m.log_time_ns >= begin_ns]
+    if not selected:
+        last_s = (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
+        raise ParameterError(f"start_offset_s = {start_offset_s} is past the end of the bag ({last_s:.3f} s long)")
+    while True:
+        wall_start = clock()
+        for msg in selected:
+            due = wall_start + (msg.log_time_ns - begin_ns) / 1e9 / rate
+            while (left := due - clock()) > 0:
+                if should_stop():
+                    return
+                time.sleep(min(left, _MAX_SLEEP_S))
+            if should_stop():
+                return
+            yield due, msg
+        if not loop:
+            return

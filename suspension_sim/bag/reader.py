@@ -1,0 +1,185 @@
+"""Read bags: raw records for replay/restore, numpy arrays per topic and field for analysis.
+
+Files are read linearly (record by record), so a bag cut short by a crash reads up to
+its last complete chunk exactly like a finalised one; :func:`open_bag` reports which.
+
+Field flattening in :func:`read_bag`: nested messages join their names with ``_``; a
+``std_msgs/Header`` adds no prefix (``header.frame_id`` -> ``frame_id``); a
+``builtin_interfaces/Time`` or ``Duration`` becomes one int64 ``<name>_ns``
+(``header.stamp`` -> ``stamp_ns``, Clock's ``clock`` -> ``clock_ns``). Numbers keep their
+ROS width, bools are bool, strings object arrays, sequences/arrays object arrays of
+per-message arrays. Every topic also gets ``log_time_ns`` and ``publish_time_ns``.
+"""
+from __future__ import annotations
+
+import operator
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Message, Schema
+from mcap.stream_reader import StreamReader
+
+from suspension_sim.bag import definition
+from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
+from suspension_sim.params import ParameterError
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    name: str
+    type: str
+    definition_text: str
+    offered_qos_profiles: str  # YAML, as in the channel metadata
+    type_hash: str
+
+
+@dataclass(frozen=True)
+class RawMessage:
+    topic: str
+    data: bytes  # CDR
+    log_time_ns: int
+    publish_time_ns: int
+
+
+class BagSource:
+    """The MCAP files of a bag directory (or one bare ``.mcap``), read in order."""
+
+    def __init__(self, path: str | Path):
+        path = Path(path)
+        if path.is_dir():
+            if (path / METADATA_FILE).is_file():
+                self.files = [path / p for p in read_metadata(path)["relative_file_paths"]]
+            else:  # interrupted recording: no metadata.yaml yet
+                self.files = sorted(path.glob("*.mcap"))
+            if not self.files:
+                raise ParameterError(f"bag path = '{path}' holds no .mcap file")
+        elif path.is_file():
+            self.files = [path]
+        else:
+            raise ParameterError(f"bag path = '{path}' does not exist; give a bag directory or an .mcap file")
+        self.path = path
+        self.topics: dict[str, TopicInfo] = {}
+        self.complete = True  # False once a file turns out to end without its footer
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+        """Every message in file order; ``topics`` filters by name. Fills :attr:`topics`."""
+        wanted = None if topics is None else set(topics)
+        for file in self.files:
+            schemas: dict[int, Schema] = {}
+            channels: dict[int, str] = {}
+            with open(file, "rb") as fh:
+                records = StreamReader(fh, validate_crcs=True).records
+                footer = False
+                try:
+                    for rec in records:
+                        if isinstance(rec, Message):
+                            topic = channels.get(rec.channel_id)
+                            if topic is not None and (wanted is None or topic in wanted):
+                                yield RawMessage(topic, rec.data, rec.log_time, rec.publish_time)
+                        elif isinstance(rec, Schema):
+                            schemas[rec.id] = rec
+                        elif isinstance(rec, Channel) and rec.id not in channels:
+                            channels[rec.id] = rec.topic
+                            self._add_topic(rec, schemas.get(rec.schema_id))
+                        elif isinstance(rec, Footer):
+                            footer = True
+                except (McapError, ValueError, EOFError, struct.error):
+                    pass  # torn chunk at the end of an interrupted file: the prefix is valid
+                self.complete &= footer
+
+    def _add_topic(self, channel: Channel, schema: Schema | None) -> None:
+        if schema is None:
+            raise ParameterError(f"bag '{self.path}': topic {channel.topic} has no schema; not a ROS 2 bag")
+        self.topics.setdefault(channel.topic, TopicInfo(
+            channel.topic, schema.name, schema.data.decode(),
+            channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", "")))
+
+
+def open_bag(path: str | Path) -> BagSource:
+    return BagSource(path)
+
+
+# -- numpy conversion ----------------------------------------------------------------
+_NUMPY = {
+    "double": np.float64, "float": np.float32, "long double": np.longdouble,
+    "int8": np.int8, "uint8": np.uint8, "int16": np.int16, "uint16": np.uint16,
+    "int32": np.int32, "uint32": np.uint32, "int64": np.int64, "uint64": np.uint64,
+    "boolean": np.bool_, "octet": np.uint8, "char": np.uint8,
+}
+_TIME_TYPES = {("builtin_interfaces", "Time"), ("builtin_interfaces", "Duration")}
+
+
+def _column_plan(cls, prefix: str = "", path: str = "") -> list[tuple[str, Callable, Callable]]:
+    """(column name, getter, list -> array) for every leaf field of a message class."""
+    from rosidl_parser.definition import AbstractGenericString, BasicType, NamespacedType
+
+    plan = []
+    for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
+        attr = f"{path}{name}"
+        column = f"{prefix}{name}"
+        if isinstance(slot, NamespacedType):
+            pkg, typ = slot.namespaces[0], slot.name
+            if (pkg, typ) in _TIME_TYPES:
+                sec, nsec = operator.attrgetter(f"{attr}.sec"), operator.attrgetter(f"{attr}.nanosec")
+                plan.append((f"{column}_ns", lambda m, s=sec, n=nsec: s(m) * 1_000_000_000 + n(m),
+                             lambda values: np.array(values, dtype=np.int64)))
+            else:
+                nested = definition.message_class(f"{pkg}/{slot.namespaces[1]}/{typ}")
+                inner = "" if (pkg, typ) == ("std_msgs", "Header") else f"{column}_"
+                plan.extend(_column_plan(nested, prefix + inner, f"{attr}."))
+        elif isinstance(slot, BasicType):
+            dtype = _NUMPY[slot.typename]
+            plan.append((column, operator.attrgetter(attr), lambda values, d=dtype: np.array(values, dtype=d)))
+        elif isinstance(slot, AbstractGenericString):
+            plan.append((column, operator.attrgetter(attr), _object_array))
+        else:  # sequences and fixed arrays
+            get = operator.attrgetter(attr)
+            dtype = object if isinstance(slot.value_type, AbstractGenericString) else None
+            plan.append((column, lambda m, g=get, d=dtype: np.asarray(g(m), dtype=d), _object_array))
+    return plan
+
+
+def _object_array(values: list) -> np.ndarray:
+    out = np.empty(len(values), dtype=object)
+    out[:] = values
+    return out
+
+
+def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """Bag directory or ``.mcap`` -> ``{topic: {field: array, 'log_time_ns': ..., 'publish_time_ns': ...}}``.
+
+    ``topics`` limits the result (an unknown name is an error, naming what the bag has).
+    Topics whose type is not installed are skipped unless asked for explicitly.
+    """
+    from rclpy.serialization import deserialize_message  # works without rclpy.init
+
+    topics = None if topics is None else list(topics)
+    source = open_bag(path)
+    raw: dict[str, list[RawMessage]] = {}
+    for msg in source.messages(topics):
+        raw.setdefault(msg.topic, []).append(msg)
+    if topics is not None:
+        missing = sorted(set(topics) - set(source.topics))
+        if missing:
+            raise ParameterError(f"topics = {missing} are not in bag '{path}'; it has: {', '.join(source.topics)}")
+    result = {}
+    for topic, info in source.topics.items():
+        if topics is not None and topic not in topics:
+            continue
+        try:
+            cls = definition.message_class(info.type)
+        except ParameterError:
+            if topics is not None:
+                raise
+            continue
+        items = raw.get(topic, [])
+        decoded = [deserialize_message(m.data, cls) for m in items]
+        columns = {name: convert([get(m) for m in decoded]) for name, get, convert in _column_plan(cls)}
+        columns["log_time_ns"] = np.array([m.log_time_ns for m in items], dtype=np.int64)
+        columns["publish_time_ns"] = np.array([m.publish_time_ns for m in items], dtype=np.int64)
+        result[topic] = columns
+    return result

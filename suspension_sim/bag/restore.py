@@ -1,0 +1,95 @@
+"""``bag_restore <bag dir>``: turn an interrupted recording into a complete, indexed bag.
+
+A recorder killed mid-run leaves ``<name>_0.mcap`` without summary/index and no
+metadata.yaml. Restoring copies every message of the complete chunks (times, sequence,
+CDR bytes, schemas, QoS and type hashes untouched) through :class:`BagWriter` into a new
+file, so the result is indexed and has a correct metadata.yaml. The original file is
+kept beside it as ``<file>.interrupted``.
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from mcap.writer import MCAP0_MAGIC
+
+from suspension_sim.bag.metadata import METADATA_FILE
+from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.writer import BagWriteError, BagWriter
+from suspension_sim.params import ParameterError
+
+INTERRUPTED_SUFFIX = ".interrupted"
+
+
+def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
+    """Restore the bag at ``path`` (its directory or its .mcap) in place.
+
+    Returns ``(bag dir, messages in the restored bag, whether anything had to be done)``;
+    a bag that is already complete is left as it is.
+    """
+    path = Path(path)
+    bag_dir = path.parent if path.is_file() else path
+    source = BagSource(bag_dir)
+    if len(source.files) != 1:
+        raise ParameterError(f"bag path = '{bag_dir}' holds {len(source.files)} .mcap files; restore handles one")
+    original = source.files[0]
+    if _is_finalised(original) and (bag_dir / METADATA_FILE).is_file():
+        return bag_dir, sum(1 for _ in source.messages()), False
+    staging = bag_dir / ".restore" / bag_dir.name
+    if staging.parent.exists():
+        shutil.rmtree(staging.parent)  # left over from a restore that was itself interrupted
+    staging.parent.mkdir()
+    try:
+        with BagWriter(staging) as out:
+            for msg in source.messages():
+                if msg.topic not in out.topics:
+                    _add_topic(out, source.topics[msg.topic])
+                out.write(msg.topic, msg.data, msg.log_time_ns, msg.publish_time_ns)
+            for name, info in source.topics.items():  # topics that never carried a message
+                if name not in out.topics:
+                    _add_topic(out, info)
+        count = out.message_count
+        restored = staging / f"{staging.name}_0.mcap"
+        original.replace(original.with_name(original.name + INTERRUPTED_SUFFIX))
+        restored.replace(bag_dir / restored.name)
+        (staging / METADATA_FILE).replace(bag_dir / METADATA_FILE)
+    finally:
+        shutil.rmtree(staging.parent, ignore_errors=True)
+    return bag_dir, count, True
+
+
+def _is_finalised(file: Path) -> bool:
+    """A finished MCAP ends with the footer and the closing magic."""
+    with open(file, "rb") as fh:
+        fh.seek(0, 2)
+        if fh.tell() < 2 * len(MCAP0_MAGIC):
+            return False
+        fh.seek(-len(MCAP0_MAGIC), 2)
+        return fh.read() == MCAP0_MAGIC
+
+
+def _add_topic(out: BagWriter, info) -> None:
+    out.add_topic(info.name, info.type, info.offered_qos_profiles, type_hash=info.type_hash,
+                  definition_text=info.definition_text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bag_restore", description=__doc__.splitlines()[0])
+    parser.add_argument("bag", help="bag directory (or its .mcap file) left by an interrupted recording")
+    args = parser.parse_args(argv)
+    try:
+        bag_dir, count, changed = restore_bag(args.bag)
+    except (ParameterError, BagWriteError) as exc:
+        print(f"bag_restore: error: {exc}", file=sys.stderr)
+        return 2
+    if changed:
+        print(f"bag_restore: {bag_dir}: restored {count} messages; index and {METADATA_FILE} written")
+    else:
+        print(f"bag_restore: {bag_dir}: already complete ({count} messages), nothing changed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,184 @@
+"""Offline and recorder-side writer of rosbag2 MCAP bags (``<name>/<name>_0.mcap`` + metadata.yaml).
+
+The MCAP layout follows rosbag2's MCAP storage plugin: profile ``ros2``, schemas as
+``ros2msg`` text with nested definitions, ``cdr`` channels whose metadata carry
+``offered_qos_profiles`` (YAML) and ``topic_type_hash``, chunked and compressed, with a
+``rosbag2`` metadata record holding the serialized metadata.
+
+Crash safety: the file is opened unbuffered, so every completed chunk is in the OS the
+moment the mcap writer emits it; a SIGKILL loses only the chunk in progress (call
+:meth:`BagWriter.flush` to bound that). ``bag_restore`` turns such a prefix into a
+complete bag. A failing write (disk full, quota, I/O error) raises
+:class:`BagWriteError` and leaves what was written untouched.
+"""
+from __future__ import annotations
+
+import errno
+import os
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, Writer
+
+from suspension_sim.bag import definition, qos as qos_mod
+from suspension_sim.bag.metadata import BagSummary, TopicRecord, write_metadata
+from suspension_sim.params import ParameterError, check_choice, check_int
+
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+LIBRARY = "semiactive_suspension bag writer"
+
+
+class _WriteThrough:
+    """File sink that hands every write to the OS at once (the mcap writer would wrap a
+    raw file in a BufferedWriter that it never flushes before a crash)."""
+
+    def __init__(self, fd: int):
+        self._fd = fd
+        self._position = 0
+
+    def write(self, data) -> int:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self._fd, view):]
+        self._position += len(data)
+        return len(data)
+
+    def tell(self) -> int:
+        return self._position
+
+    def flush(self) -> None:
+        """Nothing is buffered here."""
+
+    def close(self) -> None:
+        os.close(self._fd)
+
+
+class BagWriteError(OSError):
+    """Writing the bag failed; the bag keeps everything up to the last completed chunk."""
+
+
+def bag_file_name(bag_dir: Path) -> str:
+    return f"{bag_dir.name}_0.mcap"
+
+
+class BagWriter:
+    """Write ROS 2 messages (or their CDR bytes) into a new bag directory.
+
+    >>> with BagWriter("run1") as bag:
+    ...     bag.add_topic("/suspension/state", SuspensionState, CONTROL_QOS)
+    ...     bag.write("/suspension/state", msg, log_time_ns)
+    """
+
+    def __init__(self, path: str | Path, *, compression: str = "zstd", chunk_size_bytes: int = 1 << 20):
+        check_choice("compression", compression, COMPRESSIONS)
+        check_int("chunk_size_bytes", chunk_size_bytes, 1024)
+        self.path = Path(path)
+        if self.path.exists():
+            raise ParameterError(f"bag path = '{self.path}' already exists; choose a new name or remove it")
+        parent = self.path.parent
+        if not parent.is_dir():
+            raise ParameterError(f"bag path = '{self.path}': parent directory '{parent}' does not exist")
+        self.file_path = self.path / bag_file_name(self.path)
+        try:
+            self.path.mkdir()
+            fd = os.open(self.file_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except OSError as exc:
+            raise BagWriteError(exc.errno, f"cannot create bag '{self.path}': {exc.strerror}") from None
+        self._stream = _WriteThrough(fd)
+        self._mcap = Writer(self._stream, chunk_size=chunk_size_bytes, compression=COMPRESSIONS[compression])
+        self._summary = BagSummary(self.file_path.name)
+        self._channels: dict[str, tuple[int, TopicRecord]] = {}
+        self._schemas: dict[str, int] = {}
+        self._failed: BagWriteError | None = None
+        self._closed = False
+        self._guard(lambda: self._mcap.start(profile="ros2", library=LIBRARY))
+
+    # -- topics and messages -------------------------------------------------
+    def add_topic(self, name: str, msg_type: Any, qos: Any = None, *, type_hash: str | None = None,
+                  definition_text: str | None = None) -> None:
+        """Register a topic: type as class or ``'pkg/msg/Type'``; offered QoS as rclpy
+        profile(s), rosbag2 dicts or YAML. ``type_hash``/``definition_text`` override the
+        installed interface (used when copying a bag whose types are not installed)."""
+        if name in self._channels:
+            raise ParameterError(f"topic = '{name}' was already added to bag '{self.path}'")
+        full = definition.type_name(msg_type)
+        profiles = qos_mod.profiles_list(qos)
+        text = definition_text if definition_text is not None else definition.definition_text(full)
+        digest = type_hash if type_hash is not None else definition.type_hash(full)
+        record = TopicRecord(name, full, profiles, digest)
+
+        def register():
+            schema_id = self._schemas.get(full)
+            if schema_id is None:
+                schema_id = self._schemas[full] = self._mcap.register_schema(full, "ros2msg", text.encode())
+            metadata = {"offered_qos_profiles": qos_mod.profiles_yaml(profiles), "topic_type_hash": digest}
+            return self._mcap.register_channel(name, "cdr", schema_id, metadata)
+
+        self._channels[name] = (self._guard(register), record)
+        self._summary.topics.append(record)
+
+    @property
+    def topics(self) -> list[str]:
+        return list(self._channels)
+
+    def write(self, topic: str, msg: Any, log_time_ns: int, publish_time_ns: int | None = None) -> None:
+        """Append one message (a message object or its CDR bytes) at ``log_time_ns``."""
+        try:
+            channel_id, record = self._channels[topic]
+        except KeyError:
+            raise ParameterError(f"topic = '{topic}' was not added to bag '{self.path}'; known: {', '.join(self._channels)}") from None
+        if not isinstance(msg, (bytes, bytearray, memoryview)):
+            from rclpy.serialization import serialize_message  # works without rclpy.init
+
+            msg = serialize_message(msg)
+        sequence = record.message_count
+        self._guard(lambda: self._mcap.add_message(
+            channel_id, log_time_ns, msg, log_time_ns if publish_time_ns is None else publish_time_ns, sequence))
+        record.message_count = sequence + 1
+        self._summary.add_time(log_time_ns)
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Messages written so far per topic."""
+        return {t.name: t.message_count for t in self._summary.topics}
+
+    @property
+    def message_count(self) -> int:
+        return self._summary.message_count
+
+    def flush(self) -> None:
+        """Complete the chunk in progress so it survives a crash (costs some compression)."""
+        self._guard(self._mcap.flush)
+
+    # -- lifecycle -----------------------------------------------------------
+    def close(self) -> None:
+        """Write the index/summary and metadata.yaml. Safe to call twice; after a write
+        failure it only closes the file (what is on disk stays as it is)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._failed is None:
+                self._guard(lambda: self._mcap.add_metadata("rosbag2", {"serialized_metadata": self._summary.yaml_text()}))
+                self._guard(self._mcap.finish)
+                self._guard(lambda: write_metadata(self.path, self._summary))
+        finally:
+            self._stream.close()
+
+    def __enter__(self) -> "BagWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _guard(self, action):
+        if self._failed is not None:
+            raise self._failed
+        try:
+            return action()
+        except OSError as exc:
+            hint = " (disk full)" if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else ""
+            self._failed = BagWriteError(
+                exc.errno, f"writing bag '{self.path}' failed{hint}: {exc.strerror or exc}; the data written "
+                f"before is kept, run 'bag_restore {self.path}' to index it")
+            raise self._failed from None

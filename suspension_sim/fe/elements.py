@@ -1,0 +1,154 @@
+"""Plane-frame element (3 DOF per node: u, v, theta): stiffness, mass, geometric stiffness.
+
+Local DOF order is ``[u1, v1, theta1, u2, v2, theta2]`` with local x from node i to
+node j. Euler-Bernoulli is the Timoshenko element with phi = 0, so one formula serves
+both theories.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .damping import Wiechert
+from .sections import Section
+
+THEORIES = ("euler_bernoulli", "timoshenko")
+_BENDING = np.array([1, 2, 4, 5])
+_AXIAL = np.array([0, 3])
+
+
+@dataclass(frozen=True)
+class ElementMaterial:
+    """Elastic constants of a member; ``viscoelastic`` set makes E relax with time.
+
+    For a viscoelastic material ``E_pa`` is the instantaneous modulus E(0), and G
+    follows E through the constant Poisson ratio.
+    """
+
+    E_pa: float
+    nu: float
+    rho_kgpm3: float
+    viscoelastic: Wiechert | None = None
+
+    @property
+    def G_pa(self) -> float:
+        return self.E_pa / (2.0 * (1.0 + self.nu))
+
+
+def shear_parameter(E_pa: float, G_pa: float, section: Section, length_m: float) -> float:
+    """Timoshenko phi = 12 E I / (kappa G A l^2)."""
+    return 12.0 * E_pa * section.inertia_m4 / (section.kappa * G_pa * section.area_m2 * length_m ** 2)
+
+
+def stiffness_local(E_pa: float, G_pa: float, section: Section, length_m: float, theory: str) -> np.ndarray:
+    L = length_m
+    phi = shear_parameter(E_pa, G_pa, section, L) if theory == "timoshenko" else 0.0
+    k = np.zeros((6, 6))
+    ea = E_pa * section.area_m2 / L
+    k[np.ix_(_AXIAL, _AXIAL)] = ea * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    kb = np.array([
+        [12.0, 6 * L, -12.0, 6 * L],
+        [6 * L, (4 + phi) * L * L, -6 * L, (2 - phi) * L * L],
+        [-12.0, -6 * L, 12.0, -6 * L],
+        [6 * L, (2 - phi) * L * L, -6 * L, (4 + phi) * L * L],
+    ])
+    k[np.ix_(_BENDING, _BENDING)] = E_pa * section.inertia_m4 / ((1.0 + phi) * L ** 3) * kb
+    return k
+
+
+def mass_local(rho_kgpm3: float, section: Section, length_m: float, lumped: bool, rotary_inertia: bool) -> np.ndarray:
+    """Consistent (cubic Hermite) or HRZ-lumped mass, optionally with rotary inertia rho I."""
+    L = length_m
+    m = rho_kgpm3 * section.area_m2 * L
+    if lumped:
+        # HRZ lumping: diagonal of the consistent matrix scaled to the element mass,
+        # which gives m L^2 / 78 of rotary mass per node (keeps M positive definite).
+        rot = m * L * L / 78.0 + (rho_kgpm3 * section.inertia_m4 * L / 2.0 if rotary_inertia else 0.0)
+        return np.diag([m / 2, m / 2, rot, m / 2, m / 2, rot])
+    M = np.zeros((6, 6))
+    M[np.ix_(_AXIAL, _AXIAL)] = m / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    mb = m / 420.0 * np.array([
+        [156.0, 22 * L, 54.0, -13 * L],
+        [22 * L, 4 * L * L, 13 * L, -3 * L * L],
+        [54.0, 13 * L, 156.0, -22 * L],
+        [-13 * L, -3 * L * L, -22 * L, 4 * L * L],
+    ])
+    if rotary_inertia:
+        mb = mb + _geometric_shape(L) * rho_kgpm3 * section.inertia_m4
+    M[np.ix_(_BENDING, _BENDING)] = mb
+    return M
+
+
+def _geometric_shape(L: float) -> np.ndarray:
+    """int N'^T N' dx of the cubic Hermite shapes (shared by rotary inertia and K_G)."""
+    return 1.0 / (30.0 * L) * np.array([
+        [36.0, 3 * L, -36.0, 3 * L],
+        [3 * L, 4 * L * L, -3 * L, -L * L],
+        [-36.0, -3 * L, 36.0, -3 * L],
+        [3 * L, -L * L, -3 * L, 4 * L * L],
+    ])
+
+
+def geometric_local(axial_force_n: float, length_m: float) -> np.ndarray:
+    """Consistent geometric (stress-stiffening) matrix; tension positive stiffens."""
+    kg = np.zeros((6, 6))
+    kg[np.ix_(_BENDING, _BENDING)] = axial_force_n * _geometric_shape(length_m)
+    return kg
+
+
+def rotation(c: float, s: float) -> np.ndarray:
+    """T with u_local = T u_global for a member at angle b (c = cos b, s = sin b)."""
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    T = np.zeros((6, 6))
+    T[:3, :3] = r
+    T[3:, 3:] = r
+    return T
+
+
+@dataclass(frozen=True)
+class FrameElement:
+    """One straight frame element between model nodes ``i`` and ``j`` (node indices)."""
+
+    i: int
+    j: int
+    xy_i: tuple[float, float]
+    xy_j: tuple[float, float]
+    material: ElementMaterial
+    section: Section
+    theory: str = "timoshenko"
+    member: str = ""
+
+    @property
+    def length_m(self) -> float:
+        return float(np.hypot(self.xy_j[0] - self.xy_i[0], self.xy_j[1] - self.xy_i[1]))
+
+    @property
+    def T(self) -> np.ndarray:
+        L = self.length_m
+        return rotation((self.xy_j[0] - self.xy_i[0]) / L, (self.xy_j[1] - self.xy_i[1]) / L)
+
+    @property
+    def dofs(self) -> np.ndarray:
+        return np.r_[3 * self.i:3 * self.i + 3, 3 * self.j:3 * self.j + 3]
+
+    def stiffness_local(self, E_pa: float | None = None) -> np.ndarray:
+        """Local stiffness at modulus ``E_pa`` (default the material's E); G scales with E."""
+        E = self.material.E_pa if E_pa is None else E_pa
+        return stiffness_local(E, E / (2.0 * (1.0 + self.material.nu)), self.section, self.length_m, self.theory)
+
+    def stiffness(self, E_pa: float | None = None) -> np.ndarray:
+        T = self.T
+        return T.T @ self.stiffness_local(E_pa) @ T
+
+    def mass(self, lumped: bool = False, rotary_inertia: bool = True) -> np.ndarray:
+        T = self.T
+        return T.T @ mass_local(self.material.rho_kgpm3, self.section, self.length_m, lumped, rotary_inertia) @ T
+
+    def geometric(self, axial_force_n: float) -> np.ndarray:
+        T = self.T
+        return T.T @ geometric_local(axial_force_n, self.length_m) @ T
+
+    def end_force_map(self) -> np.ndarray:
+        """6x6 matrix giving local end forces (on the element) from global element DOFs."""
+        return self.stiffness_local() @ self.T

@@ -1,0 +1,117 @@
+"""Newmark time integration as a stepping object (linear structure, external forces per step).
+
+    M a + C v + K_inf u + sum_i q_i = f(t)
+
+``q_i`` are the Maxwell-branch internal forces of viscoelastic members (Wiechert
+model), advanced recursively (exact for displacement linear over the step). The
+effective matrix is factorised once, so each step is a few sparse products and one
+back-substitution; nonlinear forces (MR damper, tire lift-off) enter through ``f_ext``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..params import ParameterError, check_positive, check_range
+from .damping import maxwell_recursion
+from .model import FrameModel
+
+
+@dataclass
+class NewmarkState:
+    """Everything needed to continue a run: plain arrays, serialisable with :meth:`to_dict`."""
+
+    t_s: float
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    q: np.ndarray  # (n_branches, n): viscoelastic branch forces
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"t_s": self.t_s, "u": self.u.tolist(), "v": self.v.tolist(), "a": self.a.tolist(), "q": self.q.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "NewmarkState":
+        n = len(d["u"])
+        return cls(float(d["t_s"]), np.asarray(d["u"], float), np.asarray(d["v"], float),
+                   np.asarray(d["a"], float), np.asarray(d["q"], float).reshape(-1, n))
+
+    def copy(self) -> "NewmarkState":
+        return NewmarkState(self.t_s, self.u.copy(), self.v.copy(), self.a.copy(), self.q.copy())
+
+
+class NewmarkStepper:
+    """Newmark-beta integrator; default gamma = 1/2, beta = 1/4 (average acceleration).
+
+    Only unconditionally stable (gamma, beta) are accepted, because the step usually
+    comes from a recorded sample rate rather than from the model's highest frequency.
+    """
+
+    def __init__(self, M, C, K, dt_s: float, gamma: float = 0.5, beta: float = 0.25,
+                 viscoelastic: Sequence[tuple[Any, float]] = (), state: NewmarkState | None = None):
+        self.dt_s = dt = check_positive("dt_s", dt_s, "s")
+        self.gamma = check_range("gamma", gamma, 0.5, 1.0)
+        self.beta = check_range("beta", beta, 1e-12, 0.5)
+        if self.beta < 0.25 * (0.5 + self.gamma) ** 2 - 1e-12:
+            raise ParameterError(f"beta = {beta} with gamma = {gamma} is only conditionally stable; "
+                                 f"beta >= (gamma + 1/2)^2 / 4 = {0.25 * (0.5 + gamma) ** 2} is required")
+        self.M, self.C, self.K = (sp.csr_matrix(X) for X in (M, C, K))
+        n = self.M.shape[0]
+        self.n = n
+        g, b = self.gamma, self.beta
+        self._c = (1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1, g / (b * dt), g / b - 1, dt * (g / (2 * b) - 1))
+        rec = [maxwell_recursion(tau, dt) for _, tau in viscoelastic]
+        self._decay = np.array([r[0] for r in rec]).reshape(-1, 1)
+        self._K_branch = [sp.csr_matrix(Kb) * r[1] for (Kb, _), r in zip(viscoelastic, rec)]
+        K_gain = sum(self._K_branch, sp.csr_matrix((n, n)))
+        self._K_gain = sp.csr_matrix(K_gain)
+        a0, _, _, a1, _, _ = self._c
+        K_eff = (self.K + self._K_gain + a0 * self.M + a1 * self.C).tocsc()
+        self._lu = spla.splu(K_eff)
+        self.state = state.copy() if state is not None else self.rest_state()
+
+    @classmethod
+    def from_model(cls, model: FrameModel, dt_s: float, **kwargs) -> "NewmarkStepper":
+        """Stepper on the model's free DOFs (``f_ext`` and state use ``model.free_dofs`` order)."""
+        ve = [(model.reduce(Kb), tau) for Kb, tau in model.viscoelastic_terms()]
+        return cls(model.reduce(model.mass()), model.damping_free(), model.reduce(model.stiffness("relaxed")),
+                   dt_s, viscoelastic=ve, **kwargs)
+
+    def rest_state(self) -> NewmarkState:
+        z = np.zeros(self.n)
+        return NewmarkState(0.0, z, z.copy(), z.copy(), np.zeros((len(self._K_branch), self.n)))
+
+    def reset(self, state: NewmarkState | None = None) -> None:
+        self.state = state.copy() if state is not None else self.rest_state()
+
+    def step(self, f_ext: np.ndarray) -> NewmarkState:
+        """Advance one step with the external force at the end of the step; returns the new state."""
+        s = self.state
+        a0, a2, a3, a1, a4, a5 = self._c
+        f = np.asarray(f_ext, dtype=float)
+        rhs = f + self.M @ (a0 * s.u + a2 * s.v + a3 * s.a) + self.C @ (a1 * s.u + a4 * s.v + a5 * s.a)
+        if len(self._K_branch):
+            rhs -= (self._decay * s.q).sum(axis=0) - self._K_gain @ s.u
+        u = self._lu.solve(rhs)
+        a = a0 * (u - s.u) - a2 * s.v - a3 * s.a
+        v = s.v + self.dt_s * ((1 - self.gamma) * s.a + self.gamma * a)
+        q = s.q
+        if len(self._K_branch):
+            du = u - s.u
+            q = self._decay * s.q + np.array([Kb @ du for Kb in self._K_branch])
+        self.state = NewmarkState(s.t_s + self.dt_s, u, v, a, q)
+        return self.state
+
+    def run(self, forces: np.ndarray) -> np.ndarray:
+        """Step through ``forces`` (n_steps x n); returns displacements (n_steps x n)."""
+        forces = np.asarray(forces, dtype=float)
+        if forces.ndim != 2 or forces.shape[1] != self.n:
+            raise ParameterError(f"forces has shape {forces.shape}; (n_steps, {self.n}) is required")
+        out = np.empty_like(forces)
+        for k in range(len(forces)):
+            out[k] = self.step(forces[k]).u
+        return out

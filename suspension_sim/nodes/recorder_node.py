@@ -1,0 +1,219 @@
+"""ROS 2 recorder node: topics -> rosbag2-compatible MCAP bag (``<output>/<name>_0.mcap``).
+
+Subscriptions are raw (CDR bytes, never deserialised) and the callback only appends to
+the :class:`~suspension_sim.bag.writer.BagWriter`; the mcap writer's chunking does the
+rest. Log time = receive time on the system clock in ns since the epoch, as rosbag2
+records it; publish time = log time, because the EventsExecutor cannot hand a callback
+the message info with the source timestamp (it fails with "null argument").
+
+Topic types come from ``topic_types`` (``"topic=pkg/msg/Type"``) or, for topics listed
+without one, from the ROS graph once a publisher appears. A topic's channel is written
+at its first message, with the QoS its publishers offer at that moment.
+
+The bag is finalised (index, metadata.yaml) on SIGINT/SIGTERM and, unless
+``stop_on_finished`` is false, ``finish_grace_s`` after the simulator reports FINISHED
+(so the commands answering the last states are still recorded). A FINISHED status
+latched from an earlier run (transient-local QoS) is ignored: the recorder only stops
+after it has seen this run running. Every ``flush_period_s`` the chunk in progress is
+completed, so a SIGKILL loses at most that much; ``bag_restore`` indexes the rest.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from suspension_msgs.msg import SimStatus
+
+from suspension_sim.bag import definition
+from suspension_sim.bag.writer import COMPRESSIONS, BagWriteError, BagWriter
+from suspension_sim.params import ParameterError, ParamSpec, config_path, load_params_file
+from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC,
+                                          STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
+from suspension_sim.ros.parameters import declare_specs
+from suspension_sim.ros.spin import run_node
+
+NODE_NAME = "recorder"
+DISCOVERY_PERIOD_S = 0.2
+
+#: QoS of the suite's own topics, used before their publishers are discovered.
+KNOWN_QOS = {STATE_TOPIC: CONTROL_QOS, COMMAND_TOPIC: CONTROL_QOS, STRESS_TOPIC: CONTROL_QOS,
+             STATUS_TOPIC: STATUS_QOS, CLOCK_TOPIC: CLOCK_QOS}
+
+PARAMETERS = [
+    ParamSpec("output", "", "Bag directory to create (must not exist); empty: ./suspension_<UTC date_time>"),
+    ParamSpec("topics", [STATE_TOPIC], "Topics to record"),
+    ParamSpec("topic_types", ["-"], "Explicit types as 'topic=pkg/msg/Type'; other topics are typed from the graph"),
+    ParamSpec("stop_on_finished", True, "Finalise and exit when the simulator reports FINISHED"),
+    ParamSpec("finish_grace_s", 0.5, "Wall time recorded after FINISHED before closing", min=0.0, max=60.0, unit="s"),
+    ParamSpec("compression", "zstd", "Chunk compression", choices=tuple(COMPRESSIONS)),
+    ParamSpec("chunk_size_bytes", 1 << 20, "Uncompressed chunk size", min=1024, max=1 << 30),
+    ParamSpec("flush_period_s", 1.0, "Complete a chunk at least this often (bounds the loss on a crash)",
+              min=0.01, max=3600.0, unit="s"),
+    ParamSpec("queue_depth", 1000, "Subscription queue depth (absorbs bursts without loss)", min=1, max=1000000),
+]
+
+
+def node_parameters(params_file: Path | None = None) -> list[ParamSpec]:
+    """The parameters, with config/recorder.yaml's values as defaults."""
+    values = load_params_file(params_file or config_path("recorder.yaml"), node=NODE_NAME)
+    return [s.with_default(values[s.name]) if s.name in values else s for s in PARAMETERS]
+
+
+def parse_topic_types(entries: list[str]) -> dict[str, str]:
+    """``["topic=pkg/msg/Type", ...]`` -> ``{topic: type}`` (``"-"``: no entry)."""
+    types = {}
+    for entry in entries:
+        if entry in ("", "-"):
+            continue
+        topic, sep, msg_type = entry.partition("=")
+        if not sep or not topic.startswith("/"):
+            raise ParameterError(f"topic_types entry = {entry!r} is malformed; expected '/topic=pkg/msg/Type'")
+        types[topic] = definition.type_name(msg_type.strip())
+    return types
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        cfg = declare_specs(self, node_parameters(), read_only=True)
+        self._cfg = cfg
+        topics = list(dict.fromkeys(cfg["topics"]))
+        if not topics or not all(isinstance(t, str) and t.startswith("/") for t in topics):
+            raise ParameterError(f"topics = {topics!r} is not allowed; give absolute topic names like '/suspension/state'")
+        types = parse_topic_types(cfg["topic_types"])
+        output = cfg["output"] or time.strftime("suspension_%Y%m%d_%H%M%S", time.gmtime())
+        self.writer = BagWriter(Path(output).expanduser(), compression=cfg["compression"],
+                                chunk_size_bytes=cfg["chunk_size_bytes"])
+        self._recording_subs = {}
+        self._registered: set[str] = set()
+        self.failed: BagWriteError | None = None
+        self._pending = [t for t in topics if t not in types]  # typed from the graph later
+        for topic in topics:
+            if topic in types:
+                self._subscribe(topic, types[topic])
+        self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover) if self._pending else None
+        self._discover()
+        self._flush_timer = self.create_timer(cfg["flush_period_s"], self._flush)
+        self._seen_running = False
+        self._finish_timer = None
+        if cfg["stop_on_finished"]:
+            self.create_subscription(SimStatus, STATUS_TOPIC, self._on_status, STATUS_QOS)
+        self.get_logger().info(f"recording {', '.join(topics)} to {self.writer.path}")
+
+    # -- subscriptions -------------------------------------------------------
+    def _subscription_qos(self, topic: str) -> QoSProfile:
+        """Like rosbag2: reliable/transient-local only if every publisher offers it."""
+        offered = [p.qos_profile for p in self.get_publishers_info_by_topic(topic)]
+        if offered:
+            reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+            latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        else:
+            known = KNOWN_QOS.get(topic, CONTROL_QOS)
+            reliable = known.reliability == ReliabilityPolicy.RELIABLE
+            latched = known.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._cfg["queue_depth"],
+                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+    def _subscribe(self, topic: str, msg_type: str) -> None:
+        cls = definition.message_class(msg_type)
+        qos = self._subscription_qos(topic)
+
+        def on_message(data: bytes) -> None:
+            if topic not in self._registered:
+                if self.writer is None:
+                    return  # already closed; a message still queued
+                self._register(topic, msg_type, qos)
+            try:
+                self.writer.write(topic, data, time.time_ns())
+            except BagWriteError as exc:
+                self._fail(exc)
+
+        self._recording_subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
+
+    def _register(self, topic: str, msg_type: str, qos: QoSProfile) -> None:
+        """Write the channel at its first message, with the QoS its publishers offer now."""
+        offered = [p.qos_profile for p in self.get_publishers_info_by_topic(topic)] or [qos]
+        try:
+            self.writer.add_topic(topic, msg_type, offered)
+        except BagWriteError as exc:
+            self._fail(exc)
+        self._registered.add(topic)
+
+    def _discover(self) -> None:
+        if not self._pending:
+            return
+        graph = dict(self.get_topic_names_and_types())
+        for topic in list(self._pending):
+            types = graph.get(topic)
+            if types:
+                if len(types) > 1:
+                    self.get_logger().warning(f"{topic} is published with several types {types}; recording {types[0]}")
+                self._pending.remove(topic)
+                self._subscribe(topic, types[0])
+                self.get_logger().info(f"{topic}: type {types[0]} resolved from the graph")
+        if not self._pending and self._discovery is not None:
+            self._discovery.cancel()
+
+    # -- stopping ------------------------------------------------------------
+    def _on_status(self, status: SimStatus) -> None:
+        if status.state == SimStatus.STATE_RUNNING:
+            self._seen_running = True
+        elif status.state == SimStatus.STATE_FINISHED and self._finish_timer is None and (
+                self._seen_running or self._recorded_live_data()):
+            self.get_logger().info(f"scenario finished; closing in {self._cfg['finish_grace_s']} s")
+            self._finish_timer = self.create_timer(self._cfg["finish_grace_s"], self._stop)
+
+    def _recorded_live_data(self) -> bool:
+        """True once a topic other than the (latched) status topic has messages."""
+        return any(n for topic, n in self.writer.message_counts.items() if topic != STATUS_TOPIC)
+
+    def _flush(self) -> None:
+        try:
+            self.writer.flush()
+        except BagWriteError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: BagWriteError) -> None:
+        self.get_logger().error(str(exc))
+        self.failed = exc
+        self._stop()
+
+    def _stop(self) -> None:
+        for sub in self._recording_subs.values():
+            self.destroy_subscription(sub)
+        self._recording_subs.clear()
+        self.on_shutdown()
+        self.context.try_shutdown()
+
+    def on_shutdown(self) -> None:
+        """Finalise the bag (index, metadata.yaml); runs on every exit path, once."""
+        if self.writer is None:
+            return
+        writer, self.writer = self.writer, None
+        try:
+            writer.close()
+        except BagWriteError as exc:
+            self.get_logger().error(str(exc))
+            self.failed = exc
+            return
+        self.get_logger().info(f"bag {writer.path} closed: {writer.message_count} messages")
+
+
+def main(args=None) -> int:
+    """Exit status 0: bag complete; 1: a write failed (the prefix is kept); 2: bad parameters/path."""
+    nodes = []
+    try:
+        run_node(lambda: nodes.append(RecorderNode()) or nodes[0], args)
+    except (ParameterError, BagWriteError) as exc:
+        print(f"recorder: error: {exc}", file=sys.stderr)
+        return 2
+    return 1 if nodes and nodes[0].failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

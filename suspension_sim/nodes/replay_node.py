@@ -1,0 +1,103 @@
+"""ROS 2 replay node: publish a bag's topics with their recorded timing, like ``ros2 bag play``.
+
+The CDR bytes are republished as recorded (never deserialised), each topic with the
+reliability/durability its publishers offered when it was recorded. Timing is done by
+:func:`suspension_sim.bag.playback.schedule` in a thread, so the executor keeps serving
+parameters meanwhile; ``rate`` scales time, ``start_offset_s`` skips the bag's start,
+``loop`` repeats, ``topics`` filters.
+
+    replay --ros-args -p bag:=runs/my_run -p rate:=10.0
+"""
+from __future__ import annotations
+
+import sys
+import threading
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from suspension_sim.bag import qos as qos_mod
+from suspension_sim.bag.definition import message_class
+from suspension_sim.bag.playback import load_messages, schedule
+from suspension_sim.params import ParameterError, ParamSpec
+from suspension_sim.ros.parameters import declare_specs
+from suspension_sim.ros.spin import run_node
+
+REPLAY_DEPTH = 1000  # publisher history: a slow subscriber still gets a burst at rate 10
+
+PARAMETERS = [
+    ParamSpec("bag", "", "Bag directory or .mcap file to play (required)"),
+    ParamSpec("rate", 1.0, "Playback speed factor (2.0: twice as fast)", min=0.001, max=1000.0),
+    ParamSpec("loop", False, "Start over at the end"),
+    ParamSpec("topics", ["-"], "Topics to play; '-' alone: all"),
+    ParamSpec("start_offset_s", 0.0, "Skip this much of the bag's start (log time)", min=0.0, max=1e9, unit="s"),
+    ParamSpec("delay_s", 0.5, "Wall time between creating the publishers and the first message (discovery)",
+              min=0.0, max=3600.0, unit="s"),
+    ParamSpec("exit_on_end", True, "Shut the node down when playback ends"),
+]
+
+
+def publisher_qos(offered_yaml: str) -> QoSProfile:
+    """The recorded publishers' reliability and durability (rosbag2's play behaviour);
+    reliable + volatile when the bag recorded no profile."""
+    offered = qos_mod.profiles_list(offered_yaml)
+    reliable = all(p["reliability"] == "reliable" for p in offered)
+    latched = bool(offered) and all(p["durability"] == "transient_local" for p in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REPLAY_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class ReplayNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("replay", **kwargs)
+        cfg = declare_specs(self, PARAMETERS, read_only=True)
+        if not cfg["bag"]:
+            raise ParameterError("bag = '' is not allowed; give the bag directory or .mcap to play (-p bag:=PATH)")
+        topics = None if list(cfg["topics"]) in ([], ["-"]) else list(cfg["topics"])
+        source, self._messages = load_messages(cfg["bag"], topics)
+        self._publishers = {
+            name: self.create_publisher(message_class(info.type), name, publisher_qos(info.offered_qos_profiles))
+            for name, info in source.topics.items() if topics is None or name in topics
+        }
+        self._cfg = cfg
+        self.published = 0
+        self.finished = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._play, name="replay", daemon=True)
+        self._thread.start()
+        self.get_logger().info(f"playing {len(self._messages)} messages of {', '.join(self._publishers)} "
+                               f"from {cfg['bag']} at rate {cfg['rate']}")
+
+    def _play(self) -> None:
+        cfg = self._cfg
+        if self._stop.wait(cfg["delay_s"]):
+            return
+        try:
+            for _, msg in schedule(self._messages, rate=cfg["rate"], start_offset_s=cfg["start_offset_s"],
+                                   loop=cfg["loop"], should_stop=self._stop.is_set):
+                self._publishers[msg.topic].publish(msg.data)
+                self.published += 1
+        except ParameterError as exc:
+            self.get_logger().error(str(exc))
+        self.finished.set()
+        self.get_logger().info(f"playback ended after {self.published} messages")
+        if cfg["exit_on_end"] and not self._stop.is_set():
+            self.context.try_shutdown()
+
+    def on_shutdown(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+
+def main(args=None) -> int:
+    try:
+        run_node(ReplayNode, args)
+    except ParameterError as exc:
+        print(f"replay: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,310 @@
+"""ROS 2 simulator node: the plant in the loop.
+
+It owns one core :class:`~suspension_sim.simulation.Simulation` (the very object the
+offline runner steps) and only turns messages, parameters and timers into calls on it:
+publish state k, take the DamperCommand answering it, ``advance``, repeat.
+
+Modes (parameter ``mode``):
+
+* ``lockstep``: state k+1 is computed only when the command answering state k arrives,
+  so results are deterministic and bit-identical to the offline runner. If no valid
+  command comes within ``command_timeout_s`` (wall time) the fail-safe current is applied
+  for that step; while the fail-safe is active each step waits only ``failsafe_wait_s``
+  for a command, so a run with a dead controller still completes, and a controller that
+  answers again takes over at once.
+* ``realtime``: a wall-clock loop at ``real_time_factor``; the latest command is held
+  (zero-order hold); command age and deadline misses are reported in the status.
+* ``free``: as fast as possible, holding the latest command, never waiting.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+
+from suspension_sim.params import ParameterError, ParamSpec
+from suspension_sim.ros.convert import fill_state, stamp
+from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, RESET_SERVICE,
+                                          STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
+from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
+from suspension_sim.ros.spin import run_node
+from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
+from suspension_sim.simulation import Simulation
+
+MODES = ("lockstep", "realtime", "free")
+
+NODE_PARAMETERS = [
+    ParamSpec("mode", "lockstep", "Loop mode: lockstep (deterministic), realtime (wall clock) or free (as fast as possible)",
+              choices=MODES),
+    ParamSpec("real_time_factor", 1.0, "Realtime mode: simulated seconds per wall second", min=0.01, max=100.0),
+    ParamSpec("command_timeout_s", 0.5, "Wall time without a valid command before the fail-safe current is applied",
+              min=1e-4, max=60.0, unit="s"),
+    ParamSpec("failsafe_wait_s", 0.002, "Lockstep, fail-safe active: wall time each step still waits for a command",
+              min=0.0, max=10.0, unit="s"),
+    ParamSpec("failsafe_current_a", 0.0, "Damper current applied while commands are missing or invalid",
+              min=0.0, max=2.5, unit="A"),
+    ParamSpec("wait_for_subscribers", 1, "Start only when this many nodes subscribe to the state topic (0: at once)",
+              min=0, max=64),
+    ParamSpec("publish_clock", True, "Publish /clock with the simulation time"),
+    ParamSpec("status_period_s", 0.1, "Simulation time between periodic status messages", min=0.001, max=3600.0,
+              unit="s"),
+    ParamSpec("free_batch_steps", 50, "Free mode: steps per executor turn (commands are read between turns)",
+              min=1, max=100000),
+    ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished"),
+]
+
+IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
+
+
+class SimulatorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("simulator", **kwargs)
+        scenario_spec = ParamSpec("scenario", "mr_test1_bump",
+                                  "Scenario params file (name under config/scenarios/ or a path) whose values are the "
+                                  "defaults of the scenario parameters below")
+        self.declare_parameter("scenario", scenario_spec.default, descriptor(scenario_spec, read_only=True))
+        base = load_scenario(self.get_parameter("scenario").value).to_params()
+        self._scenario_specs = [s.with_default(base[s.name]) if s.name in base else s for s in SCENARIO_PARAMETERS]
+        self._scenario_values = declare_specs(self, self._scenario_specs)
+        self._cfg = declare_specs(self, NODE_PARAMETERS)
+        self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
+        self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
+
+        self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, CONTROL_QOS)
+        self._status_pub = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
+        self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, CONTROL_QOS)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+
+        self._state_msg = SuspensionState()
+        self._clock_msg = Clock()
+        self._status = SimStatus()
+        self._status.run_id = 0
+        self._sim = Simulation(Scenario.from_params(self._scenario_values))
+        self._run_state = IDLE
+        self._loop_timer = None
+        self._start_timer = self.create_timer(0.05, self._try_start)
+        self._publish_status()
+
+    # --- parameters ---------------------------------------------------------------------
+    def _on_scenario_change(self, values: dict) -> None:
+        """Scenario parameters are checked now and take effect at the next reset."""
+        Scenario.from_params({**self._scenario_values, **values})
+        self._scenario_values.update(values)
+        self.get_logger().info(f"scenario parameters {sorted(values)} changed: they apply at the next reset")
+
+    def _on_node_change(self, values: dict) -> None:
+        mode_changed = "mode" in values and values["mode"] != self._cfg["mode"]
+        self._cfg.update(values)
+        if mode_changed and self._run_state == RUNNING:
+            self.get_logger().info(f"mode -> {self._cfg['mode']}")
+            self._arm_loop()
+
+    # --- run control --------------------------------------------------------------------
+    def _try_start(self) -> None:
+        if self._state_pub.get_subscription_count() < self._cfg["wait_for_subscribers"]:
+            return
+        self._start_timer.cancel()
+        self._start()
+
+    def _start(self) -> None:
+        self._sim.reset()
+        self._current_range_a = self._sim.params.current_range_a
+        s = self._status
+        s.step = 0
+        s.commands_accepted = s.commands_rejected_invalid = s.commands_rejected_seq = 0
+        s.command_timeouts = s.current_clamps = s.deadline_misses = 0
+        s.failsafe_active = False
+        s.command_age_max_s = 0.0
+        s.message = ""
+        s.controller = ""
+        self._status_every = max(1, round(self._cfg["status_period_s"] / self._sim.scenario.control_period_s))
+        self._latest_current_a = None
+        self._latest_seq = -1
+        self._latest_wall = -math.inf
+        self._wall_start = time.monotonic()
+        self._waiting_since = self._wall_start
+        self._run_state = RUNNING
+        self.get_logger().info(
+            f"run {s.run_id}: scenario '{self._sim.scenario.name}' on plant '{self._sim.scenario.plant}', "
+            f"{self._cfg['mode']} mode, {self._sim.scenario.duration_s:g} s at dt {self._sim.scenario.control_period_s:g} s")
+        self._publish_status()
+        self._publish_state()
+        self._arm_loop()
+
+    def _arm_loop(self) -> None:
+        if self._loop_timer is not None:
+            self.destroy_timer(self._loop_timer)
+        mode = self._cfg["mode"]
+        if mode == "lockstep":
+            period = max(1e-4, min(self._cfg["command_timeout_s"], max(self._cfg["failsafe_wait_s"], 1e-4)) / 2)
+            self._loop_timer = self.create_timer(period, self._lockstep_watchdog)
+        elif mode == "realtime":
+            self._rt_origin = (time.monotonic(), self._sim.step_index)
+            period = self._sim.scenario.control_period_s / self._cfg["real_time_factor"]
+            self._loop_timer = self.create_timer(period, self._realtime_tick)
+        else:
+            self._loop_timer = self.create_timer(0.0, self._free_tick)
+
+    def _finish(self) -> None:
+        self._run_state = FINISHED
+        if self._loop_timer is not None:
+            self.destroy_timer(self._loop_timer)
+            self._loop_timer = None
+        self.get_logger().info(
+            f"run {self._status.run_id} finished: {self._sim.step_index} steps, {self._sim.t_s:g} s simulated, "
+            f"RTF {self._rtf():.2f}, {self._status.command_timeouts} fail-safe engagements, "
+            f"{self._status.commands_rejected_invalid + self._status.commands_rejected_seq} commands rejected")
+        self._publish_status()
+        if self._cfg["shutdown_on_finish"]:
+            self.create_timer(0.2, lambda: self.context.try_shutdown())
+
+    def _on_reset(self, request, response):
+        try:
+            scenario = Scenario.from_params(self._scenario_values)
+        except ParameterError as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        self._sim = Simulation(scenario)
+        self._status.run_id += 1
+        self._start_timer.cancel()
+        self._start()
+        response.success, response.message = True, f"run {self._status.run_id} started"
+        return response
+
+    # --- commands -----------------------------------------------------------------------
+    def _valid_current(self, msg: DamperCommand) -> bool:
+        lo, hi = self._current_range_a
+        if math.isfinite(msg.current_a) and lo <= msg.current_a <= hi:
+            return True
+        self._status.commands_rejected_invalid += 1
+        self._status.message = f"rejected command seq {msg.seq}: current {msg.current_a!r} A outside [{lo}, {hi}] A"
+        return False
+
+    def _on_command(self, msg: DamperCommand) -> None:
+        if self._run_state != RUNNING or not self._valid_current(msg):
+            return
+        k = self._sim.step_index
+        if self._cfg["mode"] == "lockstep":
+            if msg.seq != k:
+                self._status.commands_rejected_seq += 1
+                self._status.message = f"rejected command seq {msg.seq}: waiting for seq {k}"
+                return
+            self._accept(msg)
+            self._step(msg.current_a)
+        elif msg.seq > k:
+            self._status.commands_rejected_seq += 1
+            self._status.message = f"rejected command seq {msg.seq}: newest state is seq {k}"
+        elif msg.seq >= self._latest_seq:
+            self._accept(msg)
+            self._latest_current_a, self._latest_seq, self._latest_wall = msg.current_a, msg.seq, time.monotonic()
+
+    def _accept(self, msg: DamperCommand) -> None:
+        s = self._status
+        s.commands_accepted += 1
+        s.controller = msg.controller
+        if s.failsafe_active:
+            s.failsafe_active = False
+            self.get_logger().info(f"commands resumed at seq {msg.seq}: fail-safe released")
+
+    def _engage_failsafe(self, why: str) -> float:
+        s = self._status
+        if not s.failsafe_active:
+            s.failsafe_active = True
+            s.command_timeouts += 1
+            s.message = why
+            self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
+            self._publish_status()
+        return self._cfg["failsafe_current_a"]
+
+    # --- loops --------------------------------------------------------------------------
+    def _step(self, current_a: float) -> None:
+        self._sim.advance(current_a)
+        self._waiting_since = time.monotonic()
+        if self._sim.finished:
+            self._publish_state()
+            self._finish()
+            return
+        self._publish_state()
+        if self._sim.step_index % self._status_every == 0:
+            self._publish_status()
+
+    def _lockstep_watchdog(self) -> None:
+        if self._run_state != RUNNING:
+            return
+        limit = self._cfg["failsafe_wait_s"] if self._status.failsafe_active else self._cfg["command_timeout_s"]
+        if time.monotonic() - self._waiting_since >= limit:
+            why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
+            self._step(self._engage_failsafe(why))
+
+    def _held_current(self) -> float:
+        """Zero-order hold of the latest command, or the fail-safe once it is too old."""
+        now = time.monotonic()
+        if self._latest_current_a is None or now - self._latest_wall > self._cfg["command_timeout_s"]:
+            return self._engage_failsafe(f"no command for {self._cfg['command_timeout_s']:g} s")
+        age_s = (self._sim.step_index - self._latest_seq) * self._sim.scenario.control_period_s
+        self._status.command_age_max_s = max(self._status.command_age_max_s, age_s)
+        return self._latest_current_a
+
+    def _realtime_tick(self) -> None:
+        wall0, k0 = self._rt_origin
+        due = k0 + int((time.monotonic() - wall0) * self._cfg["real_time_factor"] / self._sim.scenario.control_period_s)
+        late = due - self._sim.step_index - 1
+        if late > 0:
+            self._status.deadline_misses += late
+        while self._run_state == RUNNING and self._sim.step_index < due:
+            self._step(self._held_current())
+
+    def _free_tick(self) -> None:
+        for _ in range(self._cfg["free_batch_steps"]):
+            if self._run_state != RUNNING:
+                return
+            self._step(self._held_current())
+
+    # --- publishing ---------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        sample = self._sim.sample()
+        fill_state(self._state_msg, sample)
+        self._state_pub.publish(self._state_msg)
+        if self._cfg["publish_clock"]:
+            self._clock_msg.clock = self._state_msg.header.stamp
+            self._clock_pub.publish(self._clock_msg)
+
+    def _rtf(self) -> float:
+        wall = time.monotonic() - self._wall_start if self._run_state != IDLE else 0.0
+        return self._sim.t_s / wall if wall > 0 else 0.0
+
+    def _publish_status(self) -> None:
+        s = self._status
+        s.header.stamp = stamp(self._sim.t_s)
+        s.state = self._run_state
+        s.scenario = self._sim.scenario.name
+        s.plant = self._sim.scenario.plant
+        s.mode = self._cfg["mode"]
+        s.step = self._sim.step_index
+        s.t_s = self._sim.t_s
+        s.duration_s = self._sim.scenario.duration_s
+        s.current_clamps = self._sim.clamp_count
+        s.real_time_factor = self._rtf()
+        self._status_pub.publish(s)
+
+    @property
+    def simulation(self) -> Simulation:
+        """The core simulation (tests and in-process tools read results from it)."""
+        return self._sim
+
+    @property
+    def run_state(self) -> int:
+        return self._run_state
+
+
+def main(args=None) -> int:
+    return run_node(SimulatorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,102 @@
+"""Suspension springs: constant rate or force-deflection table, and the end stops.
+
+Tables are given the way a spring is measured: compression from static equilibrium
+[m] -> force change [N] (positive pushes the strut ends apart). The kernel works with
+elongation and tension, so :meth:`TableSpring.kernel_table` flips both.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..params import ParameterError, check_finite, check_nonnegative, check_positive, require
+from . import kernel
+
+_EMPTY = np.zeros(0)
+
+
+@dataclass(frozen=True)
+class ConstantRateSpring:
+    rate_n_per_m: float
+
+    def __post_init__(self):
+        check_nonnegative("spring.rate_n_per_m", self.rate_n_per_m, "N/m")
+
+    def kernel_table(self) -> tuple[np.ndarray, np.ndarray]:
+        return _EMPTY, _EMPTY
+
+    def force_n(self, compression_m: float) -> float:
+        """Force pushing the ends apart at ``compression_m``."""
+        return -kernel.spring_tension_n(-float(compression_m), self.rate_n_per_m, _EMPTY, _EMPTY)
+
+
+@dataclass(frozen=True)
+class TableSpring:
+    compression_m: tuple[float, ...]
+    force_n_table: tuple[float, ...]
+
+    def __post_init__(self):
+        x = np.array([check_finite("spring.table_compression_m", v) for v in self.compression_m])
+        f = np.array([check_finite("spring.table_force_n", v) for v in self.force_n_table])
+        if x.size < 2 or x.size != f.size:
+            raise ParameterError(
+                f"spring.table_compression_m has {x.size} and spring.table_force_n {f.size} entries; "
+                "both must have the same length, at least 2")
+        if np.any(np.diff(x) <= 0):
+            raise ParameterError(f"spring.table_compression_m = {list(self.compression_m)} is not allowed; "
+                                 "it must be strictly increasing")
+
+    def kernel_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(elongation ascending, tension) for :func:`kernel.spring_tension_n`."""
+        e = -np.asarray(self.compression_m, dtype=float)[::-1].copy()
+        t = -np.asarray(self.force_n_table, dtype=float)[::-1].copy()
+        return e, t
+
+    def force_n(self, compression_m: float) -> float:
+        e, t = self.kernel_table()
+        return -kernel.spring_tension_n(-float(compression_m), 0.0, e, t)
+
+
+def spring_from_params(d: Mapping[str, Any]) -> ConstantRateSpring | TableSpring:
+    """``{rate_n_per_m: k}`` or ``{table_compression_m: [...], table_force_n: [...]}``."""
+    if "table_compression_m" in d or "table_force_n" in d:
+        return TableSpring(tuple(require(d, "table_compression_m", "spring")),
+                           tuple(require(d, "table_force_n", "spring")))
+    return ConstantRateSpring(float(check_finite("spring.rate_n_per_m", require(d, "rate_n_per_m", "spring"))))
+
+
+@dataclass(frozen=True)
+class EndStops:
+    """Stiff springs at the wheel beyond +stroke_ext_m (rebound) / -stroke_comp_m (jounce)."""
+    enabled: bool
+    stroke_ext_m: float
+    stroke_comp_m: float
+    rate_n_per_m: float
+
+    def __post_init__(self):
+        check_positive("end_stops.stroke_ext_m", self.stroke_ext_m, "m")
+        check_positive("end_stops.stroke_comp_m", self.stroke_comp_m, "m")
+        check_nonnegative("end_stops.rate_n_per_m", self.rate_n_per_m, "N/m")
+
+    @classmethod
+    def from_params(cls, d: Mapping[str, Any]) -> "EndStops":
+        stroke = d.get("stroke_m")
+        return cls(bool(d.get("enabled", True)),
+                   float(check_finite("end_stops.stroke_ext_m", d.get("stroke_ext_m", stroke))),
+                   float(check_finite("end_stops.stroke_comp_m", d.get("stroke_comp_m", stroke))),
+                   float(check_finite("end_stops.rate_n_per_m", require(d, "rate_n_per_m", "end_stops"))))
+
+    def pack(self, p: np.ndarray) -> None:
+        p[kernel.P_END_STOPS] = 1.0 if self.enabled else 0.0
+        p[kernel.P_STROKE_EXT] = self.stroke_ext_m
+        p[kernel.P_STROKE_COMP] = self.stroke_comp_m
+        p[kernel.P_END_STOP_RATE] = self.rate_n_per_m
+
+    def force_n(self, z_def_m: float) -> float:
+        """Vertical force of the stops on the body (positive up) at deflection z_def."""
+        if not self.enabled:
+            return 0.0
+        return -kernel.end_stop_tension_n(float(z_def_m), self.stroke_ext_m, self.stroke_comp_m,
+                                          self.rate_n_per_m)

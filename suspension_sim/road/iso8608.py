@@ -1,0 +1,94 @@
+"""ISO 8608 random road, classes A-H, synthesised as a seeded sum of cosines.
+
+    z(x) = sum_i sqrt(2 Gd(n_i) dn) cos(2 pi n_i x + phi_i),  Gd(n) = Gd(n0) (n / n0)^-2
+
+with n_i the midpoints of n_components equal bands over [n_min, n_max] and phi_i
+uniform in [0, 2 pi) from the seed. The sum is evaluated on a fixed distance grid (nodes
+j * grid_step_m) and interpolated linearly in between: the vehicle samples the road far
+more densely than its shortest wavelength (1/n_max). Nodes come in fixed chunks, cached,
+so a value never depends on which distances were asked for together. Within a chunk
+starting at x_c, cos(2 pi n_i (x_c + j dx) + phi_i) is expanded with the angle-sum
+formula, so the cosines of 2 pi n_i j dx are tabled once and a chunk is two
+matrix-vector products instead of chunk x components cosines.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import ParameterError, check_choice, check_finite, check_int, check_nonnegative, check_positive
+from .base import Road
+
+REFERENCE_SPATIAL_FREQUENCY_CPM = 0.1
+#: Geometric-mean Gd(n0) per class [m^3] (SPEC sec. 4; the class limits are twice these).
+CLASS_GD_N0_M3 = {c: 16e-6 * 4 ** i for i, c in enumerate("ABCDEFGH")}
+
+_CHUNK_NODES = 512
+_CACHE_CHUNKS = 256
+
+
+class ISO8608Road(Road):
+    def __init__(self, iso_class: str, seed: int, n_min_cpm: float = 0.011, n_max_cpm: float = 2.83,
+                 n_components: int = 1000, start_m: float = 0.0, fade_in_m: float = 0.0,
+                 grid_step_m: float = 0.01):
+        self.iso_class = check_choice("road.iso_class", iso_class, CLASS_GD_N0_M3)
+        self.seed = check_int("seed", seed, 0)
+        self.n_min = check_positive("road.n_min_cpm", n_min_cpm, "cycles/m")
+        self.n_max = check_positive("road.n_max_cpm", n_max_cpm, "cycles/m")
+        if self.n_max <= self.n_min:
+            raise ParameterError(f"road.n_max_cpm = {n_max_cpm!r} is not allowed; it must be > road.n_min_cpm = {n_min_cpm!r}")
+        self.start = check_finite("road.start_m", start_m)
+        self.fade_in = check_nonnegative("road.fade_in_m", fade_in_m, "m")
+        self.grid_step = check_positive("road.grid_step_m", grid_step_m, "m")
+        n = check_int("road.n_components", n_components, 1)
+        dn = (self.n_max - self.n_min) / n
+        self.n_cpm = self.n_min + (np.arange(n) + 0.5) * dn
+        self.amplitude_m = np.sqrt(2.0 * self.gd_m3(self.n_cpm) * dn)
+        self.phase_rad = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n)
+        self._chunks: dict[int, np.ndarray] = {}
+        offset = 2.0 * np.pi * np.outer(np.arange(_CHUNK_NODES + 1) * self.grid_step, self.n_cpm)
+        self._cos_offset, self._sin_offset = np.cos(offset), np.sin(offset)
+
+    @property
+    def gd_n0_m3(self) -> float:
+        return CLASS_GD_N0_M3[self.iso_class]
+
+    def gd_m3(self, n_cpm) -> np.ndarray:
+        """Class line Gd(n) [m^3] (displacement PSD, one-sided, per cycles/m)."""
+        return self.gd_n0_m3 * (np.asarray(n_cpm, dtype=float) / REFERENCE_SPATIAL_FREQUENCY_CPM) ** -2
+
+    def rms_m(self) -> float:
+        """RMS height of the synthesised band: sqrt(integral of Gd over [n_min, n_max])."""
+        n0 = REFERENCE_SPATIAL_FREQUENCY_CPM
+        return float(np.sqrt(self.gd_n0_m3 * n0 * n0 * (1.0 / self.n_min - 1.0 / self.n_max)))
+
+    def _chunk(self, c: int) -> np.ndarray:
+        nodes = self._chunks.get(c)
+        if nodes is None:
+            alpha = 2.0 * np.pi * self.n_cpm * (c * _CHUNK_NODES * self.grid_step) + self.phase_rad
+            nodes = (self._cos_offset @ (self.amplitude_m * np.cos(alpha))
+                     - self._sin_offset @ (self.amplitude_m * np.sin(alpha)))
+            if len(self._chunks) >= _CACHE_CHUNKS:
+                self._chunks.pop(next(iter(self._chunks)))
+            self._chunks[c] = nodes
+        return nodes
+
+    def height_m(self, x_m):
+        x = self._as_array(x_m)
+        xi = x - self.start
+        z = np.zeros_like(x)
+        on = xi >= 0.0
+        if not np.any(on):
+            return z
+        xl = xi[on]
+        j = xl / self.grid_step
+        c_lo, c_hi = int(np.floor(j.min())) // _CHUNK_NODES, int(np.floor(j.max())) // _CHUNK_NODES
+        nodes = np.concatenate([self._chunk(c)[:-1] for c in range(c_lo, c_hi + 1)]
+                               + [self._chunk(c_hi)[-1:]])
+        base = c_lo * _CHUNK_NODES
+        grid = (base + np.arange(nodes.size)) * self.grid_step
+        zl = np.interp(xl, grid, nodes)
+        if self.fade_in > 0.0:
+            w = np.clip(xl / self.fade_in, 0.0, 1.0)
+            zl = zl * (0.5 - 0.5 * np.cos(np.pi * w))
+        z[on] = zl
+        return z

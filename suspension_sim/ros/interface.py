@@ -1,0 +1,41 @@
+"""Topic names and QoS profiles of the suspension graph, in one place for every node.
+
+QoS choice: the control loop (state -> command) is RELIABLE + VOLATILE, KEEP_LAST.
+Reliable because lockstep mode must not lose a single state or command (a lost sample
+would stall or desynchronise the loop); volatile because a late-joining controller must
+act on fresh states, never on a replayed history; a small depth bounds latency when a
+consumer falls behind in free/realtime mode. The status topic is TRANSIENT_LOCAL with
+depth 1, so a recorder or script that joins late still sees the latest state (e.g.
+FINISHED) at once.
+"""
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STATE_TOPIC = "/suspension/state"
+COMMAND_TOPIC = "/suspension/command"
+STATUS_TOPIC = "/suspension/status"
+STRESS_TOPIC = "/suspension/stress"
+CLOCK_TOPIC = "/clock"
+RESET_SERVICE = "/suspension/reset"
+
+CONTROL_DEPTH = 10
+
+CONTROL_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=CONTROL_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+STATUS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)

@@ -1,0 +1,69 @@
+"""Turn core ParamSpecs into declared ROS parameters with descriptors and validation."""
+from __future__ import annotations
+
+from typing import Callable, Iterable
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+
+from suspension_sim.params import ParamSpec, ParameterError
+
+
+def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
+    """A descriptor carrying the spec's description, unit, range and choices."""
+    text = spec.description + (f" [{spec.unit}]" if spec.unit else "")
+    if spec.choices is not None:
+        text += f" (one of: {', '.join(spec.choices)})"
+    d = ParameterDescriptor(description=text, read_only=read_only)
+    if isinstance(spec.default, bool) or spec.choices is not None:
+        return d
+    if isinstance(spec.default, int) and (spec.min is not None or spec.max is not None):
+        lo = int(spec.min) if spec.min is not None else -(2 ** 63)
+        hi = int(spec.max) if spec.max is not None else 2 ** 63 - 1
+        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=0)]
+    elif isinstance(spec.default, float) and spec.min is not None and spec.max is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.min), to_value=float(spec.max), step=0.0)]
+    return d
+
+
+def declare_specs(node: Node, specs: Iterable[ParamSpec], read_only: bool = False) -> dict:
+    """Declare every spec on ``node`` and return the validated values.
+
+    Floats are declared as floats even when a params file writes ``1`` instead of
+    ``1.0``, so a user's YAML need not care about the decimal point.
+    """
+    values = {}
+    for spec in specs:
+        default = spec.default
+        node.declare_parameter(spec.name, default, descriptor(spec, read_only))
+        value = node.get_parameter(spec.name).value
+        values[spec.name] = spec.validate(value)
+    return values
+
+
+def validating_callback(specs: Iterable[ParamSpec], on_change: Callable[[dict], None] | None = None):
+    """An ``add_on_set_parameters_callback`` that refuses invalid values with the reason.
+
+    The old value stays whenever any parameter of the set is refused. ``on_change``
+    receives ``{name: validated value}`` of an accepted set.
+    """
+    by_name = {s.name: s for s in specs}
+
+    def callback(parameters) -> SetParametersResult:
+        accepted = {}
+        for p in parameters:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            try:
+                accepted[p.name] = spec.validate(p.value)
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        if on_change is not None and accepted:
+            try:
+                on_change(accepted)
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    return callback

@@ -1,0 +1,44 @@
+"""One ``main`` for every node executable: init, EventsExecutor, clean shutdown."""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+def make_executor():
+    """EventsExecutor: several times faster than SingleThreadedExecutor for tight loops."""
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def run_node(factory: Callable[[], Node], args=None) -> int:
+    """Create the node, spin it until shutdown or SIGINT/SIGTERM, then clean up.
+
+    A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there);
+    it runs on every exit path so nothing recorded is lost.
+    """
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+    finally:
+        if node is not None:
+            hook = getattr(node, "on_shutdown", None)
+            if hook is not None:
+                hook()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

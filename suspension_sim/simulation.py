@@ -1,0 +1,162 @@
+"""The stepping plant: THE object both the offline runner and the ROS simulator use.
+
+Step k: :meth:`Simulation.sample` is the state at t_k = k * control_period_s; a
+controller answers with a current; :meth:`Simulation.advance` holds it for one period
+(zero-order hold, ``substeps`` RK4 steps) and moves to k + 1. ``command_a`` in a sample
+is the command the hold applied over the period that ended at that sample.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .params import ParameterError
+from .plant import kernel
+from .plant.presets import load_preset
+from .plant.quarter_car import QuarterCarParams, road_time_grid
+from .road.factory import make_road
+from .scenario import Scenario
+
+#: SuspensionState fields (without the header), in message order.
+STATE_FIELDS = ("seq", "t_s", "plant", "z_s_m", "v_s_mps", "a_s_mps2", "z_u_m", "v_u_mps", "a_u_mps2",
+                "z_r_m", "x_m", "speed_mps", "z_def_m", "v_def_mps", "z_t_m", "spring_force_n",
+                "damper_force_n", "tire_force_n", "chassis_force_n", "current_a", "command_a",
+                "wheel_contact", "end_stop_active")
+BOOL_FIELDS = ("wheel_contact", "end_stop_active")
+_SEQ, _T, _X, _SPEED = (kernel.OUT[n] for n in ("seq", "t_s", "x_m", "speed_mps"))
+_CHECKPOINT_FORMAT = 1
+
+
+class StateSample:
+    """One plant sample; attribute names are those of suspension_msgs/SuspensionState."""
+    __slots__ = STATE_FIELDS
+
+    def __init__(self, plant: str, values: np.ndarray):
+        for name, v in zip(kernel.OUT_FIELDS, values.tolist()):
+            setattr(self, name, v)
+        self.seq = int(self.seq)
+        self.wheel_contact = self.wheel_contact != 0.0
+        self.end_stop_active = self.end_stop_active != 0.0
+        self.plant = plant
+
+    def as_dict(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in STATE_FIELDS}
+
+    def __repr__(self) -> str:
+        return f"StateSample(seq={self.seq}, t_s={self.t_s}, z_s_m={self.z_s_m}, current_a={self.current_a})"
+
+
+class Simulation:
+    #: Road heights are computed for this many control periods at a time, in blocks
+    #: aligned to multiples of it, so a resumed run sees exactly the same numbers.
+    ROAD_BLOCK_STEPS = 1024
+
+    def __init__(self, scenario: Scenario, params: QuarterCarParams | None = None):
+        self.scenario = scenario
+        self.params = params if params is not None else load_preset(scenario.plant)
+        self.road = make_road(scenario.road, scenario.speed_mps, scenario.seed)
+        self._p, self._table_e, self._table_t = self.params.kernel_arrays()
+        self._dt = scenario.control_period_s
+        self._n_sub = scenario.substeps
+        self._h = self._dt / self._n_sub
+        self._speed = float(scenario.speed_mps)
+        self.reset()
+
+    # --- stepping ---------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to step 0 at static equilibrium, current and command at the lower limit."""
+        lo = float(self._p[kernel.P_CURRENT_MIN])
+        self._y = np.array([0.0, 0.0, 0.0, 0.0, lo])
+        self._k = 0
+        self.clamp_count = 0
+        self._out = np.zeros(kernel.N_OUT)
+        self._block = -1
+        self._evaluate(lo)
+
+    def advance(self, command_a: float) -> None:
+        """Hold ``command_a`` for one control period. Out-of-range commands are clamped
+        and counted; NaN/inf (or a non-number) counts as a clamp to the lower limit."""
+        try:
+            u = float(command_a)
+        except (TypeError, ValueError):
+            u = math.nan
+        row = self._road_row(self._k)
+        self.clamp_count += kernel.step(self._y, u, row, self._p, self._table_e, self._table_t,
+                                        self._n_sub, self._h, self._out)
+        self._k += 1
+        self._stamp()
+
+    def sample(self) -> StateSample:
+        return StateSample(self.params.name, self._out)
+
+    @property
+    def values(self) -> np.ndarray:
+        """The current sample as a read-only float vector in kernel.OUT_FIELDS order
+        (cheap; valid until the next advance/reset/restore)."""
+        v = self._out.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def step_index(self) -> int:
+        return self._k
+
+    @property
+    def t_s(self) -> float:
+        return self._k * self._dt
+
+    @property
+    def n_steps(self) -> int:
+        return self.scenario.n_steps
+
+    @property
+    def finished(self) -> bool:
+        return self._k >= self.scenario.n_steps
+
+    # --- checkpoints ------------------------------------------------------------------
+    def checkpoint(self) -> dict[str, Any]:
+        """JSON-serialisable state; :meth:`restore` continues bit-identically."""
+        return {"format": _CHECKPOINT_FORMAT, "scenario": self.scenario.name, "plant": self.params.name,
+                "step_index": self._k, "state": self._y.tolist(),
+                "command_a": float(self._out[kernel.OUT["command_a"]]), "clamp_count": self.clamp_count}
+
+    def restore(self, checkpoint: dict[str, Any]) -> None:
+        if checkpoint.get("format") != _CHECKPOINT_FORMAT:
+            raise ParameterError(f"checkpoint format = {checkpoint.get('format')!r} is not supported; "
+                                 f"allowed: {_CHECKPOINT_FORMAT}")
+        for key, mine in (("scenario", self.scenario.name), ("plant", self.params.name)):
+            if checkpoint.get(key) != mine:
+                raise ParameterError(f"checkpoint {key} = {checkpoint.get(key)!r} does not match this "
+                                     f"simulation's {key} {mine!r}")
+        state = np.array(checkpoint["state"], dtype=float)
+        if state.shape != (5,) or not np.all(np.isfinite(state)):
+            raise ParameterError(f"checkpoint state = {checkpoint['state']!r} is not allowed; 5 finite numbers "
+                                 "[z_s, v_s, z_u, v_u, current] are required")
+        self._y = state
+        self._k = int(checkpoint["step_index"])
+        self.clamp_count = int(checkpoint["clamp_count"])
+        self._evaluate(float(checkpoint["command_a"]))
+
+    # --- internals --------------------------------------------------------------------
+    def _road_row(self, k: int) -> np.ndarray:
+        b, i = divmod(k, self.ROAD_BLOCK_STEPS)
+        if b != self._block:
+            n = self.ROAD_BLOCK_STEPS
+            t = road_time_grid(b * n, n, self._dt, self._n_sub)
+            self._rows = self.road.height_m(self._speed * t)
+            self._block = b
+        return self._rows[i]
+
+    def _evaluate(self, command_a: float) -> None:
+        kernel.evaluate(self._y, command_a, self._road_row(self._k)[0], self._p, self._table_e,
+                        self._table_t, self._out)
+        self._stamp()
+
+    def _stamp(self) -> None:
+        t = self._k * self._dt
+        self._out[_SEQ] = self._k
+        self._out[_T] = t
+        self._out[_X] = self._speed * t
+        self._out[_SPEED] = self._speed

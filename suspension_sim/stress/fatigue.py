@@ -1,0 +1,90 @@
+"""Fatigue: rainflow counting, Basquin S-N curve, Goodman mean-stress correction, Miner's rule."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rainflow
+
+from ..params import ParameterError, check_choice, check_positive, check_range, config_path, load_params_file, require
+from .materials import Material
+
+MEAN_STRESS = ("goodman", "none")
+BELOW_ENDURANCE = ("basquin", "cutoff")
+
+
+@dataclass(frozen=True)
+class SNCurve:
+    """Basquin S_a = A N^b (b < 0), amplitude S_a in Pa for fully reversed loading."""
+
+    A_pa: float
+    b: float
+    endurance_pa: float
+    endurance_cycles: float
+    ultimate_pa: float
+    mean_stress: str = "goodman"
+    below_endurance: str = "basquin"
+
+    @classmethod
+    def from_ultimate(cls, material: Material, f_1e3: float = 0.9, endurance_cycles: float = 1e6,
+                      marin_factor: float = 1.0, mean_stress: str = "goodman",
+                      below_endurance: str = "basquin") -> "SNCurve":
+        """Line through (1e3, f_1e3 Su) and (endurance_cycles, Se), Se = marin x ratio x Su."""
+        su = material.ultimate_pa
+        s3 = check_range("f_1e3", f_1e3, 0.1, 1.0) * su
+        se = check_range("marin_factor", marin_factor, 0.05, 1.0) * material.endurance_ratio * su
+        ne = check_positive("endurance_cycles", endurance_cycles)
+        if ne <= 1e3 or se >= s3:
+            raise ParameterError(f"endurance_cycles = {ne} and Se = {se} Pa give no falling S-N line; "
+                                 f"endurance_cycles > 1e3 and Se < f_1e3 Su = {s3} Pa are required")
+        b = math.log10(se / s3) / math.log10(ne / 1e3)
+        return cls(s3 / 1e3 ** b, b, se, ne, su, check_choice("mean_stress", mean_stress, MEAN_STRESS),
+                   check_choice("below_endurance", below_endurance, BELOW_ENDURANCE))
+
+    def cycles_to_failure(self, amplitude_pa, mean_pa=0.0) -> np.ndarray:
+        """N for cycles of amplitude and mean (Goodman-equivalent amplitude if enabled)."""
+        sa = self.equivalent_amplitude(amplitude_pa, mean_pa)
+        with np.errstate(divide="ignore", over="ignore"):
+            n = np.where(sa > 0.0, (sa / self.A_pa) ** (1.0 / self.b), np.inf)
+        if self.below_endurance == "cutoff":
+            n = np.where(sa < self.endurance_pa, np.inf, n)
+        return n
+
+    def equivalent_amplitude(self, amplitude_pa, mean_pa=0.0) -> np.ndarray:
+        sa = np.abs(np.asarray(amplitude_pa, dtype=float))
+        sm = np.broadcast_to(np.asarray(mean_pa, dtype=float), sa.shape)
+        if self.mean_stress == "none":
+            return sa
+        # Goodman for tensile means; compressive means are conservatively not credited.
+        ratio = np.clip(sm, 0.0, None) / self.ultimate_pa
+        with np.errstate(divide="ignore"):
+            return np.where(ratio < 1.0, sa / np.maximum(1.0 - ratio, 1e-300), np.inf)
+
+
+def sn_curve_for(material: Material, path: str | Path | None = None) -> SNCurve:
+    """S-N curve of ``material`` with the rules of config/fatigue.yaml (or ``path``)."""
+    p = require(load_params_file(path or config_path("fatigue.yaml")), "fatigue", "fatigue.yaml")
+    return SNCurve.from_ultimate(material, p.get("f_1e3", 0.9), p.get("endurance_cycles", 1e6),
+                                 p.get("marin_factor", 1.0), p.get("mean_stress", "goodman"),
+                                 p.get("below_endurance", "basquin"))
+
+
+def rainflow_cycles(series) -> np.ndarray:
+    """ASTM E1049 rainflow cycles of a stress history as rows (range, mean, count)."""
+    x = np.asarray(series, dtype=float)
+    if x.ndim != 1:
+        raise ParameterError(f"stress series has shape {x.shape}; a 1-D series is required")
+    rows = [(rng, mean, cnt) for rng, mean, cnt, _, _ in rainflow.extract_cycles(x)]
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def miner_damage(cycles: np.ndarray, curve: SNCurve) -> float:
+    """Palmgren-Miner damage sum n_i / N_i of (range, mean, count) rows."""
+    cycles = np.asarray(cycles, dtype=float).reshape(-1, 3)
+    if not len(cycles):
+        return 0.0
+    n_fail = curve.cycles_to_failure(cycles[:, 0] / 2.0, cycles[:, 1])
+    with np.errstate(divide="ignore"):  # a mean at or above Su fails at once: damage inf
+        return float(np.sum(cycles[:, 2] / n_fail))

@@ -1,0 +1,123 @@
+"""Stress history of a component under a recorded run, with safety, DLF and fatigue summary.
+
+Quasi-static: one unit-load solution per load channel (influence coefficients), so the
+stress history is the channel forces times a small matrix. Transient: the channel
+forces drive the component's Newmark model from its static equilibrium. Both add the
+static preload, so totals are what the part really carries.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from ..fe.newmark import NewmarkState, NewmarkStepper
+from ..params import ParameterError, check_choice
+from .component import ComponentModel
+from .fatigue import miner_damage, rainflow_cycles
+from .recovery import STRESS_KINDS, complete_stresses
+
+MODES = ("quasi_static", "transient")
+
+
+@dataclass
+class PointSummary:
+    name: str
+    static_von_mises_pa: float
+    peak_von_mises_pa: float
+    dynamic_load_factor: float       # peak / static von Mises (nan without preload)
+    safety_factor_yield: float
+    safety_factor_ultimate: float
+    damage: float                    # Miner damage of the run
+    damage_per_km: float             # nan when no distance was travelled
+    life_km: float
+    life_h: float
+
+
+@dataclass
+class StressResult:
+    component: str
+    mode: str
+    material: str
+    t_s: np.ndarray
+    stresses: dict[str, np.ndarray]  # kind -> (n_t x n_points) [Pa]
+    static: dict[str, np.ndarray]    # kind -> (n_points,) under the static preload
+    points: list[PointSummary] = field(default_factory=list)
+    distance_km: float = float("nan")
+
+    @property
+    def point_names(self) -> list[str]:
+        return [p.name for p in self.points]
+
+    @property
+    def critical(self) -> PointSummary:
+        """The point with the highest peak von Mises stress."""
+        return max(self.points, key=lambda p: p.peak_von_mises_pa)
+
+
+def _time(history: Mapping[str, np.ndarray]) -> np.ndarray:
+    t = np.asarray(history["t_s"], dtype=float)
+    if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
+        raise ParameterError("t_s must be a strictly increasing 1-D series with at least 2 samples")
+    return t
+
+
+def _distance_km(history: Mapping[str, np.ndarray], t: np.ndarray) -> float:
+    if "x_m" in history:
+        x = np.asarray(history["x_m"], dtype=float)
+        return float(x[-1] - x[0]) / 1e3
+    if "speed_mps" in history:
+        return float(np.trapezoid(np.asarray(history["speed_mps"], dtype=float), t)) / 1e3
+    return float("nan")
+
+
+def analyse(component: ComponentModel, history: Mapping[str, np.ndarray], mode: str = "quasi_static") -> StressResult:
+    """Stress history at the component's recovery points for one recorded run."""
+    check_choice("mode", mode, MODES)
+    t = _time(history)
+    forces = component.force_history(history)            # (n_t, n_loads)
+    model, maps = component.model, component.maps
+    P = component.load_matrix()
+    kinds = {k: getattr(maps, k) for k in STRESS_KINDS}
+    u_static = model.static(P @ component.static_forces())
+    static = complete_stresses({k: A @ u_static for k, A in kinds.items()})
+    if mode == "quasi_static":
+        influence = model.static(P)                       # (n_dof, n_loads) unit-load solutions
+        dynamic = {k: forces @ (A @ influence).T for k, A in kinds.items()}
+    else:
+        dt = np.diff(t)
+        if np.ptp(dt) > 1e-6 * dt.mean():
+            raise ParameterError(f"t_s is not uniformly sampled (steps {dt.min():.6g}..{dt.max():.6g} s); "
+                                 "transient mode needs a constant step")
+        stepper = NewmarkStepper.from_model(model, float(dt.mean()))
+        free = model.free_dofs
+        # Start in equilibrium with the first sample, held long enough for any
+        # viscoelastic branch to have relaxed (branch forces zero).
+        u0 = model.static(P @ forces[0], modulus="relaxed")[free]
+        rest = stepper.rest_state()
+        stepper.reset(NewmarkState(t[0], u0, rest.v, rest.a, rest.q))
+        u = np.vstack([u0, stepper.run(forces[1:] @ P[free].T)])
+        dynamic = {k: u @ A[:, free].T for k, A in kinds.items()}
+    total = complete_stresses({k: dynamic[k] + static[k] for k in STRESS_KINDS})
+    result = StressResult(component.name, mode, component.material.name, t, total, static,
+                          distance_km=_distance_km(history, t))
+    duration_h = (t[-1] - t[0]) / 3600.0
+    for j, name in enumerate(maps.names):
+        peak = float(np.max(total["von_mises"][:, j]))
+        st = float(static["von_mises"][j])
+        sf_y, sf_u = component.material.safety_factors(peak)
+        damage = miner_damage(rainflow_cycles(total["signed_von_mises"][:, j]), component.sn_curve)
+        d_km = damage / result.distance_km if result.distance_km > 0 else float("nan")
+        life_km = _reciprocal(d_km)
+        life_h = float(duration_h) * _reciprocal(damage)
+        result.points.append(PointSummary(name, st, peak, peak / st if st > 0 else float("nan"), sf_y, sf_u,
+                                          damage, d_km, life_km, life_h))
+    return result
+
+
+def _reciprocal(x: float) -> float:
+    """1/x with 1/0 = inf and nan kept (no distance travelled)."""
+    if x != x:
+        return float("nan")
+    return float("inf") if x == 0.0 else 1.0 / x

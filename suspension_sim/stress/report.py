@@ -1,0 +1,149 @@
+"""Comparison report of component stresses for several recorded runs (one per controller).
+
+Command line: ``python -m suspension_sim.stress.report --help``. Writes report.md with
+a comparison table, per-point tables and PNG plots (matplotlib, Agg) into --out.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..params import ParameterError
+from .component import ComponentModel, load_component
+from .history import load_history
+from .postprocess import MODES, StressResult, analyse
+
+MPA = 1e-6
+
+
+def compare_runs(component: ComponentModel, runs: Mapping[str, Mapping[str, np.ndarray]],
+                 mode: str = "quasi_static") -> dict[str, StressResult]:
+    return {name: analyse(component, history, mode) for name, history in runs.items()}
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if math.isinf(x):
+        return "inf"
+    return f"{x:.{digits}g}"
+
+
+def _critical_point(results: Mapping[str, StressResult]) -> str:
+    """The point with the highest peak von Mises over all runs."""
+    best = max((p for r in results.values() for p in r.points), key=lambda p: p.peak_von_mises_pa)
+    return best.name
+
+
+def write_report(component: ComponentModel, results: Mapping[str, StressResult], out_dir: str | Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    mat, sn = component.material, component.sn_curve
+    crit = _critical_point(results)
+    mode = next(iter(results.values())).mode
+    lines = [
+        f"# Component stress report: {component.name}",
+        "",
+        f"Analysis: {mode.replace('_', '-')}. Material: {mat.name} ({mat.description}), yield "
+        f"{mat.yield_pa * MPA:.0f} MPa, ultimate {mat.ultimate_pa * MPA:.0f} MPa. "
+        f"S-N (Basquin): S_a = {sn.A_pa * MPA:.4g} MPa N^{sn.b:.4f}, endurance {sn.endurance_pa * MPA:.4g} MPa "
+        f"at {sn.endurance_cycles:.3g} cycles, mean-stress correction {sn.mean_stress}, "
+        f"below endurance: {sn.below_endurance}.",
+        "",
+        "Stresses include the static preload; DLF = peak / static von Mises; safety factors = limit / peak "
+        "von Mises; damage by rainflow (ASTM E1049) and Miner's rule on the signed von Mises stress.",
+        "",
+        f"## Comparison at the critical point `{crit}`",
+        "",
+        "| run | peak von Mises [MPa] | static [MPa] | DLF | SF yield | SF ultimate | damage / run | damage / km | life [km] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        p = next(q for q in r.points if q.name == crit)
+        lines.append(f"| {name} | {p.peak_von_mises_pa * MPA:.2f} | {p.static_von_mises_pa * MPA:.2f} | "
+                     f"{_fmt(p.dynamic_load_factor, 4)} | {_fmt(p.safety_factor_yield)} | "
+                     f"{_fmt(p.safety_factor_ultimate)} | {_fmt(p.damage)} | {_fmt(p.damage_per_km)} | "
+                     f"{_fmt(p.life_km)} |")
+    lines += ["", "![von Mises history at the critical point](von_mises_history.png)", "",
+              "![peak von Mises per point](peak_von_mises.png)", "", "## All recovery points", ""]
+    for name, r in results.items():
+        lines += [f"### {name} ({(r.t_s[-1] - r.t_s[0]):.3g} s, {_fmt(r.distance_km)} km)", "",
+                  "| point | peak von Mises [MPa] | DLF | SF yield | SF ultimate | damage / run | life [km] |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {p.name} | {p.peak_von_mises_pa * MPA:.2f} | {_fmt(p.dynamic_load_factor, 4)} | "
+                  f"{_fmt(p.safety_factor_yield)} | {_fmt(p.safety_factor_ultimate)} | {_fmt(p.damage)} | "
+                  f"{_fmt(p.life_km)} |" for p in r.points]
+        lines.append("")
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for name, r in results.items():
+        j = r.point_names.index(crit)
+        ax.plot(r.t_s, r.stresses["von_mises"][:, j] * MPA, lw=0.8, label=name)
+    ax.axhline(mat.yield_pa * MPA, color="r", ls="--", lw=0.8, label="yield")
+    ax.set(xlabel="t [s]", ylabel="von Mises [MPa]", title=f"{component.name}: {crit}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "von_mises_history.png", dpi=110)
+    plt.close(fig)
+
+    names = next(iter(results.values())).point_names
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / len(results)
+    for k, (name, r) in enumerate(results.items()):
+        ax.bar(np.arange(len(names)) + k * width, [p.peak_von_mises_pa * MPA for p in r.points], width, label=name)
+    ax.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names, rotation=20, ha="right")
+    ax.set(ylabel="peak von Mises [MPa]", title=f"{component.name}: peak stress per point")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "peak_von_mises.png", dpi=110)
+    plt.close(fig)
+
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _parse_run(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"--run {text!r} is not NAME=PATH (e.g. feb=runs/feb.npz)")
+    return name, path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="suspension_stress_report",
+        description="Apply recorded suspension forces to a component FE model and compare runs "
+                    "(peak von Mises, safety factors, dynamic load factor, rainflow/Miner fatigue).")
+    ap.add_argument("component", help="component model name in config/fe/ (e.g. lower_a_arm, "
+                    "sweeper_frame_member) or a path to its YAML")
+    ap.add_argument("--run", action="append", type=_parse_run, required=True, metavar="NAME=PATH",
+                    help="a recorded run: .npz or .csv with SuspensionState field columns, or a bag "
+                         "directory / .mcap; repeat once per controller")
+    ap.add_argument("--mode", choices=MODES, default="quasi_static",
+                    help="quasi_static: influence coefficients (fast); transient: Newmark on the component")
+    ap.add_argument("--material", help="override the component's material (a key of config/materials.yaml)")
+    ap.add_argument("--out", default="stress_report", help="output folder (default: %(default)s)")
+    args = ap.parse_args(argv)
+    try:
+        component = load_component(args.component, material=args.material)
+        runs = {name: load_history(path) for name, path in args.run}
+        path = write_report(component, compare_runs(component, runs, args.mode), args.out)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,197 @@
+"""Controller node in-process: a test publisher drives it, commands are checked; run-time
+strategy change and refused parameters through the real SetParameters service; fail-safe."""
+import math
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
+from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
+
+from suspension_ctrl.measurements import MODE_FAILSAFE, MODE_HARD, MODE_SOFT  # noqa: E402
+from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
+from suspension_ctrl.registry import STRATEGIES, make_controller  # noqa: E402
+from suspension_sim.params import ParameterError  # noqa: E402
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+
+pytestmark = pytest.mark.ros
+TIMEOUT_S = 5.0
+
+
+class Rig:
+    """A driver node publishing states and collecting commands, spun with the node under test."""
+
+    def __init__(self, context):
+        self.context = context
+        self.executor = None
+        self.driver = rclpy.create_node("ctrl_test_driver", context=context)
+        self.commands = []
+        self.publisher = self.driver.create_publisher(SuspensionState, STATE_TOPIC, CONTROL_QOS)
+        self.driver.create_subscription(DamperCommand, COMMAND_TOPIC, self.commands.append, CONTROL_QOS)
+        self.client = AsyncParameterClient(self.driver, "controller")
+        self.node = None
+        self.seq = 0
+
+    def start(self, strategy, **overrides):
+        self.node = ControllerNode(strategy, context=self.context,
+                                   parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+        # a fresh executor per node: no event of a previous node is left queued
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.driver)
+        self.executor.add_node(self.node)
+        self.seq = 0
+        self.commands.clear()
+        self._spin_until(lambda: self.publisher.get_subscription_count() > 0
+                         and self.node._publisher.get_subscription_count() > 0)
+        assert self.client.wait_for_services(TIMEOUT_S)
+        return self.node
+
+    def stop(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.node = None
+
+    def _spin_until(self, done):
+        deadline = time.monotonic() + TIMEOUT_S
+        while not done():
+            assert time.monotonic() < deadline, "timed out"
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def step(self, **fields):
+        """Publish one state (seq counting up, stamp = t_s) and return the command answering it."""
+        fields.setdefault("t_s", self.seq * 0.001)
+        msg = SuspensionState(seq=self.seq, **fields)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 0, self.seq * 1_000_000
+        self.seq += 1
+        n = len(self.commands)
+        self.publisher.publish(msg)
+        self._spin_until(lambda: len(self.commands) > n)
+        assert len(self.commands) == n + 1 and self.commands[-1].seq == msg.seq
+        return self.commands[-1]
+
+    def set(self, **values):
+        future = self.client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT_S)
+        return future.result().results[0]
+
+
+@pytest.fixture(scope="module")
+def rig():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    r = Rig(context)
+    yield r
+    r.driver.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def started(rig):
+    def start(strategy, **overrides):
+        return rig.start(strategy, **overrides)
+    yield start
+    if rig.node is not None:
+        rig.stop()
+
+
+def sinusoid_fields(k):
+    t = k * 0.001
+    return dict(a_s_mps2=2.0 * math.sin(2 * math.pi * 4.0 * t), v_def_mps=0.1 * math.cos(2 * math.pi * 1.7 * t),
+                z_def_m=0.0)
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_node_answers_each_state_like_the_core_law(rig, started, strategy):
+    started(strategy)
+    reference = make_controller(strategy, None, 0.001)
+    for k in range(40):
+        fields = sinusoid_fields(k)
+        cmd = rig.step(**fields)
+        expected = reference.step_state(type("S", (), fields)())
+        assert (cmd.seq, cmd.header.stamp.nanosec) == (k, k * 1_000_000)
+        assert (cmd.controller, cmd.current_a, cmd.mode) == (strategy, expected.current_a, expected.mode)
+        assert cmd.invalid_input_count == 0
+    assert len(rig.commands) == 40
+
+
+def test_strategy_switch_through_parameter_service(rig, started, monkeypatch):
+    node = started("skyhook", use_true_velocity=True)
+    infos = []
+    monkeypatch.setattr(node.get_logger(), "info", lambda msg, *a, **kw: infos.append(msg))
+    hard_for_skyhook_soft_for_add = dict(v_s_mps=0.2, v_def_mps=0.1, a_s_mps2=-1.0)
+    cmd = rig.step(**hard_for_skyhook_soft_for_add)
+    assert (cmd.controller, cmd.mode) == ("skyhook", MODE_HARD)
+    result = rig.set(strategy="add")
+    assert result.successful, result.reason
+    cmd = rig.step(**hard_for_skyhook_soft_for_add)
+    assert (cmd.controller, cmd.mode, cmd.current_a) == ("add", MODE_SOFT, 0.0)
+    assert rig.node.get_parameter("strategy").value == "add"
+    assert any("skyhook -> add" in m for m in infos)
+
+
+@pytest.mark.parametrize("name, value, reason", [
+    ("mix1.alpha_radps", -1.0, "mix1.alpha_radps"),
+    ("feb.soft_bands_hz", [3.0, 1.0], "feb.soft_bands_hz"),
+    ("strategy", "fuzzy", "fuzzy"),
+    ("failsafe_current_a", 2.6, "failsafe_current_a"),
+])
+def test_invalid_parameter_is_refused_and_node_keeps_working(rig, started, name, value, reason):
+    node = started("passive")
+    old = node.get_parameter(name).value
+    result = rig.set(**{name: value})
+    assert not result.successful and reason in result.reason
+    assert node.get_parameter(name).value == old
+    cmd = rig.step(**sinusoid_fields(0))
+    assert (cmd.controller, cmd.current_a) == ("passive", 0.0)
+
+
+def test_nan_measurement_gives_failsafe_logged_once_and_counted(rig, started, monkeypatch):
+    node = started("add", failsafe_current_a=0.8)
+    warnings = []
+    monkeypatch.setattr(node.get_logger(), "warning", lambda msg, *a, **kw: warnings.append(msg))
+    assert rig.step(a_s_mps2=1.0, v_def_mps=0.1).mode == MODE_HARD
+    for count in (1, 2):
+        cmd = rig.step(a_s_mps2=math.nan, v_def_mps=0.1)
+        assert (cmd.mode, cmd.current_a, cmd.invalid_input_count) == (MODE_FAILSAFE, 0.8, count)
+    cmd = rig.step(a_s_mps2=1.0, v_def_mps=0.1)
+    assert (cmd.mode, cmd.invalid_input_count) == (MODE_HARD, 2)
+    assert len(warnings) == 1 and "fail-safe" in warnings[0]
+
+
+def test_state_period_other_than_control_period_is_warned_once(rig, started, monkeypatch):
+    node = started("add")
+    warnings = []
+    monkeypatch.setattr(node.get_logger(), "warning", lambda msg, *a, **kw: warnings.append(msg))
+    for k in range(3):
+        rig.step(t_s=k * 0.001)
+    assert warnings == []
+    for k in range(3, 6):
+        rig.step(t_s=k * 0.002)
+    assert len(warnings) == 1 and "control_period_s" in warnings[0]
+
+
+def test_seq_restart_restarts_estimators(rig, started):
+    started("feb")
+    for k in range(600):
+        cmd = rig.step(a_s_mps2=math.sin(2 * math.pi * 10.0 * k * 0.001))
+    assert cmd.estimated_frequency_hz == pytest.approx(10.0, rel=0.01)
+    rig.seq = 0
+    assert math.isnan(rig.step(a_s_mps2=0.0).estimated_frequency_hz)
+
+
+def test_invalid_preset_fails_at_start(rig):
+    with pytest.raises(ParameterError, match="feb.soft_bands_hz"):
+        ControllerNode("skyhook", context=rig.context, parameter_overrides=[
+            Parameter("feb.soft_bands_hz", value=[3.0, 1.0])])
+
+
+def test_per_law_executables_select_their_law(monkeypatch):
+    from suspension_ctrl.nodes import controller_node
+    monkeypatch.setattr(controller_node, "ControllerNode", lambda strategy: strategy)
+    monkeypatch.setattr(controller_node, "run_node", lambda factory, args: factory())
+    for strategy in STRATEGIES:
+        assert getattr(controller_node, f"{strategy}_main")() == strategy
+    assert controller_node.main() == "passive"

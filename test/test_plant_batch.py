@@ -1,0 +1,54 @@
+"""Batched mode equals the same runs stepped one by one, bit for bit."""
+import numpy as np
+import pytest
+
+from suspension_sim.params import ParameterError
+from suspension_sim.plant import kernel, load_preset
+from suspension_sim.plant.batch import harmonic_road, roads_at_speed, simulate_batch
+from suspension_sim.road import make_road
+from suspension_sim.scenario import Scenario
+from suspension_sim.simulation import Simulation
+
+
+def test_batch_equals_one_by_one():
+    speed, n = 20 / 3.6, 1500
+    specs = [{"type": "harmonic", "amplitude_m": 0.02, "frequency_hz": 1.5},
+             {"type": "harmonic", "amplitude_m": 0.01, "frequency_hz": 9.0},
+             {"type": "half_sine", "height_m": 0.05, "length_m": 3.5, "start_m": 1.0}]
+    roads = [make_road(s, speed) for s in specs]
+    k = np.arange(n)
+    currents = np.vstack([np.full(n, 0.5), np.full(n, 2.5), 1.25 + 1.5 * np.sin(k / 40.0)])  # last clamps
+    params = load_preset("sedan_mr")
+    res = simulate_batch(params, roads_at_speed(roads, speed), currents, 1e-3, 10, n,
+                         fields=kernel.OUT_FIELDS, workers=2)
+    for i, spec in enumerate(specs):
+        sim = Simulation(Scenario("one", "sedan_mr", spec, speed_mps=speed, duration_s=n * 1e-3), params)
+        rows = []
+        for u in currents[i]:
+            sim.advance(u)
+            rows.append(sim.values.copy())
+        rows = np.array(rows)
+        for j, f in enumerate(kernel.OUT_FIELDS):
+            if f not in ("seq", "t_s", "x_m", "speed_mps"):     # stamped by the Simulation
+                assert np.array_equal(res[f][i], rows[:, j]), f
+        assert res["clamp_count"][i] == sim.clamp_count
+    np.testing.assert_array_equal(res["t_s"], rows[:, kernel.OUT["t_s"]])
+    assert res["clamp_count"][2] > 0
+
+
+def test_harmonic_road_is_the_sine_of_time():
+    res = simulate_batch(load_preset("sweeper"), harmonic_road([0.01, 0.03], [2.0, 5.0]), [0.0, 0.0],
+                         1e-3, 5, 500, fields=("z_r_m",))
+    t = res["t_s"]
+    np.testing.assert_allclose(res["z_r_m"], [0.01 * np.sin(4 * np.pi * t), 0.03 * np.sin(10 * np.pi * t)],
+                               atol=1e-15)
+
+
+def test_batch_rejects_bad_shapes():
+    params = load_preset("sweeper")
+    with pytest.raises(ParameterError, match="currents_a"):
+        simulate_batch(params, harmonic_road([0.01], [1.0]), np.zeros((1, 7)), 1e-3, 5, 10)
+    with pytest.raises(ParameterError, match="road heights"):
+        simulate_batch(params, np.zeros((1, 10, 3)), [0.0], 1e-3, 5, 10)
+    with pytest.raises(ParameterError, match="fields"):
+        simulate_batch(params, harmonic_road([0.01], [1.0]), [0.0], 1e-3, 5, 10, fields=("bogus",))

@@ -1,0 +1,105 @@
+"""Simulation contract: SuspensionState field names, timing, scenarios and their parameters."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from suspension_sim.params import ParameterError, load_params_file
+from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, list_scenarios, load_scenario
+from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample
+
+MSG = Path(__file__).resolve().parent.parent / "msg_defs" / "msg" / "SuspensionState.msg"
+
+
+def msg_fields():
+    names = []
+    for line in MSG.read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if line and "=" not in line:
+            names.append(line.split()[1])
+    return [n for n in names if n != "header"]
+
+
+def test_sample_fields_are_the_message_fields():
+    assert list(STATE_FIELDS) == msg_fields()
+    sim = Simulation(load_scenario("mr_test1_bump"))
+    s = sim.sample()
+    assert isinstance(s, StateSample) and list(s.as_dict()) == msg_fields()
+    assert s.seq == 0 and s.t_s == 0.0 and s.plant == "sedan_mr" and s.wheel_contact is True
+    assert isinstance(s.seq, int) and isinstance(s.end_stop_active, bool)
+
+
+def test_time_distance_and_finish():
+    sc = Scenario("t", "sweeper", {"type": "flat"}, speed_mps=2.0, duration_s=0.05, control_period_s=0.002)
+    sim = Simulation(sc)
+    assert sim.n_steps == 25
+    while not sim.finished:
+        sim.advance(0.0)
+    s = sim.sample()
+    assert s.seq == sim.step_index == 25
+    assert s.t_s == 25 * 0.002 and s.x_m == 2.0 * (25 * 0.002)
+    sim.reset()
+    assert sim.step_index == 0 and not sim.finished and sim.clamp_count == 0
+
+
+def test_shipped_scenarios():
+    assert {"mr_test1_bump", "mr_test2_iso_d", "sweeper_bump_a_5kph"} <= set(list_scenarios())
+    t1 = load_scenario("mr_test1_bump")
+    assert t1.plant == "sedan_mr" and t1.speed_mps == pytest.approx(20 / 3.6)
+    assert t1.road["height_m"] == 0.05 and t1.road["count"] == 2
+    assert load_scenario("mr_test2_iso_d").road["iso_class"] == "D"
+    for name in list_scenarios():
+        sc = load_scenario(name)
+        assert 3.0 <= sc.duration_s <= 10.0
+        Simulation(sc).advance(1.0)
+
+
+def test_bump_crossing_moves_the_body_and_settles():
+    sim = Simulation(load_scenario("mr_test1_bump"))
+    z = []
+    while not sim.finished:
+        sim.advance(1.0)
+        z.append(sim.sample().z_s_m)
+    z = np.array(z)
+    assert 0.02 < z.max() < 0.1 and np.all(np.isfinite(z))
+
+
+def test_from_params_dotted_and_nested_agree():
+    flat = {"name": "x", "plant": "sweeper", "speed_mps": 3.0, "road.type": "half_sine", "road.height_m": 0.1}
+    nested = {"name": "x", "plant": "sweeper", "speed_mps": 3.0, "road": {"type": "half_sine", "height_m": 0.1}}
+    assert Scenario.from_params(flat) == Scenario.from_params(nested)
+    sc = Scenario.from_params(flat)
+    assert Scenario.from_params(sc.to_params()) == sc
+    names = {s.name for s in SCENARIO_PARAMETERS}
+    assert set(sc.to_params()) == names
+    assert Scenario.from_params({**flat, "mode": "lockstep"}, ignore_unknown=True) == sc
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("speed_mps", -1.0, ["speed_mps", "-1.0"]),
+    ("duration_s", float("nan"), ["duration_s", "nan"]),
+    ("substeps", 0, ["substeps", "0"]),
+    ("road.iso_class", "Z", ["road.iso_class", "'Z'", "A, B"]),
+    ("road.type", "cobbles", ["road.type", "cobbles"]),
+    ("colour", "red", ["unknown parameter", "colour"]),
+])
+def test_bad_scenario_parameters(key, value, words):
+    with pytest.raises(ParameterError) as err:
+        Scenario.from_params({"plant": "sedan_mr", key: value})
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_unknown_preset_or_scenario():
+    with pytest.raises(ParameterError, match="bogus"):
+        Simulation(Scenario("x", "bogus"))
+    with pytest.raises(ParameterError, match="nope"):
+        load_scenario("nope")
+
+
+def test_scenario_files_are_params_files_for_the_simulator_node():
+    for name in list_scenarios():
+        d = load_params_file(Path(__file__).resolve().parent.parent / "config" / "scenarios" / f"{name}.yaml",
+                             node="simulator")
+        assert d["name"] == name

@@ -1,0 +1,211 @@
+"""The simulator node in the loop, in-process with executors (no launch).
+
+Truth: the offline runner stepping the same core Simulation with the same law must give
+the very same numbers as the ROS lockstep loop; fault counters must count exactly the
+faults the test injects.
+"""
+import math
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState  # noqa: E402
+
+from ros_helpers import Collector, spin_until  # noqa: E402
+from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
+from suspension_ctrl.registry import make_controller  # noqa: E402
+from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, RESET_SERVICE, STATE_TOPIC,  # noqa: E402
+                                          STATUS_QOS, STATUS_TOPIC)
+from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
+from suspension_sim.runner import run_offline  # noqa: E402
+from suspension_sim.scenario import load_scenario  # noqa: E402
+from suspension_sim.simulation import STATE_FIELDS  # noqa: E402
+
+FINISHED = SimStatus.STATE_FINISHED
+NUMERIC = [f for f in STATE_FIELDS if f != "plant"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ros():
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def graph():
+    """An executor plus a probe node collecting states and status; everything is torn down after."""
+    executor = EventsExecutor()
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    probe = add(rclpy.create_node("probe"))
+    states = Collector(probe, SuspensionState, STATE_TOPIC, CONTROL_QOS)
+    statuses = Collector(probe, SimStatus, STATUS_TOPIC, STATUS_QOS)
+    yield executor, add, probe, states, statuses
+    for node in nodes:
+        executor.remove_node(node)
+        node.destroy_node()
+
+
+def simulator(duration_s=1.0, **params):
+    overrides = [Parameter("duration_s", value=duration_s), Parameter("wait_for_subscribers", value=2)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return SimulatorNode(parameter_overrides=overrides)
+
+
+def offline(strategy, duration_s, scenario="mr_test1_bump"):
+    sc = load_scenario(scenario)
+    return run_offline(sc, make_controller(strategy, {}, sc.control_period_s), duration_s=duration_s)
+
+
+def final_status(executor, statuses):
+    """The FINISHED status (it may arrive a little after the node finished)."""
+    assert spin_until(executor, lambda: statuses.messages and statuses.messages[-1].state == FINISHED, 5)
+    return statuses.messages[-1]
+
+
+def assert_same_as_offline(states, trajectory):
+    assert len(states.messages) == len(trajectory)
+    for field in NUMERIC:
+        ros = states.column(field)
+        assert np.array_equal(ros, trajectory[field]), f"{field} differs between ROS lockstep and offline"
+
+
+@pytest.mark.parametrize("strategy", ["feb", "mix1"])
+def test_lockstep_over_ros_equals_offline_runner_bit_for_bit(graph, strategy):
+    executor, add, _, states, statuses = graph
+    sim = add(simulator(duration_s=1.5))
+    add(ControllerNode(strategy=strategy))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    spin_until(executor, lambda: len(states.messages) == 1501, 5)
+    assert_same_as_offline(states, offline(strategy, 1.5))
+    final = final_status(executor, statuses)
+    assert final.commands_accepted == 1500 and final.command_timeouts == 0
+    assert final.controller == strategy
+
+
+def test_bad_commands_are_rejected_counted_and_never_crash(graph):
+    """A test controller answers each state with NaN, inf, an out-of-range current and a wrong
+    seq before the valid answer: exactly those are counted, and the run equals the offline
+    run with the valid constant current."""
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=0.2))
+    pub = probe.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)
+    cmd = DamperCommand(controller="test")
+
+    def answer(state):
+        for seq, current in ((state.seq, math.nan), (state.seq, math.inf), (state.seq, 3.0),
+                             (state.seq, -0.5), (state.seq + 7, 1.0), (state.seq, 1.0)):
+            cmd.seq, cmd.current_a = seq, current
+            pub.publish(cmd)
+
+    probe.create_subscription(SuspensionState, STATE_TOPIC, answer, CONTROL_QOS)
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    final = final_status(executor, statuses)
+    assert final.commands_accepted == 200
+    assert final.commands_rejected_invalid == 4 * 200
+    assert final.commands_rejected_seq == 200
+    assert final.command_timeouts == 0
+    sc = load_scenario("mr_test1_bump")
+    expected = run_offline(sc, lambda s: 1.0, duration_s=0.2)
+    spin_until(executor, lambda: len(states.messages) == 201, 5)
+    assert np.array_equal(states.column("z_s_m"), expected["z_s_m"])
+
+
+def test_runtime_strategy_swap_through_parameter_service(graph):
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=2.0))
+    add(ControllerNode(strategy="passive"))
+    commands = Collector(probe, DamperCommand, COMMAND_TOPIC, CONTROL_QOS)
+    client = probe.create_client(SetParameters, "/controller/set_parameters")
+    assert spin_until(executor, lambda: len(states.messages) > 300, 30)
+    request = SetParameters.Request(parameters=[Parameter("strategy", value="skyhook").to_parameter_msg()])
+    future = client.call_async(request)
+    assert spin_until(executor, future.done, 10)
+    assert future.result().results[0].successful
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    names = [m.controller for m in commands.messages]
+    switch = names.index("skyhook")
+    assert 0 < switch < len(names) - 1
+    assert set(names[:switch]) == {"passive"} and set(names[switch:]) == {"skyhook"}
+
+
+def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
+    """The controller's own executor stops (a hung ECU); a new controller then takes over."""
+    executor, add, probe, states, statuses = graph
+    timeout_s = 0.1
+    sim = add(simulator(duration_s=1.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.0))
+    controller_executor = EventsExecutor()
+    controller = ControllerNode(strategy="passive")   # passive default: 0 A, never the fail-safe 2 A
+    controller_executor.add_node(controller)
+    both = [executor, controller_executor]
+    assert spin_until(both, lambda: len(states.messages) > 200, 30)
+    hung_at = time.monotonic()
+    assert spin_until(executor, lambda: any(s.failsafe_active for s in statuses.messages), 5)
+    assert time.monotonic() - hung_at < timeout_s + 1.0
+    seq_engaged = sim.simulation.step_index
+    assert spin_until(executor, lambda: sim.simulation.step_index > seq_engaged + 100, 30)
+    controller_executor.remove_node(controller)
+    controller.destroy_node()
+    add(ControllerNode(strategy="passive", node_name="controller_restarted"))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    final = final_status(executor, statuses)
+    assert final.command_timeouts == 1 and not final.failsafe_active
+    applied = states.column("command_a")
+    assert 2.0 in applied, "fail-safe current never applied"
+    assert applied[-1] != 2.0, "commands did not take over again"
+
+
+def test_reset_service_restarts_with_identical_results(graph):
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=0.5))
+    add(ControllerNode(strategy="feb"))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    spin_until(executor, lambda: len(states.messages) == 501, 5)
+    first = states.column("a_s_mps2")
+    states.messages.clear()
+    client = probe.create_client(Trigger, RESET_SERVICE)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(executor, future.done, 10) and future.result().success
+    assert spin_until(executor, lambda: sim.run_state == FINISHED and len(states.messages) == 501, 60)
+    assert np.array_equal(states.column("a_s_mps2"), first)
+    assert statuses.messages[-1].run_id == 1
+
+
+@pytest.mark.parametrize("mode", ["realtime", "free"])
+def test_realtime_and_free_modes_complete_with_held_commands(graph, mode):
+    executor, add, probe, states, statuses = graph
+    rtf = 4.0
+    sim = add(simulator(duration_s=0.5, mode=mode, real_time_factor=rtf))
+    add(ControllerNode(strategy="skyhook"))
+    start = time.monotonic()
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    wall = time.monotonic() - start
+    if mode == "realtime":
+        assert wall >= 0.9 * 0.5 / rtf, "realtime mode ran faster than its real-time factor allows"
+    final = final_status(executor, statuses)
+    assert final.mode == mode and final.step == 500
+    assert final.commands_accepted > 0
+    assert final.command_age_max_s >= 0.0
+
+
+def test_invalid_parameter_refused_and_old_value_kept(graph):
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=0.1))
+    result = sim.set_parameters([Parameter("mode", value="warp")])[0]
+    assert not result.successful and "mode" in result.reason and "lockstep" in result.reason
+    assert sim.get_parameter("mode").value == "lockstep"
+    result = sim.set_parameters([Parameter("speed_mps", value=-3.0)])[0]
+    assert not result.successful and "speed_mps" in result.reason
+    assert sim.get_parameter("speed_mps").value > 0

@@ -1,0 +1,171 @@
+"""Stress post-processor against hand beam calculations; von Mises forms; materials; loaders."""
+import numpy as np
+import pytest
+
+from suspension_sim.params import ParameterError
+from suspension_sim.stress import (analyse, get_material, load_component, load_history, load_materials,
+                                   von_mises_beam, von_mises_principal)
+from suspension_sim.stress.equivalent import signed_von_mises
+
+STATIC_STRUT_N = 7848.0     # lower_a_arm.yaml: 2 x 400 kg x 9.81 m/s^2 at the mid-arm mount
+ARM_LENGTH_M = 0.35
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return load_component("lower_a_arm")
+
+
+def history(t, **fields):
+    h = {"t_s": t, "x_m": 10.0 * t}
+    h.update({k: np.broadcast_to(v, t.shape).astype(float) for k, v in fields.items()})
+    return h
+
+
+def arm_bending_pa(arm, strut_force_n):
+    """Simply supported arm, strut load at mid-span: M = F L / 4, sigma = M c / I."""
+    sec = arm.model.elements[0].section
+    return strut_force_n * ARM_LENGTH_M / 4 * sec.fibre_m / sec.inertia_m4
+
+
+def test_von_mises_beam_equals_principal_form():
+    rng = np.random.default_rng(3)
+    s, t = rng.normal(size=50) * 1e8, rng.normal(size=50) * 5e7
+    r = np.sqrt((s / 2) ** 2 + t ** 2)
+    assert np.allclose(von_mises_beam(s, t), von_mises_principal(s / 2 + r, 0.0, s / 2 - r))
+    assert von_mises_principal(100.0, 100.0, 100.0) == 0.0          # hydrostatic: no distortion
+    assert von_mises_principal(250e6, 0.0, 0.0) == pytest.approx(250e6)
+    assert np.array_equal(np.sign(signed_von_mises([-3.0, 2.0, 1e-9], [0.0, 0.0, -1.0])), [-1, 1, -1])
+
+
+def test_materials_have_the_spec_values():
+    m = load_materials()
+    assert (m["hsla"].yield_pa, m["hsla"].ultimate_pa) == (550e6, 650e6)
+    ci = m["cast_iron_knuckle"]
+    assert (ci.E_pa, ci.yield_pa, ci.ultimate_pa, ci.nu, ci.rho_kgpm3) == (170e9, 304e6, 502e6, 0.29, 7850.0)
+    steel = m["aisi_1040"]
+    assert (steel.yield_pa, steel.ultimate_pa) == (353e6, 519e6)
+    assert steel.E_pa / (2 * (1 + steel.nu)) == pytest.approx(80e9, rel=0.01)   # published G
+    assert m["hsla"].safety_factors(275e6) == pytest.approx((2.0, 650 / 275))
+    with pytest.raises(ParameterError, match="unobtainium"):
+        get_material("unobtainium")
+
+
+@pytest.mark.parametrize("mode", ["quasi_static", "transient"])
+def test_static_load_gives_hand_beam_stress_and_unit_dlf(arm, mode):
+    t = np.arange(0.0, 0.05, 1e-3)
+    r = analyse(arm, history(t, spring_force_n=0.0, damper_force_n=0.0), mode)
+    j = r.point_names.index("strut_mount_bottom")
+    expected = arm_bending_pa(arm, STATIC_STRUT_N)
+    assert r.stresses["normal"][:, j] == pytest.approx(expected, rel=1e-4)       # tension at the bottom
+    assert r.stresses["normal"][:, r.point_names.index("strut_mount_top")] == pytest.approx(-expected, rel=1e-4)
+    assert r.stresses["von_mises"][:, j] == pytest.approx(expected, rel=1e-4)    # no shear at the fibre
+    p = r.points[j]
+    assert p.dynamic_load_factor == pytest.approx(1.0, abs=1e-9)
+    assert p.safety_factor_yield == pytest.approx(550e6 / expected, rel=1e-4)
+    assert p.damage == 0.0 and p.life_km == np.inf
+    # Shear at the bushing's neutral axis: the reaction F/2 through the section.
+    sec = arm.model.elements[0].section
+    k = r.point_names.index("inner_pivot_neutral")
+    assert abs(r.static["shear"][k]) == pytest.approx(sec.shear_stress_factor * STATIC_STRUT_N / 2 / sec.area_m2, rel=1e-4)
+
+
+def test_recorded_force_adds_to_preload_through_the_lever(arm):
+    t = np.arange(0.0, 1.0, 1e-3)
+    wheel_force = 1500.0 * np.sin(2 * np.pi * 1.0 * t)          # spring pushes body up
+    r = analyse(arm, history(t, spring_force_n=wheel_force, damper_force_n=0.0))
+    j = r.point_names.index("strut_mount_bottom")
+    assert r.stresses["normal"][:, j] == pytest.approx(arm_bending_pa(arm, STATIC_STRUT_N + 2 * wheel_force), rel=1e-4)
+    assert r.points[j].dynamic_load_factor == pytest.approx((STATIC_STRUT_N + 3000.0) / STATIC_STRUT_N, rel=1e-4)
+    assert r.distance_km == pytest.approx(0.00999)
+    assert r.points[j].damage_per_km == pytest.approx(r.points[j].damage / 0.00999)
+
+
+def test_transient_matches_quasi_static_for_slow_loads(arm):
+    t = np.arange(0.0, 1.0, 1e-3)
+    slow = history(t, spring_force_n=1500.0 * np.sin(2 * np.pi * t), damper_force_n=0.0)
+    qs, tr = analyse(arm, slow, "quasi_static"), analyse(arm, slow, "transient")
+    j = qs.point_names.index("strut_mount_bottom")
+    assert np.max(np.abs(tr.stresses["normal"][:, j] - qs.stresses["normal"][:, j])) < 2e-3 * qs.points[j].peak_von_mises_pa
+
+
+CANTILEVER = {
+    "fe_model": {
+        "name": "tip_mass_cantilever",
+        "materials": {"steel": {"E_pa": 210e9, "nu": 0.3, "rho_kgpm3": 7850.0}},
+        "sections": {"bar": {"type": "rectangle", "b_m": 0.02, "h_m": 0.04}},
+        "nodes": {"root": [0.0, 0.0], "tip": [0.5, 0.0]},
+        "members": [{"name": "bar", "from": "root", "to": "tip", "elements": 4, "material": "steel", "section": "bar"}],
+        "masses": [{"node": "tip", "m_kg": 20.0}],
+        "supports": {"root": ["u", "v", "theta"]},
+    },
+    "component": {
+        "material": "hsla",
+        "loads": [{"name": "tip", "node": "tip", "direction": "v", "fields": ["tire_force_n"], "scale": -1.0,
+                   "static_n": -1000.0}],
+        "recovery_points": [{"name": "root_top", "member": "bar", "at": 0.0, "fibre": "top"}],
+    },
+}
+
+
+def test_sudden_step_on_a_tip_mass_doubles_the_stress_rise(tmp_path):
+    import yaml
+    path = tmp_path / "cantilever.yaml"
+    path.write_text(yaml.safe_dump(CANTILEVER))
+    comp = load_component(path)
+    # The 20 kg tip mass outweighs the 3 kg bar: one undamped mode, root moment ~ tip deflection.
+    t = np.arange(0.0, 0.1, 2e-5)
+    r = analyse(comp, history(t, tire_force_n=np.where(t > 0.01, 1000.0, 0.0)), "transient")
+    root_static = 1000.0 * 0.5 * 0.02 / (0.02 * 0.04 ** 3 / 12)        # M c / I of the preload
+    p = r.points[0]
+    assert p.static_von_mises_pa == pytest.approx(root_static, rel=1e-6)
+    assert p.peak_von_mises_pa - p.static_von_mises_pa == pytest.approx(2 * root_static, rel=0.03)
+    assert p.dynamic_load_factor == pytest.approx(3.0, rel=0.03)
+    qs = analyse(comp, history(t, tire_force_n=np.where(t > 0.01, 1000.0, 0.0)), "quasi_static")
+    assert qs.points[0].dynamic_load_factor == pytest.approx(2.0, rel=1e-9)
+
+
+def test_frame_member_matches_clamped_beam_with_point_load():
+    frame = load_component("sweeper_frame_member")
+    t = np.arange(0.0, 0.01, 1e-3)
+    r = analyse(frame, history(t, chassis_force_n=0.0))
+    sec = frame.model.elements[0].section
+    P, H, a, b, L = 490.5, 283.2, 0.3, 0.5, 0.8
+    # Clamped-clamped: end moment P a b^2 / L^2 (sagging for an upward load), axial share H b / L
+    # in compression ahead of the mount. Welded joints are 1000x stiffer than the rail: within 1 %.
+    bending_top = -(P * a * b ** 2 / L ** 2) * sec.fibre_m / sec.inertia_m4
+    axial = -H * b / L / sec.area_m2
+    assert r.static["normal"][r.point_names.index("front_weld_top")] == pytest.approx(bending_top + axial, rel=0.01)
+    assert r.static["axial"][0] == pytest.approx(axial, rel=0.01)
+    assert frame.material.name == "aisi_1040" and frame.model.modal_damping_ratio == 0.02
+
+
+def test_history_loaders_round_trip(tmp_path, arm):
+    t = np.arange(0.0, 0.1, 1e-3)
+    h = history(t, spring_force_n=100 * np.sin(40 * t), damper_force_n=np.cos(30 * t))
+    np.savez(tmp_path / "run.npz", **h)
+    names = list(h)
+    np.savetxt(tmp_path / "run.csv", np.column_stack([h[k] for k in names]), delimiter=",",
+               header=",".join(names), comments="")
+    for path in (tmp_path / "run.npz", tmp_path / "run.csv"):
+        loaded = load_history(path)
+        assert set(loaded) == set(h)
+        assert np.allclose(loaded["spring_force_n"], h["spring_force_n"])
+    (tmp_path / "run.txt").write_text("t_s\n0\n")
+    with pytest.raises(ParameterError, match="suffix"):
+        load_history(tmp_path / "run.txt")
+    with pytest.raises(ParameterError, match="does not exist"):
+        load_history(tmp_path / "missing.npz")
+
+
+def test_bad_input_is_named(arm):
+    t = np.arange(0.0, 0.1, 1e-3)
+    with pytest.raises(ParameterError, match="damper_force_n"):
+        analyse(arm, {"t_s": t, "spring_force_n": t})
+    with pytest.raises(ParameterError, match="mode"):
+        analyse(arm, history(t, spring_force_n=0.0, damper_force_n=0.0), "modal")
+    with pytest.raises(ParameterError, match="t_s"):
+        analyse(arm, history(t[::-1], spring_force_n=0.0, damper_force_n=0.0))
+    uneven = np.r_[t[:50], t[50:] + 0.0005]
+    with pytest.raises(ParameterError, match="uniformly"):
+        analyse(arm, history(uneven, spring_force_n=0.0, damper_force_n=0.0), "transient")

@@ -1,0 +1,52 @@
+"""Stress comparison report and its command line."""
+import numpy as np
+import pytest
+
+from suspension_sim.stress import load_component
+from suspension_sim.stress.report import compare_runs, main
+
+
+def write_run(path, amplitude_n, seed):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 2.0, 1e-3)
+    spring = amplitude_n * np.sin(2 * np.pi * 1.5 * t) + 0.1 * amplitude_n * rng.normal(size=t.size)
+    np.savez(path, t_s=t, x_m=8.0 * t, speed_mps=np.full_like(t, 8.0), spring_force_n=spring,
+             damper_force_n=0.3 * amplitude_n * np.cos(2 * np.pi * 9 * t), chassis_force_n=1.2 * spring)
+    return path
+
+
+def test_report_compares_runs(tmp_path, capsys):
+    passive = write_run(tmp_path / "passive.npz", 2500.0, 1)
+    feb = write_run(tmp_path / "feb.npz", 1500.0, 2)
+    out = tmp_path / "report"
+    assert main(["lower_a_arm", "--run", f"passive={passive}", "--run", f"feb={feb}", "--out", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    assert "| passive |" in text and "| feb |" in text
+    assert "critical point `strut_mount_bottom`" in text
+    for png in ("von_mises_history.png", "peak_von_mises.png"):
+        assert (out / png).stat().st_size > 5_000
+    assert str(out / "report.md") in capsys.readouterr().out
+
+
+def test_larger_forces_give_more_damage_and_shorter_life(tmp_path):
+    comp = load_component("lower_a_arm")
+    from suspension_sim.stress import load_history
+    runs = {name: load_history(write_run(tmp_path / f"{name}.npz", amp, 3)) for name, amp in
+            (("soft", 1000.0), ("hard", 3000.0))}
+    res = compare_runs(comp, runs)
+    soft, hard = res["soft"].critical, res["hard"].critical
+    assert hard.peak_von_mises_pa > soft.peak_von_mises_pa
+    assert hard.damage > soft.damage > 0
+    assert hard.life_km < soft.life_km
+    assert res["soft"].distance_km == pytest.approx(8.0 * 1.999 / 1e3)
+
+
+def test_cli_errors(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["lower_a_arm", "--run", "no_equals_sign"])
+    np.savez(tmp_path / "bad.npz", t_s=np.arange(10) * 1e-3, spring_force_n=np.zeros(10))
+    assert main(["lower_a_arm", "--run", f"x={tmp_path / 'bad.npz'}", "--out", str(tmp_path)]) == 2
+    assert "damper_force_n" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
