@@ -37,6 +37,12 @@ NODES = {
 }
 TOOLS = {
     "suspension_demo": "suspension_sim.demo:main",
+    "suspension_run_offline": "suspension_sim.runner:main",
+    "suspension_metrics": "suspension_sim.analysis.cli:metrics_main",
+    "suspension_freq_response": "suspension_sim.analysis.cli:freq_response_main",
+    "suspension_matrix": "suspension_sim.analysis.cli:matrix_main",
+    "suspension_fe_modal": "suspension_sim.fe.modal_report:main",
+    "suspension_stress_report": "suspension_sim.stress.report:main",
 }
 
 setup(

@@ -23,5 +23,6 @@ recorder:
     chunk_size_bytes: 1048576
     # A SIGKILL loses at most this much recording (the chunk in progress).
     flush_period_s: 1.0
-    # Subscription queue: 1000 messages = 0.2 s of 5 kHz states absorbed without loss.
-    queue_depth: 1000
+    # Subscription queue per topic: 10000 messages = 2 s of 5 kHz states that a stalled
+    # recorder (loaded PC) absorbs without loss; costs about 3 MB per topic when full.
+    queue_depth: 10000

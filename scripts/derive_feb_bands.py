@@ -4,8 +4,9 @@
 Runs the stepped-sine map of the plant at the soft (I_min) and hard (I_max) currents, finds
 where hard has the lower body-acceleration gain (comfort), the lower tire-deflection gain
 (road holding) and the lower weighted geometric mean of both (the balance FEB aims at), and
-prints the soft bands in the form of ``feb.soft_bands_hz`` in config/controllers/feb.yaml. The gains are the geometric mean over the map's amplitudes
-(the plant is nonlinear, so each amplitude is also shown on its own).
+prints the soft bands in the form of ``feb.soft_bands_hz`` in config/controllers/feb.yaml.
+The gains are the geometric mean over the map's amplitudes (the plant is nonlinear, so each
+amplitude is also shown on its own).
 """
 from __future__ import annotations
 

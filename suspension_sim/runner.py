@@ -108,3 +108,32 @@ def run_offline(scenario: Scenario, controller: Controller, duration_s: float | 
         advance(controller(sample()))
     record[n] = sim.values
     return Trajectory.from_values(record, sim.params.name, scenario.name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``suspension-run-offline``: one scenario at a constant (passive) current to CSV/NPZ."""
+    import argparse
+
+    from .scenario import list_scenarios, load_scenario
+
+    ap = argparse.ArgumentParser(description="Run a plant scenario offline at a constant damper current.")
+    ap.add_argument("scenario", help=f"name ({', '.join(list_scenarios())}) or path to a scenario YAML")
+    ap.add_argument("--current-a", type=float, default=0.0, help="constant damper current command [A]")
+    ap.add_argument("--duration-s", type=float, default=None, help="override the scenario duration [s]")
+    ap.add_argument("--out", default="trajectory.npz", help="output file, .csv or .npz")
+    args = ap.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+        out = Path(args.out)
+        if out.suffix not in (".csv", ".npz"):
+            raise ParameterError(f"--out = {args.out!r}: suffix {out.suffix!r} is unknown; allowed: .csv, .npz")
+        traj = run_offline(scenario, lambda s: args.current_a, args.duration_s)
+    except ParameterError as err:
+        ap.error(str(err))
+    (traj.save_csv if out.suffix == ".csv" else traj.save_npz)(out)
+    print(f"{scenario.name}: {len(traj)} samples -> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

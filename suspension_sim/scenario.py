@@ -8,6 +8,7 @@ from typing import Any, Mapping
 
 from .params import ParamSpec, ParameterError, check_choice, config_path, flatten, load_params_file, validate_all
 from .road.factory import ROAD_PARAMETERS
+from .road.speed import SpeedProfile
 
 SCENARIO_DIR = config_path("scenarios")
 ROAD_PREFIX = "road."
@@ -16,7 +17,10 @@ ROAD_PREFIX = "road."
 SCENARIO_PARAMETERS: list[ParamSpec] = [
     ParamSpec("name", "custom", "scenario name (reported in SimStatus and bags)"),
     ParamSpec("plant", "sedan_mr", "plant preset name (config/presets) or path to a preset YAML"),
-    ParamSpec("speed_mps", 20.0 / 3.6, "constant vehicle speed", min=0.0, max=100.0, unit="m/s"),
+    ParamSpec("speed_mps", 20.0 / 3.6, "constant vehicle speed (time-based roads convert with it)",
+              min=0.0, max=100.0, unit="m/s"),
+    ParamSpec("speed_profile", "", "optional speed over time 't:v, t:v, ...' [s:m/s], linear between, held "
+              "after the last; first t = 0. Empty: constant speed_mps"),
     ParamSpec("duration_s", 5.0, "simulated duration", min=1e-3, max=1e5, unit="s"),
     ParamSpec("control_period_s", 0.001, "control period: one state sample and one command each",
               min=1e-5, max=1.0, unit="s"),
@@ -37,10 +41,12 @@ class Scenario:
     control_period_s: float = 0.001
     substeps: int = 10
     seed: int = 0
+    speed_profile: str = ""
 
     def __post_init__(self):
         # One validation path for every way of building a scenario.
         validate_all(SCENARIO_PARAMETERS, self.to_params())
+        self.speed()
 
     @classmethod
     def from_params(cls, values: Mapping[str, Any], ignore_unknown: bool = False) -> "Scenario":
@@ -51,15 +57,18 @@ class Scenario:
         p = validate_all(SCENARIO_PARAMETERS, flat)
         road = {k[len(ROAD_PREFIX):]: v for k, v in p.items() if k.startswith(ROAD_PREFIX)}
         return cls(p["name"], p["plant"], road, p["speed_mps"], p["duration_s"], p["control_period_s"],
-                   p["substeps"], p["seed"])
+                   p["substeps"], p["seed"], p["speed_profile"])
 
     def to_params(self) -> dict[str, Any]:
         """Flat dotted parameters (inverse of :meth:`from_params`)."""
         out = {"name": self.name, "plant": self.plant, "speed_mps": self.speed_mps,
                "duration_s": self.duration_s, "control_period_s": self.control_period_s,
-               "substeps": self.substeps, "seed": self.seed}
+               "substeps": self.substeps, "seed": self.seed, "speed_profile": self.speed_profile}
         out.update({ROAD_PREFIX + k: v for k, v in self.road.items()})
         return out
+
+    def speed(self) -> SpeedProfile:
+        return SpeedProfile.parse(self.speed_profile, self.speed_mps)
 
     @property
     def n_steps(self) -> int:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .params import ParameterError
+from .params import ParameterError, check_int
 from .plant import kernel
 from .plant.presets import load_preset
 from .plant.quarter_car import QuarterCarParams, road_time_grid
@@ -61,7 +61,7 @@ class Simulation:
         self._dt = scenario.control_period_s
         self._n_sub = scenario.substeps
         self._h = self._dt / self._n_sub
-        self._speed = float(scenario.speed_mps)
+        self.speed = scenario.speed()
         self.reset()
 
     # --- stepping ---------------------------------------------------------------------
@@ -135,8 +135,8 @@ class Simulation:
             raise ParameterError(f"checkpoint state = {checkpoint['state']!r} is not allowed; 5 finite numbers "
                                  "[z_s, v_s, z_u, v_u, current] are required")
         self._y = state
-        self._k = int(checkpoint["step_index"])
-        self.clamp_count = int(checkpoint["clamp_count"])
+        self._k = check_int("checkpoint step_index", checkpoint.get("step_index"), 0)
+        self.clamp_count = check_int("checkpoint clamp_count", checkpoint.get("clamp_count"), 0)
         self._evaluate(float(checkpoint["command_a"]))
 
     # --- internals --------------------------------------------------------------------
@@ -145,7 +145,7 @@ class Simulation:
         if b != self._block:
             n = self.ROAD_BLOCK_STEPS
             t = road_time_grid(b * n, n, self._dt, self._n_sub)
-            self._rows = self.road.height_m(self._speed * t)
+            self._rows = self.road.height_m(self.speed.distance_m(t))
             self._block = b
         return self._rows[i]
 
@@ -158,5 +158,4 @@ class Simulation:
         t = self._k * self._dt
         self._out[_SEQ] = self._k
         self._out[_T] = t
-        self._out[_X] = self._speed * t
-        self._out[_SPEED] = self._speed
+        self._out[_X], self._out[_SPEED] = self.speed.at(t)

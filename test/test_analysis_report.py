@@ -60,7 +60,10 @@ def test_bag_save_reads_back_through_metrics_cli(tmp_path, capsys):
     assert rc == 0
     saved = sorted((tmp_path / "runs").iterdir())
     assert len(saved) == 1
-    assert metrics_main([str(saved[0]), "--plant", "sedan_mr"]) == 0
+    # A bag folder, or (message package not built here) an NPZ with a note saying so.
+    assert saved[0].is_dir() or "bag not written" in capsys.readouterr().out
+    assert metrics_main([str(saved[0]), "--out", str(tmp_path / "m")]) == 0   # plant from the recorded field
+    assert (tmp_path / "m" / "metrics.md").is_file()
     out = capsys.readouterr().out
     row = next(csv.DictReader((tmp_path / "scenario_matrix.csv").open()))
     peak = [line.split()[1] for line in out.splitlines() if line.strip().startswith("a_s_peak_mps2")][0]

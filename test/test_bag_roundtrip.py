@@ -20,6 +20,7 @@ from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, Suspe
 
 from suspension_sim.bag import definition
 from suspension_sim.bag.reader import open_bag, read_bag
+from suspension_sim.bag.restore import restore_bag
 from suspension_sim.bag.writer import BagWriteError, BagWriter
 from suspension_sim.params import ParameterError
 from suspension_sim.ros.interface import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
@@ -271,3 +272,9 @@ def test_disk_full_raises_and_keeps_the_written_prefix(tmp_path):
     np.testing.assert_array_equal(data["x_m"], np.arange(n, dtype=float))
     assert not (tmp_path / "full" / "metadata.yaml").exists()
     assert os.path.getsize(tmp_path / "full" / "full_0.mcap") <= 200_000
+    # the torn tail (a partial chunk written when the limit hit) is dropped by bag_restore
+    bag_dir, count, changed = restore_bag(tmp_path / "full")
+    assert changed and count == n
+    with RosbagsReader(bag_dir) as reader:
+        assert reader.message_count == n
+    np.testing.assert_array_equal(read_bag(bag_dir)["/s"]["seq"], np.arange(n))

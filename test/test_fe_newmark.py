@@ -120,3 +120,33 @@ def test_bad_parameters_are_named():
     stepper, _ = sdof(0.01)
     with pytest.raises(ParameterError, match="forces"):
         stepper.run(np.zeros((5, 2)))
+
+
+def test_compiled_run_equals_stepping_with_viscoelastic_branches():
+    mat = {"nu": NU, "rho_kgpm3": RHO, "viscoelastic": {"E_inf_pa": 0.5 * E, "terms": [
+        {"E_pa": 0.3 * E, "tau_s": 2e-3}, {"E_pa": 0.2 * E, "tau_s": 2e-2}]}}
+    m = straight_beam(L, 4, mat, SEC, "timoshenko")
+    forces = np.outer(np.sin(np.arange(200) * 0.05), m.distributed_load(-Q)[m.free_dofs])
+    fast = NewmarkStepper.from_model(m, 1e-4)
+    slow = NewmarkStepper.from_model(m, 1e-4)
+    u_fast = fast.run(forces)
+    u_slow = np.array([slow.step(f).u for f in forces])
+    assert np.allclose(u_fast, u_slow, rtol=1e-9, atol=1e-12 * np.abs(u_slow).max())
+    assert np.allclose(fast.state.q, slow.state.q, atol=1e-9 * np.abs(slow.state.q).max())
+    assert fast.state.t_s == pytest.approx(slow.state.t_s)
+
+
+def test_rayleigh_damping_from_a_model_file_hits_both_frequencies():
+    from suspension_sim.fe import build_model, modal_analysis
+    doc = {"name": "two_mass", "nodes": {"a": [0.0, 0.0], "b": [0.0, 1.0]},
+           "springs": [{"i": "a", "ky_npm": 2.0e4}, {"i": "a", "j": "b", "ky_npm": 1.0e4}],
+           "masses": [{"node": "a", "m_kg": 10.0}, {"node": "b", "m_kg": 5.0}],
+           "supports": {"a": ["u", "theta"], "b": ["u", "theta"]}}
+    f = modal_analysis(build_model(doc), 2).frequencies_hz
+    m = build_model(dict(doc, damping={"rayleigh": {"ratio": 0.04, "f1_hz": f[0], "f2_hz": f[1]}}))
+    modes = modal_analysis(m, 2)
+    phi = modes.shapes[m.free_dofs]
+    xi = np.diag(phi.T @ m.damping_free().toarray() @ phi) / (2 * 2 * np.pi * f)
+    assert xi == pytest.approx([0.04, 0.04], rel=1e-9)
+    with pytest.raises(ParameterError, match="rayleigh"):
+        build_model(dict(doc, damping={"rayleigh": {"ratio": 0.04}}))

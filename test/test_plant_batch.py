@@ -52,3 +52,14 @@ def test_batch_rejects_bad_shapes():
         simulate_batch(params, np.zeros((1, 10, 3)), [0.0], 1e-3, 5, 10)
     with pytest.raises(ParameterError, match="fields"):
         simulate_batch(params, harmonic_road([0.01], [1.0]), [0.0], 1e-3, 5, 10, fields=("bogus",))
+
+
+def test_threads_give_the_same_numbers_with_a_shared_random_road():
+    road = make_road({"type": "iso8608", "iso_class": "D", "n_components": 200}, seed=4)
+    params = load_preset("sedan_mr")
+    currents = np.linspace(0.0, 2.5, 6)
+    one = simulate_batch(params, roads_at_speed([road] * 6, 16.0), currents, 1e-3, 10, 800, workers=1)
+    two = simulate_batch(params, roads_at_speed([road] * 6, 16.0), currents, 1e-3, 10, 800, workers=2)
+    for f in ("z_s_m", "tire_force_n", "current_a"):
+        assert np.array_equal(one[f], two[f])
+    assert np.all(np.diff(one["current_a"][:, -1]) > 0)      # each run kept its own current

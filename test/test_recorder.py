@@ -185,6 +185,7 @@ def _publish_until(proc, ctx, seconds, rate_hz=1000.0):
     executor = make_executor(ctx, sim.node)
     assert spin_until(executor, lambda: sim.state.get_subscription_count() > 0 or proc.poll() is not None, 30.0)
     assert proc.poll() is None, proc.stdout.read()
+    spin_until(executor, lambda: False, 0.5)  # the recorder's side of the match completes too
     sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING))
     start, i = time.monotonic(), 0
     while time.monotonic() - start < seconds:
@@ -204,8 +205,8 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
         proc.wait(timeout=10)
     assert not (out / "metadata.yaml").exists()
     source = open_bag(out)
+    assert sum(1 for _ in source.messages()) > 0 and not source.complete  # no footer: cut short
     prefix = read_bag(out)
-    assert not source.complete or True  # completeness is known only after reading
     seq = prefix[STATE_TOPIC]["seq"]
     assert 0 < len(seq) <= sent
     np.testing.assert_array_equal(seq, np.arange(len(seq)))  # gap-free prefix of what was sent
@@ -217,11 +218,12 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
         for field, values in columns.items():
             assert len(restored[topic][field]) == len(values)
             assert all(np.array_equal(a, b) for a, b in zip(restored[topic][field], values)), (topic, field)
+    total = sum(len(v["log_time_ns"]) for v in prefix.values())
     with RosbagsReader(out) as reader:  # needs the index and metadata.yaml
-        assert reader.message_count == sum(len(v["log_time_ns"]) for v in prefix.values())
+        assert reader.message_count == total
         assert {c.topic: c.msgcount for c in reader.connections} == {t: len(v["log_time_ns"]) for t, v in prefix.items()}
     with open(out / "killed_0.mcap", "rb") as fh:
-        assert make_reader(fh).get_summary().statistics.message_count == reader.message_count
+        assert make_reader(fh).get_summary().statistics.message_count == total
     assert (out / "killed_0.mcap.interrupted").exists()
     assert restore.main([str(out)]) == 0  # a complete bag is left alone
 

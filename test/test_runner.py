@@ -47,3 +47,14 @@ def test_save_and_load_round_trip(tmp_path, suffix):
     bogus.write_text("a")
     with pytest.raises(ParameterError, match="suffix"):
         Trajectory.load(bogus)
+
+
+def test_command_line_runner(tmp_path, capsys):
+    from suspension_sim.runner import main
+    out = tmp_path / "passive.npz"
+    assert main(["sweeper_bump_a_5kph", "--current-a", "0.5", "--duration-s", "0.1", "--out", str(out)]) == 0
+    tr = Trajectory.load(out)
+    assert len(tr) == 101 and np.all(tr["command_a"][1:] == 0.5)
+    with pytest.raises(SystemExit):
+        main(["no_such_scenario"])
+    assert "no_such_scenario" in capsys.readouterr().err

@@ -1,5 +1,4 @@
 """Simulation contract: SuspensionState field names, timing, scenarios and their parameters."""
-import math
 from pathlib import Path
 
 import numpy as np

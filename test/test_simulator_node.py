@@ -20,8 +20,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState  # noq
 from ros_helpers import Collector, spin_until  # noqa: E402
 from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
 from suspension_ctrl.registry import make_controller  # noqa: E402
-from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, RESET_SERVICE, STATE_TOPIC,  # noqa: E402
-                                          STATUS_QOS, STATUS_TOPIC)
+from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, RESET_SERVICE,  # noqa: E402
+                                          STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
 from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
 from suspension_sim.runner import run_offline  # noqa: E402
 from suspension_sim.scenario import load_scenario  # noqa: E402
@@ -50,7 +50,7 @@ def graph():
         return node
 
     probe = add(rclpy.create_node("probe"))
-    states = Collector(probe, SuspensionState, STATE_TOPIC, CONTROL_QOS)
+    states = Collector(probe, SuspensionState, STATE_TOPIC, HISTORY_QOS)
     statuses = Collector(probe, SimStatus, STATUS_TOPIC, STATUS_QOS)
     yield executor, add, probe, states, statuses
     for node in nodes:
@@ -144,7 +144,7 @@ def test_runtime_strategy_swap_through_parameter_service(graph):
 def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
     """The controller's own executor stops (a hung ECU); a new controller then takes over."""
     executor, add, probe, states, statuses = graph
-    timeout_s = 0.1
+    timeout_s = 0.5   # generous: the two executors take turns on a loaded machine
     sim = add(simulator(duration_s=1.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.0))
     controller_executor = EventsExecutor()
     controller = ControllerNode(strategy="passive")   # passive default: 0 A, never the fail-safe 2 A

@@ -169,3 +169,36 @@ def test_bad_input_is_named(arm):
     uneven = np.r_[t[:50], t[50:] + 0.0005]
     with pytest.raises(ParameterError, match="uniformly"):
         analyse(arm, history(uneven, spring_force_n=0.0, damper_force_n=0.0), "transient")
+
+
+def test_offline_runner_trajectory_files_and_objects(tmp_path, arm):
+    runner = pytest.importorskip("suspension_sim.runner")
+    from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
+    t = np.arange(0.0, 0.2, 1e-3)
+    cols = {f: np.zeros(t.size) for f in STATE_FIELDS}
+    cols.update(seq=np.arange(t.size), t_s=t, plant=np.full(t.size, "wishbone"),
+                spring_force_n=500.0 * np.sin(20 * t), **{f: np.zeros(t.size, bool) for f in BOOL_FIELDS})
+    traj = runner.Trajectory(cols, "test")
+    traj.save_npz(tmp_path / "traj.npz")
+    traj.save_csv(tmp_path / "traj.csv")
+    direct = analyse(arm, traj)
+    for name in ("traj.npz", "traj.csv"):
+        r = analyse(arm, load_history(tmp_path / name))
+        assert np.allclose(r.stresses["von_mises"], direct.stresses["von_mises"], rtol=1e-12)
+
+
+def test_bag_paths_go_through_the_bag_reader(tmp_path, monkeypatch):
+    reader = pytest.importorskip("suspension_sim.bag.reader")
+    calls = []
+
+    def fake_read_bag(path, topics=None):
+        calls.append((path, topics))
+        return {"/suspension/state": {"t_s": np.arange(3) * 0.01, "spring_force_n": np.ones(3)}}
+
+    monkeypatch.setattr(reader, "read_bag", fake_read_bag)
+    bag_dir = tmp_path / "run_bag"
+    bag_dir.mkdir()
+    assert np.array_equal(load_history(bag_dir)["spring_force_n"], np.ones(3))
+    (tmp_path / "run.mcap").write_bytes(b"")
+    load_history(tmp_path / "run.mcap")
+    assert [c[1] for c in calls] == [["/suspension/state"]] * 2

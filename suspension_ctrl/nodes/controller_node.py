@@ -20,7 +20,7 @@ from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.params import ParamSpec
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs, validating_callback
 from suspension_sim.ros.spin import run_node
 
@@ -52,7 +52,7 @@ class ControllerNode(Node):
         self._last_t_s = math.nan
         self._failsafe_logged = False
         self._period_warned = False
-        self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)
+        self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
         self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, self._on_state, CONTROL_QOS)
         self.get_logger().info(f"controller '{self._controller.strategy}' at {self._dt_s} s control period")
 

@@ -27,28 +27,17 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 # --- metrics ----------------------------------------------------------------------------
 def _metrics(args: argparse.Namespace) -> int:
     from ..plant.presets import load_preset
-    from ..runner import Trajectory
-    from .metrics import METRIC_INFO, compute_metrics, metrics_from_bag
+    from .metrics import METRIC_INFO, compute_metrics, read_state
     from .report import Report
     from .scenario_matrix import plant_reference
 
     rows = []
     for source in args.inputs:
-        path = Path(source)
-        if path.is_dir():   # a rosbag2 folder
-            plant = args.plant
-            if plant is None:
-                raise ParameterError(f"--plant is required for bag {path} (static load and stroke come from the preset)")
-            static, stroke = plant_reference(load_preset(plant))
-            m = metrics_from_bag(path, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)
-        else:
-            traj = Trajectory.load(path)
-            plant = args.plant or str(traj["plant"][0])
-            static, stroke = plant_reference(load_preset(plant))
-            m = compute_metrics(traj.columns, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)
-        rows.append((path.name, plant, m))
-    header = ["run", "plant", *METRIC_INFO]
-    table = [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows]
+        state = read_state(source)
+        plant = args.plant or str(state["plant"][0])
+        static, stroke = plant_reference(load_preset(plant))
+        rows.append((Path(source).name, plant,
+                     compute_metrics(state, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)))
     for name, plant, m in rows:
         print(f"{name} ({plant})")
         for key, (unit, meaning) in METRIC_INFO.items():
@@ -56,7 +45,8 @@ def _metrics(args: argparse.Namespace) -> int:
     if args.out:
         rep = Report("Ride and handling metrics")
         rep.heading("Metrics")
-        rep.table(header, table)
+        rep.table(["run", "plant", *METRIC_INFO],
+                  [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows])
         md, page = rep.write(args.out, "metrics")
         print(f"report: {md} and {page}")
     return 0
@@ -67,7 +57,7 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
         "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
         "/suspension/state, or a trajectory .npz/.csv written by the offline runner."))
     p.add_argument("inputs", nargs="+", help="bag folders or trajectory files")
-    p.add_argument("--plant", help="plant preset (static load, stroke); default: the trajectory's plant column")
+    p.add_argument("--plant", help="plant preset (static load, stroke); default: the run's plant field")
     p.add_argument("--t-start", type=float, default=0.0, help="ignore samples before this time [s]")
     p.add_argument("--out", type=Path, help="also write metrics.md/.html into this folder")
     return _run(_metrics, p, argv)

@@ -154,15 +154,15 @@ def current_map(params: QuarterCarParams, grid: FrequencyGrid, *, control_period
         raise ParameterError("currents_a is empty; at least one current is required")
     dt = check_positive("control_period_s", control_period_s, "s")
     gains = _empty_gains(len(grid.currents_a), grid)
-    n_a, n_c = len(grid.amplitudes_m), len(grid.currents_a)
-    amps = np.repeat(grid.amplitudes_m, n_c)           # run index = amplitude * n_c + current
-    currents = np.tile(grid.currents_a, n_a)
     if not batched:
         controllers = {current_label(c): ("passive", {"passive.current_a": c}) for c in grid.currents_a}
         stepped = controller_map(params, controllers, grid, control_period_s=dt, substeps=substeps,
                                  workers=workers or 1, progress=progress)
         stepped.kind = "current"
         return stepped
+    n_a, n_c = len(grid.amplitudes_m), len(grid.currents_a)
+    amps = np.repeat(grid.amplitudes_m, n_c)           # run index = amplitude * n_c + current
+    currents = np.tile(grid.currents_a, n_a)
     for fi, f in enumerate(tqdm(grid.frequencies_hz, desc="frequency response (currents)", disable=not progress)):
         n_steps, duration = _steps(grid, f, dt)
         out = simulate_batch(params, harmonic_road(amps, np.full(amps.size, f)), currents, dt, substeps, n_steps,
@@ -181,7 +181,7 @@ def _controller_point(params: QuarterCarParams, spec: ControllerSpec, amplitude_
     from ..runner import run_offline
     from ..scenario import Scenario
 
-    n_steps, duration = _steps(grid, frequency_hz, control_period_s)
+    _, duration = _steps(grid, frequency_hz, control_period_s)
     # The harmonic road is defined by distance, z_r = Y sin(2 pi f x / v); any speed v gives the same input.
     scenario = Scenario("frequency_response", params.name,
                         {"type": "harmonic", "amplitude_m": amplitude_m, "frequency_hz": frequency_hz},
@@ -190,6 +190,15 @@ def _controller_point(params: QuarterCarParams, spec: ControllerSpec, amplitude_
     # Drop sample 0 (t = 0) so the samples are those of the batched mode.
     record = {name: traj[name][1:] for name in _FIELDS}
     return _fit(traj["t_s"][1:], record, frequency_hz, grid.window(duration, frequency_hz))
+
+
+def _run_points(args: list[tuple], workers: int):
+    """Results of :func:`_controller_point` for every argument tuple, in order."""
+    if workers == 1:
+        yield from (_controller_point(*a) for a in args)
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            yield from pool.map(_controller_point, *zip(*args))
 
 
 def controller_map(params: QuarterCarParams, controllers: Mapping[str, ControllerSpec], grid: FrequencyGrid, *,
@@ -205,17 +214,9 @@ def controller_map(params: QuarterCarParams, controllers: Mapping[str, Controlle
               for fi in range(len(grid.frequencies_hz))]
     args = [(params, controllers[labels[li]], grid.amplitudes_m[ai], grid.frequencies_hz[fi], grid, dt, substeps)
             for li, ai, fi in points]
-    bar = tqdm(total=len(points), desc="frequency response (controllers)", disable=not progress)
-    if workers == 1:
-        results = (_controller_point(*a) for a in args)
-    else:
-        pool = ProcessPoolExecutor(workers)
-        results = pool.map(_controller_point, *zip(*args))
-    for (li, ai, fi), point in zip(points, results):
+    results = _run_points(args, workers)
+    for (li, ai, fi), point in zip(points, tqdm(results, total=len(points), desc="frequency response (controllers)",
+                                                disable=not progress)):
         for r, g in point.items():
             gains[r][li, ai, fi] = g
-        bar.update()
-    bar.close()
-    if workers > 1:
-        pool.shutdown()
     return GainMap("controller", labels, np.array(grid.amplitudes_m), np.array(grid.frequencies_hz), gains)

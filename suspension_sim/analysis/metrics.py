@@ -15,6 +15,7 @@ import numpy as np
 from ..params import ParameterError, check_nonnegative, check_positive
 from .iso2631 import sample_rate_of, weighted_rms
 
+#: Topic of the SuspensionState samples (as suspension_sim.ros.interface, which needs rclpy).
 STATE_TOPIC = "/suspension/state"
 
 #: SuspensionState fields the metrics read.
@@ -64,7 +65,8 @@ def _fields(state: Mapping[str, np.ndarray], t_start_s: float) -> dict[str, np.n
         raise ParameterError(f"state fields {bad} differ in shape from t_s {(n,)}; all must be 1-D of equal length")
     keep = arrays["t_s"] >= t_start_s
     if np.count_nonzero(keep) < 3:
-        raise ParameterError(f"t_start_s = {t_start_s} leaves {np.count_nonzero(keep)} samples; at least 3 are required")
+        raise ParameterError(f"t_start_s = {t_start_s} leaves {np.count_nonzero(keep)} samples; "
+                             "at least 3 are required")
     return {name: a[keep] for name, a in arrays.items()}
 
 
@@ -117,12 +119,17 @@ def compute_metrics(state: Mapping[str, np.ndarray], *, static_load_n: float, st
     }
 
 
-def metrics_from_bag(path: str | Path, *, static_load_n: float, stroke_m: float,
-                     t_start_s: float = 0.0, topic: str = STATE_TOPIC) -> dict[str, float]:
-    """:func:`compute_metrics` of the SuspensionState topic of a recorded bag."""
+def read_state(path: str | Path, topic: str = STATE_TOPIC) -> dict[str, np.ndarray]:
+    """SuspensionState columns of a rosbag2 folder (``topic``) or of an offline-runner
+    trajectory file (.npz/.csv)."""
+    path = Path(path)
+    if not path.is_dir():
+        from ..runner import Trajectory
+
+        return dict(Trajectory.load(path).columns)
     from ..bag.reader import read_bag  # lazy: only bag users need the bag stack
 
     topics = read_bag(path)
     if topic not in topics:
         raise ParameterError(f"bag {path} has no topic {topic}; topics: {', '.join(sorted(topics))}")
-    return compute_metrics(topics[topic], static_load_n=static_load_n, stroke_m=stroke_m, t_start_s=t_start_s)
+    return topics[topic]

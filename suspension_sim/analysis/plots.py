@@ -55,8 +55,8 @@ def plot_metric_bars(rows: Sequence[Mapping[str, object]], metrics: Sequence[str
     scenarios = list(dict.fromkeys(str(r["scenario"]) for r in rows))
     controllers = list(dict.fromkeys(str(r["controller"]) for r in rows))
     value = {(str(r["scenario"]), str(r["controller"])): r for r in rows}
-    fig, axes = plt.subplots(len(metrics), 1, figsize=(max(8, 1.2 * len(scenarios) * len(controllers) / 2), 2.6 * len(metrics)),
-                             squeeze=False)
+    width_in = max(8.0, 0.6 * len(scenarios) * len(controllers))
+    fig, axes = plt.subplots(len(metrics), 1, figsize=(width_in, 2.6 * len(metrics)), squeeze=False)
     width = 0.8 / len(controllers)
     x = np.arange(len(scenarios))
     for ax, metric in zip(axes[:, 0], metrics):

@@ -35,10 +35,6 @@ class Report:
     def image(self, path: str | Path, caption: str) -> None:
         self.blocks.append(("image", (Path(path), caption)))
 
-    def sections(self) -> list[str]:
-        """Titles of the level-2 headings, in order."""
-        return [text for kind, value in self.blocks if kind == "heading" for level, text in [value] if level == 2]
-
     def to_markdown(self, folder: Path) -> str:
         out = [f"# {self.title}", ""]
         for kind, value in self.blocks:
@@ -103,7 +99,8 @@ def _relative(path: Path, folder: Path) -> str:
     return Path(os.path.relpath(Path(path).resolve(), Path(folder).resolve())).as_posix()
 
 
-def matrix_report(results, notes: Sequence[str], folder: str | Path, title: str = "Scenario matrix") -> tuple[Path, Path]:
+def matrix_report(results, notes: Sequence[str], folder: str | Path,
+                  title: str = "Scenario matrix") -> tuple[Path, Path]:
     """Report of a scenario-matrix run (results of :func:`.scenario_matrix.run_matrix`): CSV,
     summary table, metric bar charts per plant, time histories per scenario, saved runs."""
     from . import plots

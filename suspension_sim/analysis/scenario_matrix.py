@@ -71,7 +71,8 @@ def load_matrix(path: str | Path = DEFAULT_MATRIX_FILE, scenarios: Sequence[str]
         found = {s.name: s for s in map(load_scenario, scenarios)}
     ctrl = list(controllers) if controllers is not None else [str(c) for c in require(d, "controllers", str(path))]
     if not found or not ctrl:
-        raise ParameterError(f"matrix {path}: {len(found)} scenarios x {len(ctrl)} controllers; at least one of each is required")
+        raise ParameterError(f"matrix {path}: {len(found)} scenarios x {len(ctrl)} controllers; "
+                             "at least one of each is required")
     return found, ctrl
 
 

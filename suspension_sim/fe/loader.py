@@ -85,6 +85,13 @@ def _xy(v: Any, where: str) -> tuple[float, float]:
     return check_finite(f"{where}[0]", v[0]), check_finite(f"{where}[1]", v[1])
 
 
+def _flag(p: Mapping[str, Any], key: str, default: bool, where: str) -> bool:
+    value = p.get(key, default)
+    if not isinstance(value, bool):
+        raise ParameterError(f"{where}.{key} = {value!r} is not a boolean; true or false is required")
+    return value
+
+
 def build_model(p: Mapping[str, Any]) -> FrameModel:
     name = str(p.get("name", "fe_model"))
     w = f"fe_model '{name}'"
@@ -162,7 +169,7 @@ def build_model(p: Mapping[str, Any]) -> FrameModel:
 
     mass_kind = check_choice(f"{w}.mass_matrix", p.get("mass_matrix", "consistent"), ("consistent", "lumped"))
     model = FrameModel(name, node_names, np.array(xy), elements, springs, nodal_mass, fixed,
-                       lumped_mass=mass_kind == "lumped", rotary_inertia=bool(p.get("rotary_inertia", True)),
+                       lumped_mass=mass_kind == "lumped", rotary_inertia=_flag(p, "rotary_inertia", True, w),
                        groups=groups)
     damping = p.get("damping") or {}
     if "modal_ratio" in damping:

@@ -24,10 +24,6 @@ class ModalResult:
     effective_mass_kg: dict[str, np.ndarray]
     total_mass_kg: dict[str, float]  # r^T M r: what the effective masses sum to over all modes
 
-    @property
-    def omega_rad_s(self) -> np.ndarray:
-        return 2 * np.pi * self.frequencies_hz
-
     def effective_mass_fraction(self, direction: str) -> np.ndarray:
         """Share of r^T M r per mode; NaN where nothing can move in that direction."""
         total = self.total_mass_kg[direction]

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..params import ParameterError, check_choice
-from .damping import modal_damping_matrix
+from .damping import modal_damping_matrix, rayleigh_matrix
 from .elements import FrameElement
 from .springs import Spring
 
@@ -119,15 +119,15 @@ class FrameModel:
         """External viscous damping of the dashpots in springs (strut damper, bushings)."""
         return self._assemble([(s.dofs, s.damping_matrix()) for s in self.springs if np.any(s.damping)])
 
-    def damping_free(self) -> np.ndarray | sp.csc_matrix:
+    def damping_free(self) -> sp.csc_matrix:
         """Total damping on the free DOFs: dashpots + Rayleigh + modal ratio (if set)."""
         M, K = self.reduce(self.mass()), self.reduce(self.stiffness())
         C = self.reduce(self.viscous_damping())
         if self.rayleigh is not None:
-            C = C + self.rayleigh[0] * M + self.rayleigh[1] * K
+            C = C + rayleigh_matrix(M, K, *self.rayleigh)
         if self.modal_damping_ratio > 0.0:
-            C = modal_damping_matrix(M, K, self.modal_damping_ratio) + C
-        return C
+            C = sp.csc_matrix(modal_damping_matrix(M, K, self.modal_damping_ratio)) + C
+        return sp.csc_matrix(C)
 
     def geometric(self, axial_forces_n: Sequence[float]) -> sp.csr_matrix:
         if len(axial_forces_n) != len(self.elements):

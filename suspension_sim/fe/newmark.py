@@ -15,10 +15,26 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 
 from ..params import ParameterError, check_positive, check_range
 from .damping import maxwell_recursion
 from .model import FrameModel
+
+#: Up to this many state variables, :meth:`NewmarkStepper.run` propagates the dense
+#: one-step map x' = A x + B f in compiled code instead of calling :meth:`step`.
+DENSE_STATE_LIMIT = 1200
+
+
+@njit(cache=True)
+def _propagate(A, B, x0, forces, n_out):
+    """x_{k+1} = A x_k + B f_{k+1}; returns the first n_out entries (u) of every x and the last x."""
+    x = x0.copy()
+    out = np.empty((forces.shape[0], n_out))
+    for k in range(forces.shape[0]):
+        x = A @ x + B @ forces[k]
+        out[k] = x[:n_out]
+    return out, x
 
 
 @dataclass
@@ -63,16 +79,17 @@ class NewmarkStepper:
         n = self.M.shape[0]
         self.n = n
         g, b = self.gamma, self.beta
-        self._c = (1 / (b * dt * dt), 1 / (b * dt), 1 / (2 * b) - 1, g / (b * dt), g / b - 1, dt * (g / (2 * b) - 1))
+        # Newmark constants a0..a5 (Bathe's notation): a = a0 du - a2 v - a3 a_old, etc.
+        self._c = (1 / (b * dt * dt), g / (b * dt), 1 / (b * dt), 1 / (2 * b) - 1, g / b - 1, dt * (g / (2 * b) - 1))
         rec = [maxwell_recursion(tau, dt) for _, tau in viscoelastic]
         self._decay = np.array([r[0] for r in rec]).reshape(-1, 1)
         self._K_branch = [sp.csr_matrix(Kb) * r[1] for (Kb, _), r in zip(viscoelastic, rec)]
-        K_gain = sum(self._K_branch, sp.csr_matrix((n, n)))
-        self._K_gain = sp.csr_matrix(K_gain)
-        a0, _, _, a1, _, _ = self._c
+        self._K_gain = sp.csr_matrix(sum(self._K_branch, sp.csr_matrix((n, n))))
+        a0, a1 = self._c[:2]
         K_eff = (self.K + self._K_gain + a0 * self.M + a1 * self.C).tocsc()
         self._lu = spla.splu(K_eff)
         self.state = state.copy() if state is not None else self.rest_state()
+        self._AB: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def from_model(cls, model: FrameModel, dt_s: float, **kwargs) -> "NewmarkStepper":
@@ -91,7 +108,7 @@ class NewmarkStepper:
     def step(self, f_ext: np.ndarray) -> NewmarkState:
         """Advance one step with the external force at the end of the step; returns the new state."""
         s = self.state
-        a0, a2, a3, a1, a4, a5 = self._c
+        a0, a1, a2, a3, a4, a5 = self._c
         f = np.asarray(f_ext, dtype=float)
         rhs = f + self.M @ (a0 * s.u + a2 * s.v + a3 * s.a) + self.C @ (a1 * s.u + a4 * s.v + a5 * s.a)
         if len(self._K_branch):
@@ -106,12 +123,50 @@ class NewmarkStepper:
         self.state = NewmarkState(s.t_s + self.dt_s, u, v, a, q)
         return self.state
 
+    # --- the step as a linear map, for long runs -----------------------------
+    @property
+    def n_state(self) -> int:
+        return (3 + len(self._K_branch)) * self.n
+
+    def _pack(self, s: NewmarkState) -> np.ndarray:
+        return np.concatenate([s.u, s.v, s.a, s.q.ravel()])
+
+    def _unpack(self, x: np.ndarray, t_s: float) -> NewmarkState:
+        n = self.n
+        return NewmarkState(t_s, x[:n].copy(), x[n:2 * n].copy(), x[2 * n:3 * n].copy(), x[3 * n:].reshape(-1, n).copy())
+
+    def transition_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) with x_{k+1} = A x_k + B f_{k+1}, x = [u, v, a, q...]: :meth:`step` applied
+        to unit states and unit forces, so both paths share one set of formulas."""
+        if self._AB is None:
+            saved, eye_x, zero_f = self.state, np.eye(self.n_state), np.zeros(self.n)
+            A = np.empty((self.n_state, self.n_state))
+            B = np.empty((self.n_state, self.n))
+            for k in range(self.n_state):
+                self.state = self._unpack(eye_x[k], 0.0)
+                A[:, k] = self._pack(self.step(zero_f))
+            zero_state = self.rest_state()
+            for k in range(self.n):
+                self.state = zero_state
+                B[:, k] = self._pack(self.step(np.eye(self.n)[k]))
+            self.state = saved
+            self._AB = (A, B)
+        return self._AB
+
     def run(self, forces: np.ndarray) -> np.ndarray:
-        """Step through ``forces`` (n_steps x n); returns displacements (n_steps x n)."""
+        """Step through ``forces`` (n_steps x n); returns displacements (n_steps x n).
+
+        Small models go through the compiled dense map; large ones call :meth:`step`.
+        """
         forces = np.asarray(forces, dtype=float)
         if forces.ndim != 2 or forces.shape[1] != self.n:
             raise ParameterError(f"forces has shape {forces.shape}; (n_steps, {self.n}) is required")
-        out = np.empty_like(forces)
-        for k in range(len(forces)):
-            out[k] = self.step(forces[k]).u
+        if self.n_state > DENSE_STATE_LIMIT:
+            out = np.empty_like(forces)
+            for k in range(len(forces)):
+                out[k] = self.step(forces[k]).u
+            return out
+        A, B = self.transition_matrices()
+        out, x = _propagate(A, B, self._pack(self.state), np.ascontiguousarray(forces), self.n)
+        self.state = self._unpack(x, self.state.t_s + len(forces) * self.dt_s)
         return out

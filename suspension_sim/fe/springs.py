@@ -36,11 +36,6 @@ class Spring:
     def damping_matrix(self) -> np.ndarray:
         return self._expand(self.damping)
 
-    def relative_motion_map(self) -> np.ndarray:
-        """3 x len(dofs) matrix giving d = u_j - u_i (d = u_i for a ground spring) from its DOFs."""
-        eye = np.eye(3)
-        return eye if self.j is None else np.hstack([-eye, eye])
-
 
 def joint_spring(name: str, i: int, j: int | None, kx: float, ky: float, ktheta: float,
                  cx: float = 0.0, cy: float = 0.0, ctheta: float = 0.0) -> Spring:

@@ -25,7 +25,6 @@ from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from suspension_msgs.msg import SimStatus
 
 from suspension_sim.bag import definition
@@ -91,6 +90,8 @@ class RecorderNode(Node):
         self._recording_subs = {}
         self._registered: set[str] = set()
         self.failed: BagWriteError | None = None
+        self._seen_running = False
+        self._finish_timer = None
         self._pending = [t for t in topics if t not in types]  # typed from the graph later
         for topic in topics:
             if topic in types:
@@ -98,8 +99,6 @@ class RecorderNode(Node):
         self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover) if self._pending else None
         self._discover()
         self._flush_timer = self.create_timer(cfg["flush_period_s"], self._flush)
-        self._seen_running = False
-        self._finish_timer = None
         if cfg["stop_on_finished"]:
             self.create_subscription(SimStatus, STATUS_TOPIC, self._on_status, STATUS_QOS)
         self.get_logger().info(f"recording {', '.join(topics)} to {self.writer.path}")
@@ -124,11 +123,11 @@ class RecorderNode(Node):
         qos = self._subscription_qos(topic)
 
         def on_message(data: bytes) -> None:
-            if topic not in self._registered:
-                if self.writer is None:
-                    return  # already closed; a message still queued
-                self._register(topic, msg_type, qos)
+            if self.writer is None:
+                return  # already closed; a message was still queued
             try:
+                if topic not in self._registered:
+                    self._register(topic, msg_type, qos)
                 self.writer.write(topic, data, time.time_ns())
             except BagWriteError as exc:
                 self._fail(exc)
@@ -138,10 +137,7 @@ class RecorderNode(Node):
     def _register(self, topic: str, msg_type: str, qos: QoSProfile) -> None:
         """Write the channel at its first message, with the QoS its publishers offer now."""
         offered = [p.qos_profile for p in self.get_publishers_info_by_topic(topic)] or [qos]
-        try:
-            self.writer.add_topic(topic, msg_type, offered)
-        except BagWriteError as exc:
-            self._fail(exc)
+        self.writer.add_topic(topic, msg_type, offered)
         self._registered.add(topic)
 
     def _discover(self) -> None:
@@ -161,6 +157,8 @@ class RecorderNode(Node):
 
     # -- stopping ------------------------------------------------------------
     def _on_status(self, status: SimStatus) -> None:
+        if self.writer is None:
+            return
         if status.state == SimStatus.STATE_RUNNING:
             self._seen_running = True
         elif status.state == SimStatus.STATE_FINISHED and self._finish_timer is None and (
@@ -173,6 +171,8 @@ class RecorderNode(Node):
         return any(n for topic, n in self.writer.message_counts.items() if topic != STATUS_TOPIC)
 
     def _flush(self) -> None:
+        if self.writer is None:
+            return
         try:
             self.writer.flush()
         except BagWriteError as exc:
@@ -184,6 +184,8 @@ class RecorderNode(Node):
         self._stop()
 
     def _stop(self) -> None:
+        if self._finish_timer is not None:
+            self._finish_timer.cancel()
         for sub in self._recording_subs.values():
             self.destroy_subscription(sub)
         self._recording_subs.clear()

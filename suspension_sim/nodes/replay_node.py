@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 import threading
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -24,6 +25,7 @@ from suspension_sim.ros.parameters import declare_specs
 from suspension_sim.ros.spin import run_node
 
 REPLAY_DEPTH = 1000  # publisher history: a slow subscriber still gets a burst at rate 10
+ACK_TIMEOUT_S = 1.0  # at the end, wait this long for reliable subscribers to acknowledge
 
 PARAMETERS = [
     ParamSpec("bag", "", "Bag directory or .mcap file to play (required)"),
@@ -80,6 +82,8 @@ class ReplayNode(Node):
                 self.published += 1
         except ParameterError as exc:
             self.get_logger().error(str(exc))
+        for publisher in self._publishers.values():  # let reliable subscribers get the tail
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
         self.finished.set()
         self.get_logger().info(f"playback ended after {self.published} messages")
         if cfg["exit_on_end"] and not self._stop.is_set():

@@ -9,9 +9,10 @@ Modes (parameter ``mode``):
 * ``lockstep``: state k+1 is computed only when the command answering state k arrives,
   so results are deterministic and bit-identical to the offline runner. If no valid
   command comes within ``command_timeout_s`` (wall time) the fail-safe current is applied
-  for that step; while the fail-safe is active each step waits only ``failsafe_wait_s``
-  for a command, so a run with a dead controller still completes, and a controller that
-  answers again takes over at once.
+  for that step (time in which the simulator process itself was not scheduled does not
+  count, so a loaded machine does not trip it); while the fail-safe is active each step
+  waits only ``failsafe_wait_s`` for a command, so a run with a dead controller still
+  completes, and a controller that answers again takes over at once.
 * ``realtime``: a wall-clock loop at ``real_time_factor``; the latest command is held
   (zero-order hold); command age and deadline misses are reported in the status.
 * ``free``: as fast as possible, holding the latest command, never waiting.
@@ -28,8 +29,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_sim.params import ParameterError, ParamSpec
 from suspension_sim.ros.convert import fill_state, stamp
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, RESET_SERVICE,
-                                          STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
+from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
+                                          RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
 from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
 from suspension_sim.ros.spin import run_node
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
@@ -41,7 +42,7 @@ NODE_PARAMETERS = [
     ParamSpec("mode", "lockstep", "Loop mode: lockstep (deterministic), realtime (wall clock) or free (as fast as possible)",
               choices=MODES),
     ParamSpec("real_time_factor", 1.0, "Realtime mode: simulated seconds per wall second", min=0.01, max=100.0),
-    ParamSpec("command_timeout_s", 0.5, "Wall time without a valid command before the fail-safe current is applied",
+    ParamSpec("command_timeout_s", 1.0, "Wall time without a valid command before the fail-safe current is applied",
               min=1e-4, max=60.0, unit="s"),
     ParamSpec("failsafe_wait_s", 0.002, "Lockstep, fail-safe active: wall time each step still waits for a command",
               min=0.0, max=10.0, unit="s"),
@@ -74,7 +75,7 @@ class SimulatorNode(Node):
         self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
         self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
 
-        self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, CONTROL_QOS)
+        self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
         self._status_pub = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
         self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, CONTROL_QOS)
@@ -142,6 +143,8 @@ class SimulatorNode(Node):
         mode = self._cfg["mode"]
         if mode == "lockstep":
             period = max(1e-4, min(self._cfg["command_timeout_s"], max(self._cfg["failsafe_wait_s"], 1e-4)) / 2)
+            self._watchdog_period_s = period
+            self._last_watchdog = time.monotonic()
             self._loop_timer = self.create_timer(period, self._lockstep_watchdog)
         elif mode == "realtime":
             self._rt_origin = (time.monotonic(), self._sim.step_index)
@@ -234,10 +237,17 @@ class SimulatorNode(Node):
             self._publish_status()
 
     def _lockstep_watchdog(self) -> None:
+        now = time.monotonic()
+        starved_s = now - self._last_watchdog - 2.0 * self._watchdog_period_s
+        self._last_watchdog = now
+        if starved_s > 0.0:
+            # This process itself was not scheduled (a loaded machine): that time is not the
+            # controller's fault, so it does not count towards the command timeout.
+            self._waiting_since += starved_s
         if self._run_state != RUNNING:
             return
         limit = self._cfg["failsafe_wait_s"] if self._status.failsafe_active else self._cfg["command_timeout_s"]
-        if time.monotonic() - self._waiting_since >= limit:
+        if now - self._waiting_since >= limit:
             why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
             self._step(self._engage_failsafe(why))
 

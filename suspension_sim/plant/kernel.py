@@ -107,7 +107,7 @@ def strut_kinematics(z_def_m, v_def_mps, v0_m, h_m, l0_m, motion_ratio):
     """
     s = motion_ratio * z_def_m
     v = v0_m + s
-    length = math.sqrt(v * v + h_m * h_m)
+    length = abs(v) if h_m == 0.0 else math.sqrt(v * v + h_m * h_m)   # same value; skips the sqrt
     elongation = s * (2.0 * v0_m + s) / (length + l0_m)
     cos_a = min(1.0, max(-1.0, v / length))
     lever = motion_ratio * cos_a

@@ -62,7 +62,7 @@ def _parse_segment(seg: Any, i: int) -> dict:
         default = _SPECS[key].default if key in _SPECS else 0.0
         if isinstance(default, list):
             out[key] = [float(v) for v in value.strip("[]").split(",") if v.strip()]
-        elif isinstance(default, bool) or isinstance(default, str):
+        elif isinstance(default, str):
             out[key] = value
         elif isinstance(default, int):
             out[key] = int(value)

@@ -34,9 +34,9 @@ class SineSweep(Road):
     def __init__(self, amplitude_m: float, n_start_cpm: float, n_end_cpm: float, length_m: float,
                  start_m: float = 0.0, law: str = "linear"):
         self.amplitude = check_finite("road.amplitude_m", amplitude_m)
-        self.n0 = check_positive("road.f_start_hz (as cycles/m)", n_start_cpm)
-        self.n1 = check_positive("road.f_end_hz (as cycles/m)", n_end_cpm)
-        self.length = check_positive("road.sweep_duration_s (as length)", length_m)
+        self.n0 = check_positive("n_start_cpm", n_start_cpm, "cycles/m")
+        self.n1 = check_positive("n_end_cpm", n_end_cpm, "cycles/m")
+        self.length = check_positive("length_m", length_m, "m")
         self.start = check_finite("road.start_m", start_m)
         self.law = check_choice("road.sweep_law", law, SWEEP_LAWS)
 
@@ -60,7 +60,7 @@ class SteppedSine(RoadSequence):
     starts and ends at zero height, so the road is continuous)."""
 
     def __init__(self, amplitude_m: float, wavenumbers_cpm, cycles_per_step: int = 10, start_m: float = 0.0):
-        n = [check_positive(f"road.frequencies_hz[{i}] (as cycles/m)", v) for i, v in enumerate(wavenumbers_cpm)]
+        n = [check_positive(f"wavenumbers_cpm[{i}]", v, "cycles/m") for i, v in enumerate(wavenumbers_cpm)]
         cycles = check_int("road.cycles_per_step", cycles_per_step, 1)
         start = check_finite("road.start_m", start_m)
         segments = [(Harmonic(amplitude_m, 1.0 / ni), cycles / ni) for ni in n]

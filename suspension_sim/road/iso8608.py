@@ -8,12 +8,16 @@ j * grid_step_m) and interpolated linearly in between: the vehicle samples the r
 more densely than its shortest wavelength (1/n_max). Nodes come in fixed chunks, cached,
 so a value never depends on which distances were asked for together. Within a chunk
 starting at x_c, cos(2 pi n_i (x_c + j dx) + phi_i) is expanded with the angle-sum
-formula, so the cosines of 2 pi n_i j dx are tabled once and a chunk is two
-matrix-vector products instead of chunk x components cosines.
+formula, so the cosines of 2 pi n_i j dx are tabled once and a chunk costs multiply-adds
+instead of chunk x components cosines (in a compiled loop: a fixed summation order,
+single-threaded, unlike BLAS).
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
+from numba import njit
 
 from ..params import ParameterError, check_choice, check_finite, check_int, check_nonnegative, check_positive
 from .base import Road
@@ -24,6 +28,18 @@ CLASS_GD_N0_M3 = {c: 16e-6 * 4 ** i for i, c in enumerate("ABCDEFGH")}
 
 _CHUNK_NODES = 512
 _CACHE_CHUNKS = 256
+
+
+@njit(cache=True)
+def _chunk_nodes(cos_offset, sin_offset, a_cos, a_sin):
+    """sum_i a_cos_i cos(offset_ji) - a_sin_i sin(offset_ji) for every node j."""
+    out = np.empty(cos_offset.shape[0])
+    for j in range(cos_offset.shape[0]):
+        s = 0.0
+        for i in range(cos_offset.shape[1]):
+            s += cos_offset[j, i] * a_cos[i] - sin_offset[j, i] * a_sin[i]
+        out[j] = s
+    return out
 
 
 class ISO8608Road(Road):
@@ -45,6 +61,7 @@ class ISO8608Road(Road):
         self.amplitude_m = np.sqrt(2.0 * self.gd_m3(self.n_cpm) * dn)
         self.phase_rad = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n)
         self._chunks: dict[int, np.ndarray] = {}
+        self._lock = threading.Lock()     # batch runs may share one road across threads
         offset = 2.0 * np.pi * np.outer(np.arange(_CHUNK_NODES + 1) * self.grid_step, self.n_cpm)
         self._cos_offset, self._sin_offset = np.cos(offset), np.sin(offset)
 
@@ -62,15 +79,16 @@ class ISO8608Road(Road):
         return float(np.sqrt(self.gd_n0_m3 * n0 * n0 * (1.0 / self.n_min - 1.0 / self.n_max)))
 
     def _chunk(self, c: int) -> np.ndarray:
-        nodes = self._chunks.get(c)
-        if nodes is None:
-            alpha = 2.0 * np.pi * self.n_cpm * (c * _CHUNK_NODES * self.grid_step) + self.phase_rad
-            nodes = (self._cos_offset @ (self.amplitude_m * np.cos(alpha))
-                     - self._sin_offset @ (self.amplitude_m * np.sin(alpha)))
-            if len(self._chunks) >= _CACHE_CHUNKS:
-                self._chunks.pop(next(iter(self._chunks)))
-            self._chunks[c] = nodes
-        return nodes
+        with self._lock:
+            nodes = self._chunks.get(c)
+            if nodes is None:
+                alpha = 2.0 * np.pi * self.n_cpm * (c * _CHUNK_NODES * self.grid_step) + self.phase_rad
+                nodes = _chunk_nodes(self._cos_offset, self._sin_offset, self.amplitude_m * np.cos(alpha),
+                                     self.amplitude_m * np.sin(alpha))
+                if len(self._chunks) >= _CACHE_CHUNKS:
+                    self._chunks.pop(next(iter(self._chunks)))
+                self._chunks[c] = nodes
+            return nodes
 
     def height_m(self, x_m):
         x = self._as_array(x_m)

@@ -4,7 +4,11 @@ QoS choice: the control loop (state -> command) is RELIABLE + VOLATILE, KEEP_LAS
 Reliable because lockstep mode must not lose a single state or command (a lost sample
 would stall or desynchronise the loop); volatile because a late-joining controller must
 act on fresh states, never on a replayed history; a small depth bounds latency when a
-consumer falls behind in free/realtime mode. The status topic is TRANSIENT_LOCAL with
+consumer falls behind in free/realtime mode. Publishers of states and commands, and
+readers that must see every sample (recorder, tests), use HISTORY_QOS instead: the same
+policies with a deep history, because a reliable writer only re-sends what is still in
+its history; a recorder that lags for a moment while the simulator free-runs then
+catches up instead of losing samples. The status topic is TRANSIENT_LOCAL with
 depth 1, so a recorder or script that joins late still sees the latest state (e.g.
 FINISHED) at once.
 """
@@ -22,6 +26,15 @@ CONTROL_DEPTH = 10
 CONTROL_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=CONTROL_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+HISTORY_DEPTH = 5000
+
+HISTORY_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=HISTORY_DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )

@@ -8,6 +8,7 @@ from typing import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.task import Future
 
 
 def make_executor():
@@ -30,8 +31,13 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         executor = make_executor()
         executor.add_node(node)
         signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+        # EventsExecutor.spin() (and any spin without a timeout) of this rclpy build never
+        # dispatches a callback; timed spins until the context's shutdown do.
+        shutdown = Future()
+        node.context.on_shutdown(lambda: shutdown.set_result(True))
         try:
-            executor.spin()
+            while not shutdown.done():
+                executor.spin_until_future_complete(shutdown, timeout_sec=1.0)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     finally:

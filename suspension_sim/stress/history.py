@@ -20,7 +20,7 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
         raise ParameterError(f"history {path} does not exist")
     if path.is_dir() or path.suffix == ".mcap":
         from ..bag.reader import read_bag  # a bag is optional: only bag users need the reader
-        return {k: np.asarray(v) for k, v in read_bag(path)[STATE_TOPIC].items()}
+        return {k: np.asarray(v) for k, v in read_bag(path, [STATE_TOPIC])[STATE_TOPIC].items()}
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:
             data = {k: np.asarray(z[k]) for k in z.files}

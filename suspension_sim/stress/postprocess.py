@@ -13,7 +13,7 @@ from typing import Mapping
 import numpy as np
 
 from ..fe.newmark import NewmarkState, NewmarkStepper
-from ..params import ParameterError, check_choice
+from ..params import ParameterError, check_choice, require
 from .component import ComponentModel
 from .fatigue import miner_damage, rainflow_cycles
 from .recovery import STRESS_KINDS, complete_stresses
@@ -43,12 +43,9 @@ class StressResult:
     t_s: np.ndarray
     stresses: dict[str, np.ndarray]  # kind -> (n_t x n_points) [Pa]
     static: dict[str, np.ndarray]    # kind -> (n_points,) under the static preload
-    points: list[PointSummary] = field(default_factory=list)
+    point_names: list[str]           # recovery points, the columns of ``stresses``
+    points: list[PointSummary] = field(default_factory=list)   # filled by :func:`analyse`
     distance_km: float = float("nan")
-
-    @property
-    def point_names(self) -> list[str]:
-        return [p.name for p in self.points]
 
     @property
     def critical(self) -> PointSummary:
@@ -57,7 +54,7 @@ class StressResult:
 
 
 def _time(history: Mapping[str, np.ndarray]) -> np.ndarray:
-    t = np.asarray(history["t_s"], dtype=float)
+    t = np.asarray(require(history, "t_s", "history"), dtype=float)
     if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
         raise ParameterError("t_s must be a strictly increasing 1-D series with at least 2 samples")
     return t
@@ -72,9 +69,15 @@ def _distance_km(history: Mapping[str, np.ndarray], t: np.ndarray) -> float:
     return float("nan")
 
 
-def analyse(component: ComponentModel, history: Mapping[str, np.ndarray], mode: str = "quasi_static") -> StressResult:
-    """Stress history at the component's recovery points for one recorded run."""
+def stress_history(component: ComponentModel, history: Mapping[str, np.ndarray],
+                   mode: str = "quasi_static") -> StressResult:
+    """Stress histories at the recovery points (``points`` left empty: see :func:`analyse`).
+
+    ``history`` maps SuspensionState field names to arrays (a loaded .npz/.csv/bag);
+    an offline-runner Trajectory is accepted as is.
+    """
     check_choice("mode", mode, MODES)
+    history = getattr(history, "columns", history)
     t = _time(history)
     forces = component.force_history(history)            # (n_t, n_loads)
     model, maps = component.model, component.maps
@@ -98,12 +101,19 @@ def analyse(component: ComponentModel, history: Mapping[str, np.ndarray], mode: 
         rest = stepper.rest_state()
         stepper.reset(NewmarkState(t[0], u0, rest.v, rest.a, rest.q))
         u = np.vstack([u0, stepper.run(forces[1:] @ P[free].T)])
-        dynamic = {k: u @ A[:, free].T for k, A in kinds.items()}
+        on_free = maps.restricted(free)
+        dynamic = {k: u @ getattr(on_free, k).T for k in STRESS_KINDS}
     total = complete_stresses({k: dynamic[k] + static[k] for k in STRESS_KINDS})
-    result = StressResult(component.name, mode, component.material.name, t, total, static,
-                          distance_km=_distance_km(history, t))
+    return StressResult(component.name, mode, component.material.name, t, total, static, maps.names,
+                        distance_km=_distance_km(history, t))
+
+
+def analyse(component: ComponentModel, history: Mapping[str, np.ndarray], mode: str = "quasi_static") -> StressResult:
+    """:func:`stress_history` plus, per point, peak, DLF, safety factors and fatigue damage/life."""
+    result = stress_history(component, history, mode)
+    t, total, static = result.t_s, result.stresses, result.static
     duration_h = (t[-1] - t[0]) / 3600.0
-    for j, name in enumerate(maps.names):
+    for j, name in enumerate(result.point_names):
         peak = float(np.max(total["von_mises"][:, j]))
         st = float(static["von_mises"][j])
         sf_y, sf_u = component.material.safety_factors(peak)

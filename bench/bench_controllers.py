@@ -1,7 +1,7 @@
 """Controller-side cost per control step: core laws alone, and the ROS node in a lockstep
 round trip (a driver publishes a state, waits for the command), one process, EventsExecutor.
 
-Run: ``python -m suspension_ctrl.benchmark [steps]``. Prints microseconds per step and the
+Run: ``.venv/bin/python bench/bench_controllers.py [steps]``. Prints microseconds per step and the
 ratio to the budget (100 us per step at 1 kHz for ~5x real time including the simulator side).
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ import sys
 import time
 from types import SimpleNamespace
 
-from .registry import STRATEGIES, make_controller
+from suspension_ctrl.registry import STRATEGIES, make_controller
 
 BUDGET_US = 100.0
 DT_S = 0.001
@@ -40,7 +40,7 @@ def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
 
     from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
 
-    from .nodes.controller_node import ControllerNode
+    from suspension_ctrl.nodes.controller_node import ControllerNode
 
     context = rclpy.Context()
     rclpy.init(context=context)

@@ -1,0 +1,66 @@
+"""Vehicle speed over time and the distance it gives: x(t) = integral of v dt.
+
+Speed is piecewise linear between (t_i, v_i) knots and held after the last one, so the
+distance is piecewise quadratic and exact. A constant speed is the one-knot profile,
+for which x = v t exactly.
+"""
+from __future__ import annotations
+
+import bisect
+
+import numpy as np
+
+from ..params import ParameterError, check_finite, check_nonnegative
+
+
+class SpeedProfile:
+    def __init__(self, times_s, speeds_mps):
+        t = [check_finite(f"speed_profile time[{i}]", v) for i, v in enumerate(times_s)]
+        v = [check_nonnegative(f"speed_profile speed[{i}]", s, "m/s") for i, s in enumerate(speeds_mps)]
+        if not t or len(t) != len(v):
+            raise ParameterError(f"speed_profile has {len(t)} times and {len(v)} speeds; "
+                                 "give at least one t:v pair")
+        if t[0] != 0.0:
+            raise ParameterError(f"speed_profile first time = {t[0]!r} s is not allowed; it must be 0")
+        if any(b <= a for a, b in zip(t, t[1:])):
+            raise ParameterError(f"speed_profile times {t} are not allowed; they must be strictly increasing")
+        self.times_s = t
+        self.speeds_mps = v
+        # per segment: start distance and acceleration (the last segment holds its speed)
+        self._accel = [(v[i + 1] - v[i]) / (t[i + 1] - t[i]) for i in range(len(t) - 1)] + [0.0]
+        x = [0.0]
+        for i in range(len(t) - 1):
+            dt = t[i + 1] - t[i]
+            x.append(x[-1] + v[i] * dt + 0.5 * self._accel[i] * dt * dt)
+        self._x0 = x
+
+    @classmethod
+    def parse(cls, text: str, constant_speed_mps: float) -> "SpeedProfile":
+        """``"t:v, t:v, ..."`` (s:m/s) or, when empty, the constant speed."""
+        if not text.strip():
+            return cls([0.0], [constant_speed_mps])
+        try:
+            pairs = [tuple(float(p) for p in item.split(":")) for item in text.split(",") if item.strip()]
+        except ValueError:
+            pairs = [()]
+        if any(len(p) != 2 for p in pairs):
+            raise ParameterError(f"speed_profile = {text!r} is not allowed; use 't:v, t:v, ...' with the first t = 0")
+        return cls([p[0] for p in pairs], [p[1] for p in pairs])
+
+    @property
+    def is_constant(self) -> bool:
+        return len(self.times_s) == 1
+
+    def at(self, t_s: float) -> tuple[float, float]:
+        """(distance [m], speed [m/s]) at one time, same arithmetic as :meth:`distance_m`."""
+        i = max(0, bisect.bisect_right(self.times_s, t_s) - 1)
+        tau = t_s - self.times_s[i]
+        a = self._accel[i]
+        return self._x0[i] + self.speeds_mps[i] * tau + 0.5 * a * tau * tau, self.speeds_mps[i] + a * tau
+
+    def distance_m(self, t_s: np.ndarray) -> np.ndarray:
+        t = np.asarray(t_s, dtype=float)
+        i = np.maximum(0, np.searchsorted(self.times_s, t, side="right") - 1)
+        tau = t - np.asarray(self.times_s)[i]
+        a = np.asarray(self._accel)[i]
+        return np.asarray(self._x0)[i] + np.asarray(self.speeds_mps)[i] * tau + 0.5 * a * tau * tau

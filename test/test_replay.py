@@ -1,0 +1,156 @@
+"""Replay: recorded timing at rate 1 and 10 through ROS, options, and controller re-runs."""
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+
+from ros_fixtures import make_executor, ros_context, spin_until
+from suspension_sim.bag.playback import load_messages, schedule
+from suspension_sim.bag.rerun import rerun
+from suspension_sim.bag.writer import BagWriter
+from suspension_sim.nodes.replay_node import ReplayNode
+from suspension_sim.params import ParameterError
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+
+N = 100
+PERIOD_NS = 10_000_000  # 10 ms between states: the bag spans 0.99 s
+T0_NS = 1_800_000_000_000_000_000
+# Stated replay tolerance: every message within 25 ms of its due time (relative to the
+# first), median within 5 ms, on this shared 2-core machine.
+MAX_ERROR_S, MEDIAN_ERROR_S = 0.025, 0.005
+# The listener shares the executor with the replay node; a deep queue keeps it lossless.
+LISTENER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    path = tmp_path_factory.mktemp("replay") / "timed"
+    with BagWriter(path) as writer:
+        writer.add_topic(STATE_TOPIC, SuspensionState, CONTROL_QOS)
+        writer.add_topic(COMMAND_TOPIC, DamperCommand, CONTROL_QOS)
+        writer.add_topic(STATUS_TOPIC, SimStatus, STATUS_QOS)
+        writer.write(STATUS_TOPIC, SimStatus(state=SimStatus.STATE_RUNNING), T0_NS)
+        for i in range(N):
+            t = T0_NS + i * PERIOD_NS
+            writer.write(STATE_TOPIC, SuspensionState(seq=i), t)
+            writer.write(COMMAND_TOPIC, DamperCommand(seq=i, current_a=0.025 * i), t + 300_000)
+    return path
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("rate", [1.0, 10.0])
+def test_replay_keeps_the_recorded_timing(bag, rate):
+    received = []
+    with ros_context() as ctx:
+        listener = Node("listener", context=ctx)
+        listener.create_subscription(SuspensionState, STATE_TOPIC,
+                                     lambda m: received.append((time.monotonic(), m.seq)), LISTENER_QOS)
+        replay = ReplayNode(context=ctx, parameter_overrides=[
+            Parameter("bag", value=str(bag)), Parameter("rate", value=rate),
+            Parameter("topics", value=[STATE_TOPIC]), Parameter("delay_s", value=0.3),
+            Parameter("exit_on_end", value=False)])  # the listener must drain its queue first
+        executor = make_executor(ctx, listener, replay)
+        spin_until(executor, lambda: replay.finished.is_set() and len(received) >= N, 10.0)
+        replay.on_shutdown()
+    assert [seq for _, seq in received] == list(range(N))  # none lost, in order
+    wall = np.array([t for t, _ in received])
+    expected = np.arange(N) * PERIOD_NS / 1e9 / rate
+    error = (wall - wall[0]) - expected
+    assert np.max(np.abs(error)) < MAX_ERROR_S and np.median(np.abs(error)) < MEDIAN_ERROR_S, error
+
+
+def test_schedule_filters_offsets_and_loops(bag):
+    _, states = load_messages(bag, [STATE_TOPIC])
+    assert len(states) == N and {m.topic for m in states} == {STATE_TOPIC}
+    _, everything = load_messages(bag)
+    assert [m.topic for m in everything[:3]] == [STATUS_TOPIC, STATE_TOPIC, COMMAND_TOPIC]  # log-time order
+    # start 0.5 s in: states 50..99 remain, the first one due at once
+    start = time.monotonic()
+    due = [(d, m) for d, m in schedule(states, rate=1000.0, start_offset_s=0.5)]
+    assert len(due) == 50 and due[0][1].log_time_ns == T0_NS + 50 * PERIOD_NS
+    assert due[0][0] - start < 0.01
+    assert due[-1][0] - due[0][0] == pytest.approx(49 * PERIOD_NS / 1e9 / 1000.0)
+    looped = list(itertools.islice(schedule(states[:5], rate=1000.0, loop=True), 12))
+    assert [m.log_time_ns for _, m in looped] == [m.log_time_ns for m in (states[:5] * 3)[:12]]
+    stop_after = iter(range(3))
+    stopped = list(schedule(states, rate=1.0, should_stop=lambda: next(stop_after, None) is None))
+    assert len(stopped) < 3
+
+
+def test_replay_options_are_validated(bag):
+    _, states = load_messages(bag, [STATE_TOPIC])
+    with pytest.raises(ParameterError, match="rate = 0"):
+        next(schedule(states, rate=0))
+    with pytest.raises(ParameterError, match="start_offset_s = 5.0 is past the end"):
+        next(schedule(states, start_offset_s=5.0))
+    with pytest.raises(ParameterError, match="topics = \\['/nope'\\]"):
+        load_messages(bag, ["/nope"])
+
+
+# -- re-run of controllers ------------------------------------------------------------
+
+class TinyLaw:
+    """A deterministic law with memory (so order matters): a discrete skyhook-like switch
+    on a first-order filtered body velocity."""
+
+    def __init__(self):
+        self.v_filtered = 0.0
+
+    def __call__(self, state) -> float:
+        self.v_filtered = 0.8 * self.v_filtered + 0.2 * state.v_s_mps
+        return 2.5 if self.v_filtered * state.v_def_mps > 0 else 0.0
+
+
+def _closed_loop_bag(path, controller, n=400, perturb=None):
+    """States of a toy plant, answered by ``controller``: recorded as the recorder would."""
+    rng = np.random.default_rng(3)
+    with BagWriter(path) as writer:
+        writer.add_topic(STATE_TOPIC, SuspensionState, CONTROL_QOS)
+        writer.add_topic(COMMAND_TOPIC, DamperCommand, CONTROL_QOS)
+        for i in range(n):
+            t = i * 1e-3
+            state = SuspensionState(seq=i, t_s=t, v_s_mps=np.sin(9 * t) + 0.1 * rng.normal(),
+                                    v_def_mps=np.cos(13 * t), a_s_mps2=rng.normal(), z_def_m=0.01 * np.sin(5 * t),
+                                    v_u_mps=rng.normal(), wheel_contact=True)
+            current = controller(state)
+            if perturb is not None and i in perturb:
+                current += perturb[i]
+            writer.write(STATE_TOPIC, state, i * 1_000_000)
+            writer.write(COMMAND_TOPIC, DamperCommand(seq=i, current_a=current), i * 1_000_000 + 500)
+    return path
+
+
+def test_rerun_reproduces_a_deterministic_law_exactly(tmp_path):
+    bag = _closed_loop_bag(tmp_path / "tiny", TinyLaw())
+    report = rerun(bag, TinyLaw())
+    assert report.reproduced and report.compared == 400 and report.max_abs_diff_a == 0.0
+    assert not report.unanswered_seqs
+
+
+def test_rerun_reports_mismatching_seqs_and_max_difference(tmp_path):
+    bag = _closed_loop_bag(tmp_path / "perturbed", TinyLaw(), perturb={17: 0.3, 250: -1e-9})
+    report = rerun(bag, TinyLaw())
+    assert report.mismatched_seqs == [17, 250]
+    assert report.max_abs_diff_a == pytest.approx(0.3)
+    assert not report.reproduced and "DIFFERENT" in report.text()
+    assert rerun(bag, TinyLaw(), tolerance_a=1e-6).mismatched_seqs == [17]
+    with pytest.raises(ParameterError, match="tolerance_a"):
+        rerun(bag, TinyLaw(), tolerance_a=-1.0)
+
+
+def test_rerun_with_the_suites_controllers(tmp_path):
+    """The real laws (suspension_ctrl registry) are deterministic: re-runs reproduce them."""
+    registry = pytest.importorskip("suspension_ctrl.registry")
+    for preset in ("skyhook", "mix1", "feb"):
+        bag = _closed_loop_bag(tmp_path / preset, registry.controller_from_preset(preset, 1e-3))
+        report = rerun(bag, registry.controller_from_preset(preset, 1e-3))
+        assert report.reproduced and report.max_abs_diff_a == 0.0, (preset, report.text())
+    # a different law is caught
+    assert not rerun(tmp_path / "skyhook", registry.controller_from_preset("passive", 1e-3)).reproduced
