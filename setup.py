@@ -43,6 +43,8 @@ TOOLS = {
     "suspension_matrix": "suspension_sim.analysis.cli:matrix_main",
     "suspension_fe_modal": "suspension_sim.fe.modal_report:main",
     "suspension_stress_report": "suspension_sim.stress.report:main",
+    "suspension_bag_restore": "suspension_sim.bag.restore:main",
+    "suspension_rerun": "suspension_sim.bag.rerun:main",
 }
 
 setup(

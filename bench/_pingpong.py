@@ -22,7 +22,7 @@ from suspension_sim.simulation import Simulation
 
 PING_TOPIC = "/bench/pingpong/state"
 PONG_TOPIC = "/bench/pingpong/command"
-RESEND_AFTER_S = 0.1
+RESEND_AFTER_S = 0.5  # far above any scheduling hiccup of a loaded machine: only lost answers
 
 
 class PingNode(Node):
@@ -32,7 +32,8 @@ class PingNode(Node):
         super().__init__("bench_ping", **kwargs)
         # A real plant sample, so the message carries the same payload as the simulator's.
         self._state = SuspensionState()
-        fill_state(self._state, Simulation(load_scenario("mr_test1_bump")).sample())
+        sim = Simulation(load_scenario("mr_test1_bump"))
+        fill_state(self._state, sim.values, sim.params.name)
         self._pub = self.create_publisher(SuspensionState, PING_TOPIC, CONTROL_QOS)
         self._sub = self.create_subscription(DamperCommand, PONG_TOPIC, self._on_command, CONTROL_QOS)
         self._n_steps = 0

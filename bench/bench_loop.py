@@ -1,13 +1,14 @@
 """Lockstep closed loop over ROS 2 (simulator + controller) against a bare rclpy ping-pong.
 
-    .venv/bin/python bench/bench_loop.py [--steps 5000] [--repeats 3] [--strategy skyhook]
+    .venv/bin/python bench/bench_loop.py [--steps 5000] [--repeats 5] [--strategy skyhook]
 
 1 kHz control period. Layouts: (a) simulator and controller in one process, one
 EventsExecutor; (b) the simulator here and the ``controller`` console script as a second
 process. Each loop is set beside the ping-pong of the same two messages in the same
 layout (bench/_pingpong.py), measured in this run and interleaved with the loop runs, so
 machine noise hits both: the ping-pong is the ceiling any node pair can reach here.
-Goal: loop / ceiling >= 0.8. The loop's speed is read from the simulator's FINISHED
+Goal: loop / ceiling >= 0.8 (median over the runs of each run's rate over that of the
+ping-pong run just before it). The loop's speed is read from the simulator's FINISHED
 status (steps and real-time factor over the wall time from the first state to the last
 step); every figure is the median of --repeats runs of --steps control periods.
 """
@@ -41,8 +42,9 @@ from _pingpong import PingNode, PongNode  # noqa: E402  (bench/ is on sys.path w
 from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
 from suspension_ctrl.registry import STRATEGIES  # noqa: E402
 from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
-from suspension_sim.params import check_choice, check_int  # noqa: E402
-from suspension_sim.ros.interface import COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC  # noqa: E402
+from suspension_sim.params import ParameterError, check_choice, check_int  # noqa: E402
+from suspension_sim.ros.interface import (COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_QOS,  # noqa: E402
+                                          STATUS_TOPIC)
 from suspension_sim.ros.spin import make_executor, run_node  # noqa: E402
 
 CONTROL_PERIOD_S = 1e-3
@@ -65,6 +67,9 @@ class Series:
     label: str
     processes: int
     rates: list[float] = field(default_factory=list)
+    #: Each run's rate over the ping-pong run just before it: slow swings in the load of a
+    #: shared machine cancel out of the pair.
+    ratios: list[float] = field(default_factory=list)
     notes: set[str] = field(default_factory=set)
 
     @property
@@ -85,6 +90,7 @@ class Bench:
             Parameter("duration_s", value=WARMUP_STEPS * CONTROL_PERIOD_S),
             Parameter("wait_for_subscribers", value=1)]))  # its first run starts with the first controller
         self._reset = self.probe.create_client(Trigger, RESET_SERVICE)
+        self._partners: list[subprocess.Popen] = []
 
     def add(self, node):
         self.executor.add_node(node)
@@ -95,15 +101,24 @@ class Bench:
         node.destroy_node()
 
     def spin_until(self, done, timeout_s: float, what: str) -> None:
-        """Run the executor's own loop (as ``spin()`` in a node process does) until ``done()``;
-        a 10 ms poll timer ends it."""
+        """Run the executor's own loop (as ``spin()`` in a node process does) until ``done()``
+        or a partner process died; a 10 ms poll timer ends it."""
         future = Future()
-        timer = self.probe.create_timer(0.01, lambda: done() and not future.done() and future.set_result(True))
+
+        def poll():
+            if (done() or self._dead_partner()) and not future.done():
+                future.set_result(True)
+
+        timer = self.probe.create_timer(0.01, poll)
         try:
             if not done():
                 self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
         finally:
             self.probe.destroy_timer(timer)
+        dead = self._dead_partner()
+        if dead:
+            raise RuntimeError(f"partner process {' '.join(dead.args)} exited with status {dead.returncode} "
+                               f"while waiting for {what}")
         if not done():
             raise RuntimeError(f"timed out after {timeout_s:g} s waiting for {what}; {TRANSPORT_HINT}")
 
@@ -119,8 +134,8 @@ class Bench:
         sim = self.sim
         self.spin_until(lambda: sim.count_subscribers(STATE_TOPIC) and sim.count_publishers(COMMAND_TOPIC),
                         CONNECT_TIMEOUT_S, "the controller")
-        self.spin_until(lambda: sim.run_state != SimStatus.STATE_RUNNING, CONNECT_TIMEOUT_S + 1000 / MIN_RATE_STEPS_PER_S,
-                        "the simulator's first run")
+        self.spin_until(lambda: sim.run_state != SimStatus.STATE_RUNNING,
+                        CONNECT_TIMEOUT_S + WARMUP_STEPS / MIN_RATE_STEPS_PER_S, "the simulator's first run")
         result = sim.set_parameters([Parameter("duration_s", value=steps * CONTROL_PERIOD_S)])[0]
         if not result.successful:
             raise RuntimeError(f"simulator refused duration_s: {result.reason}")
@@ -154,6 +169,25 @@ class Bench:
             self.probe.destroy_subscription(sub)
         return latest[-1]
 
+    def _dead_partner(self) -> subprocess.Popen | None:
+        return next((p for p in self._partners if p.poll() is not None), None)
+
+    @contextmanager
+    def partner(self, argv: list[str]):
+        """A partner node process, stopped with SIGTERM (run_node shuts it down cleanly)."""
+        proc = subprocess.Popen(argv + ROS_ARGS)
+        self._partners.append(proc)
+        try:
+            yield proc
+        finally:
+            self._partners.remove(proc)
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
     @contextmanager
     def in_process(self, node):
         self.add(node)
@@ -178,21 +212,6 @@ def status_notes(status: SimStatus, steps: int) -> set[str]:
     return notes
 
 
-@contextmanager
-def partner(argv: list[str]):
-    """A partner node process, stopped with SIGTERM (run_node shuts it down cleanly)."""
-    proc = subprocess.Popen(argv + ROS_ARGS)
-    try:
-        yield proc
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 def controller_argv(strategy: str) -> list[str]:
     exe = Path(sys.executable).with_name("controller")
     if not exe.exists():
@@ -205,12 +224,12 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
     two = processes == 2
     ceiling = Series("ping-pong (ceiling)", processes)
     loops = []
-    with partner([sys.executable, __file__, "--pong-partner"]) if two else bench.in_process(PongNode()):
+    with bench.partner([sys.executable, __file__, "--pong-partner"]) if two else bench.in_process(PongNode()):
         bench.pingpong(WARMUP_STEPS)
         for strategy in strategies:
             series = Series(f"simulator + {strategy} controller", processes)
             loops.append(series)
-            with (partner(controller_argv(strategy)) if two
+            with (bench.partner(controller_argv(strategy)) if two
                   else bench.in_process(ControllerNode(strategy, node_name=f"controller_{strategy}"))):
                 bench.warm_up_loop(f"the {strategy} controller")
                 for _ in range(repeats):
@@ -220,6 +239,7 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
                         ceiling.notes.add("states resent")
                     status = bench.loop(steps)
                     series.rates.append(loop_rate(status))
+                    series.ratios.append(series.rates[-1] / rate)
                     series.notes |= status_notes(status, steps)
             print(f"  {processes} process{'es' if two else ''}, {strategy}: "
                   f"{', '.join(f'{r:,.0f}' for r in series.rates)} steps/s", flush=True)
@@ -228,7 +248,7 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
 
 def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
     print(f"\nLockstep closed loop at {1 / CONTROL_PERIOD_S:g} Hz, {steps} steps per run, median of {repeats} runs "
-          f"(ping-pong: of the {repeats} runs beside each loop)\n")
+          f"(ping-pong: of all its runs, one before each loop run)\n")
     header = (f"{'configuration':<46} {'steps/s':>8} {'RTF':>7} {'min-max steps/s':>16} {'/ceiling':>8}  "
               f"goal >= {GOAL_RATIO:g}")
     print(header)
@@ -243,7 +263,7 @@ def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
             if s is ceiling:
                 print(f"{line} {'1.00':>8}  (ceiling){notes}")
                 continue
-            ratio = s.median / ceiling.median
+            ratio = statistics.median(s.ratios)
             met = ratio >= GOAL_RATIO and not s.notes
             all_met &= met
             print(f"{line} {ratio:>8.2f}  {'met' if met else 'NOT MET'} "
@@ -254,16 +274,19 @@ def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=5000, help="control periods (1 ms each) per run; default 5000")
-    ap.add_argument("--repeats", type=int, default=3, help="runs per configuration, the median is reported; default 3")
+    ap.add_argument("--repeats", type=int, default=5, help="runs per configuration, the median is reported; default 5")
     ap.add_argument("--strategy", default="skyhook",
                     help=f"control law of the loop, passive is always run too; one of {', '.join(STRATEGIES)}")
     ap.add_argument("--pong-partner", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(remove_ros_args(sys.argv)[1:])
     if args.pong_partner:
         return run_node(PongNode)
-    check_int("steps", args.steps, WARMUP_STEPS)
-    check_int("repeats", args.repeats, 1)
-    check_choice("strategy", args.strategy, STRATEGIES)
+    try:
+        check_int("steps", args.steps, WARMUP_STEPS)
+        check_int("repeats", args.repeats, 1)
+        check_choice("strategy", args.strategy, STRATEGIES)
+    except ParameterError as exc:
+        ap.error(str(exc))
     strategies = list(dict.fromkeys([args.strategy, "passive"]))
 
     t0 = time.monotonic()

@@ -3,8 +3,10 @@
 The recorder runs as a separate process (as deployed: ``recorder`` with the default
 config); this process publishes pre-serialised SuspensionState and DamperCommand
 messages, paced to ``rate`` pairs per second, then stops the recorder with SIGINT and
-counts what the bag holds. Prints, per rate: achieved publish rate, messages lost, and
-the recorder's CPU use (fraction of one core).
+counts what the bag holds. Prints, per publisher history depth and rate: achieved
+publish rate, messages lost, the recorder's CPU use (fraction of one core), bag size.
+A reliable writer re-sends only what is still in its history, so a shallow publisher
+history loses samples whenever the recorder process is descheduled on a loaded PC.
 
     .venv/bin/python bench/bench_recorder.py [--rates 1000 2000 5000] [--seconds 5]
 """
@@ -32,7 +34,7 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
 
 from suspension_sim.bag.reader import read_bag  # noqa: E402
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC  # noqa: E402
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:
@@ -86,8 +88,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", type=float, nargs="+", default=[1000.0, 2000.0, 5000.0])
     parser.add_argument("--seconds", type=float, default=5.0)
-    parser.add_argument("--publisher-depth", type=int, nargs="+", default=[CONTROL_QOS.depth, 1000],
-                        help="publisher history depths to compare (the suite's CONTROL_QOS has %(default)s)")
+    parser.add_argument("--publisher-depth", type=int, nargs="+", default=[HISTORY_QOS.depth, CONTROL_QOS.depth],
+                        help="publisher history depths to compare (default: the simulator's HISTORY_QOS, CONTROL_QOS)")
     args = parser.parse_args()
     rclpy.init()
     try:

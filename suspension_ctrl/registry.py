@@ -10,8 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from suspension_sim.params import (ParameterError, ParamSpec, check_choice, check_positive, config_path, flatten,
-                                   load_params_file, validate_all)
+from suspension_sim.params import (ParameterError, ParamSpec, check_choice, check_positive, flatten,
+                                   load_params_file, resolve_config_file, validate_all)
 
 from .estimator_pool import EstimatorPool
 from .failsafe import Controller
@@ -88,8 +88,7 @@ def check_params(params: Mapping[str, Any], dt_s: float, names: set[str] | None 
 
 def preset_path(name: str | Path) -> Path:
     """A preset name (``feb``) -> config/controllers/feb.yaml; a path stays a path."""
-    path = Path(name)
-    return path if path.suffix in (".yaml", ".yml") else config_path("controllers", f"{name}.yaml")
+    return resolve_config_file("controllers", name, "controller preset")
 
 
 def load_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:

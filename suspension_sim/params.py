@@ -158,6 +158,26 @@ def config_path(*parts: str) -> Path:
     return CONFIG_DIR.joinpath(*parts)
 
 
+def config_names(folder: str) -> list[str]:
+    """Names (file stems) of the YAML files shipped in ``config/<folder>/``."""
+    return sorted(p.stem for p in config_path(folder).glob("*.yaml"))
+
+
+def resolve_config_file(folder: str, name_or_path: str | Path, what: str) -> Path:
+    """``config/<folder>/<name>.yaml`` for a bare name, or the given ``.yaml`` path.
+
+    ``what`` names the thing in errors ("plant preset", "scenario", ...), which list the
+    shipped names when a name is unknown.
+    """
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        if not path.is_file():
+            raise ParameterError(f"{what} file {path} does not exist")
+        return path
+    check_choice(what, str(name_or_path), config_names(folder))
+    return config_path(folder, f"{name_or_path}.yaml")
+
+
 class ParamSpec:
     """A user-facing parameter: name, default, description and allowed range/choices.
 

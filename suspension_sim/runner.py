@@ -11,7 +11,7 @@ from .params import ParameterError, check_positive
 from .plant import kernel
 from .plant.quarter_car import QuarterCarParams
 from .scenario import Scenario
-from .simulation import BOOL_FIELDS, STATE_FIELDS, Simulation, StateSample
+from .simulation import BOOL_FIELDS, STATE_FIELDS, Simulation, StateSample, make_simulation
 
 Controller = Callable[[StateSample], float]
 
@@ -96,7 +96,7 @@ class Trajectory:
 def run_offline(scenario: Scenario, controller: Controller, duration_s: float | None = None,
                 params: QuarterCarParams | None = None) -> Trajectory:
     """Loop k: sample k -> controller -> advance; records samples 0..n (n periods)."""
-    sim = Simulation(scenario, params)
+    sim = make_simulation(scenario) if params is None else Simulation(scenario, params)
     if duration_s is None:
         n = sim.n_steps
     else:
@@ -111,7 +111,7 @@ def run_offline(scenario: Scenario, controller: Controller, duration_s: float | 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``suspension-run-offline``: one scenario at a constant (passive) current to CSV/NPZ."""
+    """``suspension_run_offline``: one scenario at a constant (passive) current to CSV/NPZ."""
     import argparse
 
     from .scenario import list_scenarios, load_scenario

@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from .params import ParamSpec, ParameterError, check_choice, config_path, flatten, load_params_file, validate_all
+from .params import (ParamSpec, config_names, config_path, flatten, load_params_file,
+                     resolve_config_file, validate_all)
 from .road.factory import ROAD_PARAMETERS
 from .road.speed import SpeedProfile
 
@@ -77,15 +78,10 @@ class Scenario:
 
 
 def list_scenarios() -> list[str]:
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+    return config_names("scenarios")
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """config/scenarios/<name>.yaml, or any params file with a ``simulator`` section."""
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        check_choice("scenario", str(name_or_path), list_scenarios())
-        path = SCENARIO_DIR / f"{name_or_path}.yaml"
-    elif not path.is_file():
-        raise ParameterError(f"scenario file {path} does not exist")
+    path = resolve_config_file("scenarios", name_or_path, "scenario")
     return Scenario.from_params(load_params_file(path, node="simulator"))

@@ -48,6 +48,14 @@ class StateSample:
         return f"StateSample(seq={self.seq}, t_s={self.t_s}, z_s_m={self.z_s_m}, current_a={self.current_a})"
 
 
+def command_value(command_a) -> float:
+    """A command as a float; a non-number becomes NaN (the kernels clamp it and count it)."""
+    try:
+        return float(command_a)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 class Simulation:
     #: Road heights are computed for this many control periods at a time, in blocks
     #: aligned to multiples of it, so a resumed run sees exactly the same numbers.
@@ -68,7 +76,7 @@ class Simulation:
     def reset(self) -> None:
         """Back to step 0 at static equilibrium, current and command at the lower limit."""
         lo = float(self._p[kernel.P_CURRENT_MIN])
-        self._y = np.array([0.0, 0.0, 0.0, 0.0, lo])
+        self._y = self._rest_state(lo)
         self._k = 0
         self.clamp_count = 0
         self._out = np.zeros(kernel.N_OUT)
@@ -78,18 +86,18 @@ class Simulation:
     def advance(self, command_a: float) -> None:
         """Hold ``command_a`` for one control period. Out-of-range commands are clamped
         and counted; NaN/inf (or a non-number) counts as a clamp to the lower limit."""
-        try:
-            u = float(command_a)
-        except (TypeError, ValueError):
-            u = math.nan
         row = self._road_row(self._k)
-        self.clamp_count += kernel.step(self._y, u, row, self._p, self._table_e, self._table_t,
+        self.clamp_count += kernel.step(self._y, command_value(command_a), row, self._p, self._table_e, self._table_t,
                                         self._n_sub, self._h, self._out)
         self._k += 1
         self._stamp()
 
     def sample(self) -> StateSample:
         return StateSample(self.params.name, self._out)
+
+    def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """Component stresses of the current sample; the quarter car has none."""
+        return None
 
     @property
     def values(self) -> np.ndarray:
@@ -131,15 +139,20 @@ class Simulation:
                 raise ParameterError(f"checkpoint {key} = {checkpoint.get(key)!r} does not match this "
                                      f"simulation's {key} {mine!r}")
         state = np.array(checkpoint["state"], dtype=float)
-        if state.shape != (5,) or not np.all(np.isfinite(state)):
-            raise ParameterError(f"checkpoint state = {checkpoint['state']!r} is not allowed; 5 finite numbers "
-                                 "[z_s, v_s, z_u, v_u, current] are required")
+        if state.shape != self._y.shape or not np.all(np.isfinite(state)):
+            raise ParameterError(f"checkpoint state = {checkpoint['state']!r} is not allowed; {self._y.size} finite "
+                                 f"numbers ({self._STATE_DOC}) are required")
         self._y = state
         self._k = check_int("checkpoint step_index", checkpoint.get("step_index"), 0)
         self.clamp_count = check_int("checkpoint clamp_count", checkpoint.get("clamp_count"), 0)
         self._evaluate(float(checkpoint["command_a"]))
 
     # --- internals --------------------------------------------------------------------
+    _STATE_DOC = "z_s, v_s, z_u, v_u, current"
+
+    def _rest_state(self, current_a: float) -> np.ndarray:
+        return np.array([0.0, 0.0, 0.0, 0.0, current_a])
+
     def _road_row(self, k: int) -> np.ndarray:
         b, i = divmod(k, self.ROAD_BLOCK_STEPS)
         if b != self._block:
@@ -159,3 +172,11 @@ class Simulation:
         self._out[_SEQ] = self._k
         self._out[_T] = t
         self._out[_X], self._out[_SPEED] = self.speed.at(t)
+
+
+def make_simulation(scenario: Scenario):
+    """The plant the scenario's preset describes: the FE corner (:class:`FESimulation`,
+    preset with an FE ``model``) or the quarter car (:class:`Simulation`)."""
+    from .fe_simulation import FESimulation, load_plant_preset   # it builds on this module
+    params = load_plant_preset(scenario.plant)
+    return Simulation(scenario, params) if isinstance(params, QuarterCarParams) else FESimulation(scenario, params)

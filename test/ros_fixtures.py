@@ -1,12 +1,14 @@
-"""Helpers for in-process node tests of the bag tools: a private rclpy context and spinning."""
+"""Helpers for in-process node tests of the bag tools: a private rclpy context, an executor
+on it, and ros_helpers.spin_until that also ends when a node shuts its context down."""
 from __future__ import annotations
 
-import time
 from contextlib import contextmanager
 
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
+
+import ros_helpers
 
 
 @contextmanager
@@ -29,12 +31,10 @@ def make_executor(context, *nodes):
     return executor
 
 
-def spin_until(executor, condition, timeout_s: float, step_s: float = 0.01) -> bool:
-    """Spin until ``condition()`` is true or ``timeout_s`` passed; returns the condition."""
-    deadline = time.monotonic() + timeout_s
-    while not condition() and time.monotonic() < deadline:
-        try:
-            executor.spin_once(timeout_sec=step_s)
-        except ExternalShutdownException:  # a node shut its context down (e.g. the recorder)
-            break
-    return condition()
+def spin_until(executor, condition, timeout_s: float) -> bool:
+    """Spin until ``condition()`` or the timeout; a node that shuts the context down (the
+    recorder on FINISHED, the replay at its end) ends the wait too."""
+    try:
+        return ros_helpers.spin_until(executor, condition, timeout_s)
+    except ExternalShutdownException:
+        return condition()

@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, SuspensionState
 
 from suspension_sim.bag import definition
-from suspension_sim.bag.reader import open_bag, read_bag
+from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.restore import restore_bag
 from suspension_sim.bag.writer import BagWriteError, BagWriter
 from suspension_sim.params import ParameterError
@@ -213,7 +213,7 @@ def test_cdr_bytes_are_written_unchanged(tmp_path):
     with BagWriter(tmp_path / "raw", compression="lz4") as writer:
         writer.add_topic("/c", "suspension_msgs/DamperCommand")
         writer.write("/c", serialize_message(msg), 10, publish_time_ns=7)
-    (raw,) = list(open_bag(tmp_path / "raw").messages())
+    (raw,) = list(BagSource(tmp_path / "raw").messages())
     assert raw.data == serialize_message(msg) and (raw.log_time_ns, raw.publish_time_ns) == (10, 7)
 
 
@@ -264,7 +264,7 @@ def test_disk_full_raises_and_keeps_the_written_prefix(tmp_path):
     proc = subprocess.run([sys.executable, "-c", script], cwd=Path(__file__).resolve().parent.parent,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 3, proc.stderr
-    assert "disk full" in proc.stdout and "bag_restore" in proc.stdout
+    assert "disk full" in proc.stdout and "suspension_bag_restore" in proc.stdout
     data = read_bag(tmp_path / "full")["/s"]
     n = len(data["seq"])
     assert n > 1000  # most of 200 kB made it
@@ -278,3 +278,29 @@ def test_disk_full_raises_and_keeps_the_written_prefix(tmp_path):
     with RosbagsReader(bag_dir) as reader:
         assert reader.message_count == n
     np.testing.assert_array_equal(read_bag(bag_dir)["/s"]["seq"], np.arange(n))
+
+
+def test_equal_length_sequences_stay_one_array_per_message(tmp_path):
+    with BagWriter(tmp_path / "eq") as writer:
+        writer.add_topic("/stress", ComponentStress)
+        for i in range(4):
+            writer.write("/stress", ComponentStress(points=["a", "b"], von_mises_pa=[i, 2.0 * i]), i)
+    vm = read_bag(tmp_path / "eq")["/stress"]["von_mises_pa"]
+    assert vm.shape == (4,) and vm.dtype == object
+    np.testing.assert_array_equal(np.stack(vm), [[i, 2.0 * i] for i in range(4)])
+
+
+def test_flushed_messages_are_readable_before_close(tmp_path):
+    """What a crash would leave: everything before the last flush, nothing torn."""
+    writer = BagWriter(tmp_path / "open", chunk_size_bytes=1 << 20)
+    writer.add_topic("/s", SuspensionState)
+    for i in range(30):
+        writer.write("/s", SuspensionState(seq=i), i)
+    assert "/s" not in read_bag(tmp_path / "open")  # still in the chunk being built
+    writer.flush()
+    for i in range(30, 40):
+        writer.write("/s", SuspensionState(seq=i), i)
+    source = BagSource(tmp_path / "open")
+    assert [m.log_time_ns for m in source.messages()] == list(range(30)) and not source.complete
+    writer.close()
+    np.testing.assert_array_equal(read_bag(tmp_path / "open")["/s"]["seq"], np.arange(40))

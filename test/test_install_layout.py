@@ -6,7 +6,6 @@ import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
 
-import pytest
 
 PACKAGE = "semiactive_suspension"
 PREFIX = Path(sys.prefix)

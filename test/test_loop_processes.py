@@ -19,7 +19,7 @@ from suspension_msgs.msg import SimStatus, SuspensionState  # noqa: E402
 
 from ros_helpers import Collector, spin_until  # noqa: E402
 from suspension_ctrl.registry import make_controller  # noqa: E402
-from suspension_sim.ros.interface import CONTROL_QOS, HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC  # noqa: E402
+from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC  # noqa: E402
 from suspension_sim.runner import run_offline  # noqa: E402
 from suspension_sim.scenario import load_scenario  # noqa: E402
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
 from tqdm import tqdm
 
 from ..params import (ParameterError, check_choice, check_positive, config_path, load_params_file, require)
@@ -100,22 +101,21 @@ def save_run(traj: Trajectory, stem: Path, fmt: str) -> tuple[Path, str]:
 
 def write_state_bag(traj: Trajectory, path: Path) -> Path:
     """rosbag2 (MCAP) bag with the run's SuspensionState messages on /suspension/state."""
-    from types import SimpleNamespace
-
     from ..bag.definition import message_class
     from ..bag.writer import BagWriter
+    from ..plant.kernel import OUT_FIELDS
     from ..ros.convert import fill_state
-    from ..ros.interface import CONTROL_QOS
+    from ..ros.interface import HISTORY_QOS
 
     state_cls = message_class("suspension_msgs/msg/SuspensionState")
-    columns = [(name, traj[name].tolist()) for name in traj.fields]
+    rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])
+    plant = str(traj["plant"][0]) if len(traj) else ""
     with BagWriter(path) as bag:
-        bag.add_topic(STATE_TOPIC, state_cls, CONTROL_QOS)
-        for k in range(len(traj)):
-            sample = SimpleNamespace(**{name: values[k] for name, values in columns})
+        bag.add_topic(STATE_TOPIC, state_cls, HISTORY_QOS)
+        for row, t_s in zip(rows, traj["t_s"].tolist()):
             msg = state_cls()
-            fill_state(msg, sample)
-            bag.write(STATE_TOPIC, msg, round(sample.t_s * 1e9))
+            fill_state(msg, row, plant)
+            bag.write(STATE_TOPIC, msg, round(t_s * 1e9))
     return path
 
 

@@ -15,6 +15,7 @@ import yaml
 from suspension_sim.params import ParameterError
 
 METADATA_FILE = "metadata.yaml"
+RESTORE_COMMAND = "suspension_bag_restore"  # console script of suspension_sim.bag.restore
 FORMAT_VERSION = 9  # rosbag2 Jazzy/Kilted; rosbags reads versions <= 9
 ROS_DISTRO = "kilted"
 
@@ -107,7 +108,7 @@ def read_metadata(bag_dir: str | Path) -> dict[str, Any]:
     """The ``rosbag2_bagfile_information`` mapping of a bag directory."""
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
-        raise ParameterError(f"bag {bag_dir} has no {METADATA_FILE}; if it was interrupted run: bag_restore {bag_dir}")
+        raise ParameterError(f"bag {bag_dir} has no {METADATA_FILE}; if it was interrupted run: {RESTORE_COMMAND} {bag_dir}")
     doc = yaml.safe_load(path.read_text()) or {}
     info = doc.get("rosbag2_bagfile_information")
     if not isinstance(info, dict):

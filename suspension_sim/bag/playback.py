@@ -19,10 +19,7 @@ def load_messages(path, topics: Iterable[str] | None = None) -> tuple[BagSource,
     """The bag's messages (optionally only ``topics``) in log-time order."""
     source = BagSource(path)
     messages = sorted(source.messages(topics), key=lambda m: m.log_time_ns)
-    if topics is not None:
-        missing = sorted(set(topics) - set(source.topics))
-        if missing:
-            raise ParameterError(f"topics = {missing} are not in bag '{path}'; it has: {', '.join(source.topics)}")
+    source.check_topics(topics)
     return source, messages
 
 

@@ -1,7 +1,7 @@
 """Read bags: raw records for replay/restore, numpy arrays per topic and field for analysis.
 
 Files are read linearly (record by record), so a bag cut short by a crash reads up to
-its last complete chunk exactly like a finalised one; :func:`open_bag` reports which.
+its last complete chunk exactly like a finalised one; :attr:`BagSource.complete` says which.
 
 Field flattening in :func:`read_bag`: nested messages join their names with ``_``; a
 ``std_msgs/Header`` adds no prefix (``header.frame_id`` -> ``frame_id``); a
@@ -91,16 +91,18 @@ class BagSource:
                     pass  # torn chunk at the end of an interrupted file: the prefix is valid
                 self.complete &= footer
 
+    def check_topics(self, topics: Iterable[str] | None) -> None:
+        """Raise if a wanted topic is not in the bag (call after reading :meth:`messages`)."""
+        missing = sorted(set(topics or ()) - set(self.topics))
+        if missing:
+            raise ParameterError(f"topics = {missing} are not in bag '{self.path}'; it has: {', '.join(self.topics)}")
+
     def _add_topic(self, channel: Channel, schema: Schema | None) -> None:
         if schema is None:
             raise ParameterError(f"bag '{self.path}': topic {channel.topic} has no schema; not a ROS 2 bag")
         self.topics.setdefault(channel.topic, TopicInfo(
             channel.topic, schema.name, schema.data.decode(),
             channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", "")))
-
-
-def open_bag(path: str | Path) -> BagSource:
-    return BagSource(path)
 
 
 # -- numpy conversion ----------------------------------------------------------------
@@ -145,7 +147,8 @@ def _column_plan(cls, prefix: str = "", path: str = "") -> list[tuple[str, Calla
 
 def _object_array(values: list) -> np.ndarray:
     out = np.empty(len(values), dtype=object)
-    out[:] = values
+    for i, value in enumerate(values):  # element-wise: equal-length arrays must not broadcast
+        out[i] = value
     return out
 
 
@@ -158,14 +161,11 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str,
     from rclpy.serialization import deserialize_message  # works without rclpy.init
 
     topics = None if topics is None else list(topics)
-    source = open_bag(path)
+    source = BagSource(path)
     raw: dict[str, list[RawMessage]] = {}
     for msg in source.messages(topics):
         raw.setdefault(msg.topic, []).append(msg)
-    if topics is not None:
-        missing = sorted(set(topics) - set(source.topics))
-        if missing:
-            raise ParameterError(f"topics = {missing} are not in bag '{path}'; it has: {', '.join(source.topics)}")
+    source.check_topics(topics)
     result = {}
     for topic, info in source.topics.items():
         if topics is not None and topic not in topics:

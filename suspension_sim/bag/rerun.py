@@ -6,7 +6,8 @@ Regression testing of controllers: the recorded ``SuspensionState`` stream is fe
 recorded ``DamperCommand.current_a`` that answered the same ``seq``. A deterministic
 controller given the same states must reproduce the commands exactly.
 
-    rerun <bag> <preset or preset.yaml> [--tolerance-a 0] [--dt-s DT]
+    suspension_rerun <bag> <preset or preset.yaml> [--tolerance-a 0] [--dt-s DT]
+    suspension_rerun <bag> --ros [--timeout-s 1]     # through the controller node running on the graph
 """
 from __future__ import annotations
 
@@ -14,8 +15,6 @@ import argparse
 import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable
-
-import numpy as np
 
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
@@ -61,12 +60,16 @@ def _topic_of_type(source: BagSource, msg_type: str, given: str | None) -> str:
     return found[0]
 
 
-def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 0.0,
-          state_topic: str | None = None, command_topic: str | None = None) -> RerunReport:
-    """Feed the bag's states to ``controller`` and compare with the recorded commands."""
+@dataclass
+class RecordedRun:
+    states: list  # SuspensionState messages in seq order
+    commands_a: dict[int, float]  # seq -> recorded current_a (the first answer: the one applied)
+
+
+def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | None = None) -> RecordedRun:
+    """The states and recorded commands of a bag (topics found by type unless named)."""
     from rclpy.serialization import deserialize_message  # works without rclpy.init
 
-    tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
     source = BagSource(bag_path)
     raw = list(source.messages())
     state_topic = _topic_of_type(source, STATE_TYPE, state_topic)
@@ -74,40 +77,70 @@ def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 
     state_cls, command_cls = message_class(STATE_TYPE), message_class(COMMAND_TYPE)
     states = sorted((deserialize_message(m.data, state_cls) for m in raw if m.topic == state_topic),
                     key=lambda s: s.seq)
-    recorded = {}
+    commands = {}
     for m in raw:
         if m.topic == command_topic:
             cmd = deserialize_message(m.data, command_cls)
-            recorded.setdefault(cmd.seq, cmd.current_a)  # the first answer is the one the plant applied
+            commands.setdefault(cmd.seq, cmd.current_a)
+    return RecordedRun(states, commands)
+
+
+def compare(run: RecordedRun, outputs_a: dict[int, float], tolerance_a: float = 0.0) -> RerunReport:
+    """Compare a controller's ``{seq: current_a}`` with the recorded commands."""
+    tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
     diffs, mismatched, unanswered = [], [], []
-    for state in states:
-        current_a = float(controller(state))
-        if state.seq not in recorded:
-            unanswered.append(state.seq)
+    for state in run.states:
+        seq = state.seq
+        if seq not in run.commands_a:
+            unanswered.append(seq)
             continue
-        diff = abs(current_a - recorded[state.seq])
+        diff = abs(outputs_a.get(seq, float("nan")) - run.commands_a[seq])
         diffs.append(diff)
-        if not diff <= tolerance_a:  # NaN counts as a mismatch
-            mismatched.append(state.seq)
-    return RerunReport(len(diffs), float(np.max(diffs)) if diffs else float("nan"), mismatched, unanswered)
+        if not diff <= tolerance_a:  # NaN (no new output) counts as a mismatch
+            mismatched.append(seq)
+    finite = [d for d in diffs if d == d]
+    return RerunReport(len(diffs), max(finite) if finite else float("nan"), mismatched, unanswered)
+
+
+def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 0.0,
+          state_topic: str | None = None, command_topic: str | None = None) -> RerunReport:
+    """Feed the bag's states to ``controller`` (in-process) and compare with the recorded commands."""
+    tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
+    run = load_run(bag_path, state_topic=state_topic, command_topic=command_topic)
+    return compare(run, {state.seq: float(controller(state)) for state in run.states}, tolerance_a)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="rerun", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="suspension_rerun", description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory or .mcap with states and commands")
-    parser.add_argument("controller", help="controller preset name (config/controllers/<name>.yaml) or a preset file")
+    parser.add_argument("controller", nargs="?", help="controller preset name (config/controllers/<name>.yaml) "
+                        "or a preset file; not with --ros")
+    parser.add_argument("--ros", action="store_true",
+                        help="send the states to the controller node running on the ROS graph instead")
+    parser.add_argument("--timeout-s", type=float, default=1.0, help="--ros: wait per state for its command [s]")
     parser.add_argument("--dt-s", type=float, default=None, help="control period [s] (default: the preset's)")
     parser.add_argument("--tolerance-a", type=float, default=0.0, help="allowed |difference| [A] (default 0: exact)")
     parser.add_argument("--state-topic", default=None)
     parser.add_argument("--command-topic", default=None)
     args = parser.parse_args(argv)
+    if args.ros == (args.controller is not None):
+        parser.error("give either a controller preset or --ros")
     try:
-        from suspension_ctrl.registry import controller_from_preset  # another package; only needed here
+        if args.ros:
+            from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
 
-        report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
-                       state_topic=args.state_topic, command_topic=args.command_topic)
+            run = load_run(args.bag, state_topic=args.state_topic, command_topic=args.command_topic)
+            outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s)
+            report = compare(run, outputs, args.tolerance_a)
+            if timed_out:
+                print(f"no answer within {args.timeout_s} s to {len(timed_out)} states{_preview(timed_out)}")
+        else:
+            from suspension_ctrl.registry import controller_from_preset  # another package; only needed here
+
+            report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
+                           state_topic=args.state_topic, command_topic=args.command_topic)
     except ParameterError as exc:
-        print(f"rerun: error: {exc}", file=sys.stderr)
+        print(f"suspension_rerun: error: {exc}", file=sys.stderr)
         return 2
     print(report.text())
     return 0 if report.reproduced else 1

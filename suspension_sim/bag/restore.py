@@ -1,4 +1,4 @@
-"""``bag_restore <bag dir>``: turn an interrupted recording into a complete, indexed bag.
+"""``suspension_bag_restore <bag dir>``: turn an interrupted recording into a complete, indexed bag.
 
 A recorder killed mid-run leaves ``<name>_0.mcap`` without summary/index and no
 metadata.yaml. Restoring copies every message of the complete chunks (times, sequence,
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from mcap.writer import MCAP0_MAGIC
 
-from suspension_sim.bag.metadata import METADATA_FILE
+from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
 from suspension_sim.bag.reader import BagSource
 from suspension_sim.bag.writer import BagWriteError, BagWriter
 from suspension_sim.params import ParameterError
@@ -76,18 +76,18 @@ def _add_topic(out: BagWriter, info) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bag_restore", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog=RESTORE_COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory (or its .mcap file) left by an interrupted recording")
     args = parser.parse_args(argv)
     try:
         bag_dir, count, changed = restore_bag(args.bag)
     except (ParameterError, BagWriteError) as exc:
-        print(f"bag_restore: error: {exc}", file=sys.stderr)
+        print(f"{RESTORE_COMMAND}: error: {exc}", file=sys.stderr)
         return 2
     if changed:
-        print(f"bag_restore: {bag_dir}: restored {count} messages; index and {METADATA_FILE} written")
+        print(f"{RESTORE_COMMAND}: {bag_dir}: restored {count} messages; index and {METADATA_FILE} written")
     else:
-        print(f"bag_restore: {bag_dir}: already complete ({count} messages), nothing changed")
+        print(f"{RESTORE_COMMAND}: {bag_dir}: already complete ({count} messages), nothing changed")
     return 0
 
 

@@ -7,7 +7,7 @@ The MCAP layout follows rosbag2's MCAP storage plugin: profile ``ros2``, schemas
 
 Crash safety: the file is opened unbuffered, so every completed chunk is in the OS the
 moment the mcap writer emits it; a SIGKILL loses only the chunk in progress (call
-:meth:`BagWriter.flush` to bound that). ``bag_restore`` turns such a prefix into a
+:meth:`BagWriter.flush` to bound that). ``suspension_bag_restore`` turns such a prefix into a
 complete bag. A failing write (disk full, quota, I/O error) raises
 :class:`BagWriteError` and leaves what was written untouched.
 """
@@ -21,7 +21,7 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 
 from suspension_sim.bag import definition, qos as qos_mod
-from suspension_sim.bag.metadata import BagSummary, TopicRecord, write_metadata
+from suspension_sim.bag.metadata import RESTORE_COMMAND, BagSummary, TopicRecord, write_metadata
 from suspension_sim.params import ParameterError, check_choice, check_int
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -180,5 +180,5 @@ class BagWriter:
             hint = " (disk full)" if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else ""
             self._failed = BagWriteError(
                 exc.errno, f"writing bag '{self.path}' failed{hint}: {exc.strerror or exc}; the data written "
-                f"before is kept, run 'bag_restore {self.path}' to index it")
+                f"before is kept, run '{RESTORE_COMMAND} {self.path}' to index it")
             raise self._failed from None

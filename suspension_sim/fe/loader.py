@@ -14,7 +14,7 @@ import numpy as np
 import yaml
 
 from ..params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
-                      check_positive, check_range, config_path, require)
+                      check_positive, check_range, require, resolve_config_file)
 from .damping import Wiechert, rayleigh_coefficients
 from .elements import THEORIES, ElementMaterial, FrameElement
 from .model import DIRECTIONS, FrameModel
@@ -26,16 +26,7 @@ GROUND = "ground"
 
 def resolve_model_path(name_or_path: str | Path) -> Path:
     """A path to a YAML file, or a model name under ``config/fe/`` (without ``.yaml``)."""
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml"):
-        if not p.is_file():
-            raise ParameterError(f"FE model file {p} does not exist")
-        return p
-    p = config_path("fe", f"{name_or_path}.yaml")
-    if not p.is_file():
-        known = sorted(q.stem for q in config_path("fe").glob("*.yaml"))
-        raise ParameterError(f"FE model '{name_or_path}' is unknown; available: {', '.join(known)}")
-    return p
+    return resolve_config_file("fe", name_or_path, "FE model")
 
 
 def read_model_file(name_or_path: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:

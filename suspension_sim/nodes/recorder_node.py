@@ -15,7 +15,7 @@ The bag is finalised (index, metadata.yaml) on SIGINT/SIGTERM and, unless
 (so the commands answering the last states are still recorded). A FINISHED status
 latched from an earlier run (transient-local QoS) is ignored: the recorder only stops
 after it has seen this run running. Every ``flush_period_s`` the chunk in progress is
-completed, so a SIGKILL loses at most that much; ``bag_restore`` indexes the rest.
+completed, so a SIGKILL loses at most that much; ``suspension_bag_restore`` indexes the rest.
 """
 from __future__ import annotations
 

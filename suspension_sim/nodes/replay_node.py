@@ -1,4 +1,5 @@
-"""ROS 2 replay node: publish a bag's topics with their recorded timing, like ``ros2 bag play``.
+"""ROS 2 replay node: publish a bag's topics with their recorded timing, like ``ros2 bag play``;
+and the ROS mode of ``suspension_rerun``: recorded states through a running controller node.
 
 The CDR bytes are republished as recorded (never deserialised), each topic with the
 reliability/durability its publishers offered when it was recorded. Timing is done by
@@ -7,22 +8,33 @@ parameters meanwhile; ``rate`` scales time, ``start_offset_s`` skips the bag's s
 ``loop`` repeats, ``topics`` filters.
 
     replay --ros-args -p bag:=runs/my_run -p rate:=10.0
+    suspension_rerun runs/my_run --ros      # compare a running controller node's commands
+
+:class:`RerunClient` runs in lockstep, like the simulator: it publishes recorded state k
+and waits for the DamperCommand answering seq k before sending state k+1, so the
+controller sees exactly the recorded sequence whatever its speed.
 """
 from __future__ import annotations
 
 import sys
 import threading
+import time
 
+import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.bag import qos as qos_mod
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
-from suspension_sim.params import ParameterError, ParamSpec
+from suspension_sim.bag.rerun import RecordedRun
+from suspension_sim.params import ParameterError, ParamSpec, check_nonnegative, check_positive
+from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs
-from suspension_sim.ros.spin import run_node
+from suspension_sim.ros.spin import make_executor, run_node
 
 REPLAY_DEPTH = 1000  # publisher history: a slow subscriber still gets a burst at rate 10
 ACK_TIMEOUT_S = 1.0  # at the end, wait this long for reliable subscribers to acknowledge
@@ -92,6 +104,72 @@ class ReplayNode(Node):
     def on_shutdown(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
+
+
+class RerunClient(Node):
+    """Lockstep: state k out, wait for the command answering seq k, then state k+1.
+
+    ``outputs_a`` collects ``{seq: current_a}``; a state not answered within
+    ``timeout_s`` is listed in ``timed_out`` and the run goes on. ``done`` completes at
+    the end. The first state goes out ``start_delay_s`` after a controller subscribed,
+    so the controller's side of the match is complete too.
+    """
+
+    def __init__(self, run: RecordedRun, *, timeout_s: float = 1.0, start_delay_s: float = 0.5, **kwargs):
+        super().__init__("rerun", **kwargs)
+        self._timeout_s = check_positive("timeout_s", timeout_s, "s")
+        self._start_delay_s = check_nonnegative("start_delay_s", start_delay_s, "s")
+        self._states = run.states
+        self.outputs_a: dict[int, float] = {}
+        self.timed_out: list[int] = []
+        self.done = Future()
+        self._next = 0
+        self._sent_at: float | None = None
+        self._matched_at: float | None = None
+        self._publisher = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
+        self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, HISTORY_QOS)
+        self._timer = self.create_timer(0.02, self._tick)
+
+    def _send_next(self) -> None:
+        if self._next >= len(self._states):
+            self._timer.cancel()
+            self.done.set_result(True)
+            return
+        self._sent_at = time.monotonic()
+        self._publisher.publish(self._states[self._next])
+
+    def _tick(self) -> None:
+        now = time.monotonic()
+        if self._sent_at is None:
+            if self._matched_at is None and self._publisher.get_subscription_count() > 0:
+                self._matched_at = now
+            if self._matched_at is not None and now - self._matched_at >= self._start_delay_s:
+                self._send_next()
+        elif not self.done.done() and now - self._sent_at > self._timeout_s:
+            self.timed_out.append(self._states[self._next].seq)
+            self._next += 1
+            self._send_next()
+
+    def _on_command(self, cmd: DamperCommand) -> None:
+        if self._sent_at is None or self.done.done() or cmd.seq != self._states[self._next].seq:
+            return  # not the answer to the state in flight (e.g. a late one after a timeout)
+        self.outputs_a[cmd.seq] = cmd.current_a
+        self._next += 1
+        self._send_next()
+
+
+def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0) -> tuple[dict[int, float], list[int]]:
+    """Run ``run``'s states through the controller node on the ROS graph; ``(outputs, timed-out seqs)``."""
+    rclpy.init()
+    try:
+        client = RerunClient(run, timeout_s=timeout_s)
+        executor = make_executor()
+        executor.add_node(client)
+        while not client.done.done() and rclpy.ok():
+            executor.spin_until_future_complete(client.done, timeout_sec=1.0)  # timed: see spin.py
+        return client.outputs_a, client.timed_out
+    finally:
+        rclpy.try_shutdown()
 
 
 def main(args=None) -> int:

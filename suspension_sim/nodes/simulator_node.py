@@ -25,16 +25,16 @@ import time
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
-from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, SuspensionState
 
 from suspension_sim.params import ParameterError, ParamSpec
 from suspension_sim.ros.convert import fill_state, stamp
 from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
-                                          RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
+                                          RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
 from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
 from suspension_sim.ros.spin import run_node
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
-from suspension_sim.simulation import Simulation
+from suspension_sim.simulation import Simulation, make_simulation
 
 MODES = ("lockstep", "realtime", "free")
 
@@ -85,7 +85,10 @@ class SimulatorNode(Node):
         self._clock_msg = Clock()
         self._status = SimStatus()
         self._status.run_id = 0
-        self._sim = Simulation(Scenario.from_params(self._scenario_values))
+        self._sim = make_simulation(Scenario.from_params(self._scenario_values))
+        self._stress_msg = ComponentStress()
+        self._stress_pub = None
+        self._add_stress_publisher()
         self._run_state = IDLE
         self._loop_timer = None
         self._start_timer = self.create_timer(0.05, self._try_start)
@@ -137,12 +140,20 @@ class SimulatorNode(Node):
         self._publish_state()
         self._arm_loop()
 
+    def _add_stress_publisher(self) -> None:
+        """Plants with stress recovery points (the FE corner) also publish ComponentStress."""
+        if self._stress_pub is None and self._sim.stresses() is not None:
+            self._stress_pub = self.create_publisher(ComponentStress, STRESS_TOPIC, HISTORY_QOS)
+
     def _arm_loop(self) -> None:
         if self._loop_timer is not None:
             self.destroy_timer(self._loop_timer)
         mode = self._cfg["mode"]
         if mode == "lockstep":
-            period = max(1e-4, min(self._cfg["command_timeout_s"], max(self._cfg["failsafe_wait_s"], 1e-4)) / 2)
+            # A quarter of the wait that is being timed: coarse while commands flow (no
+            # per-step timer cost), fine while the fail-safe is stepping the plant.
+            wait = self._cfg["failsafe_wait_s"] if self._status.failsafe_active else self._cfg["command_timeout_s"]
+            period = max(1e-4, wait / 4)
             self._watchdog_period_s = period
             self._last_watchdog = time.monotonic()
             self._loop_timer = self.create_timer(period, self._lockstep_watchdog)
@@ -172,7 +183,8 @@ class SimulatorNode(Node):
         except ParameterError as exc:
             response.success, response.message = False, str(exc)
             return response
-        self._sim = Simulation(scenario)
+        self._sim = make_simulation(scenario)
+        self._add_stress_publisher()
         self._status.run_id += 1
         self._start_timer.cancel()
         self._start()
@@ -212,12 +224,16 @@ class SimulatorNode(Node):
         s.controller = msg.controller
         if s.failsafe_active:
             s.failsafe_active = False
+            if self._cfg["mode"] == "lockstep":
+                self._arm_loop()
             self.get_logger().info(f"commands resumed at seq {msg.seq}: fail-safe released")
 
     def _engage_failsafe(self, why: str) -> float:
         s = self._status
         if not s.failsafe_active:
             s.failsafe_active = True
+            if self._cfg["mode"] == "lockstep":
+                self._arm_loop()
             s.command_timeouts += 1
             s.message = why
             self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
@@ -277,10 +293,16 @@ class SimulatorNode(Node):
 
     # --- publishing ---------------------------------------------------------------------
     def _publish_state(self) -> None:
-        sample = self._sim.sample()
-        fill_state(self._state_msg, sample)
+        fill_state(self._state_msg, self._sim.values, self._sim.params.name)
         self._state_pub.publish(self._state_msg)
-        if self._cfg["publish_clock"]:
+        stresses = self._sim.stresses() if self._stress_pub is not None else None
+        if stresses is not None:
+            m = self._stress_msg
+            m.header.stamp, m.seq, m.model = self._state_msg.header.stamp, self._state_msg.seq, self._sim.model.name
+            m.points, m.axial_pa, m.bending_pa, m.shear_pa, m.von_mises_pa = (
+                stresses[0], *(a.tolist() for a in stresses[1:]))
+            self._stress_pub.publish(m)
+        if self._clock_wanted:
             self._clock_msg.clock = self._state_msg.header.stamp
             self._clock_pub.publish(self._clock_msg)
 
@@ -289,6 +311,9 @@ class SimulatorNode(Node):
         return self._sim.t_s / wall if wall > 0 else 0.0
 
     def _publish_status(self) -> None:
+        # /clock costs a serialisation per step: publish it only while someone listens
+        # (checked here, at the status rate, not every step).
+        self._clock_wanted = self._cfg["publish_clock"] and self._clock_pub.get_subscription_count() > 0
         s = self._status
         s.header.stamp = stamp(self._sim.t_s)
         s.state = self._run_state

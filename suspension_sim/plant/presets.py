@@ -3,23 +3,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import ParameterError, check_choice, config_path, load_params_file
+from ..params import config_names, config_path, load_params_file, resolve_config_file
 from .quarter_car import QuarterCarParams
 
 PRESET_DIR = config_path("presets")
 
 
 def list_presets() -> list[str]:
-    return sorted(p.stem for p in PRESET_DIR.glob("*.yaml"))
+    return config_names("presets")
 
 
 def load_preset(name_or_path: str | Path) -> QuarterCarParams:
     """A preset by name (``sedan_mr``) or by path to a params file of the same form."""
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        check_choice("plant preset", str(name_or_path), list_presets())
-        path = PRESET_DIR / f"{name_or_path}.yaml"
-    elif not path.is_file():
-        raise ParameterError(f"plant preset file {path} does not exist")
+    path = resolve_config_file("presets", name_or_path, "plant preset")
     d = load_params_file(path)
     return QuarterCarParams.from_params(d, name=d.get("name", path.stem))

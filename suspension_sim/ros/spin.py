@@ -7,6 +7,7 @@ from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -24,21 +25,29 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there);
     it runs on every exit path so nothing recorded is lost.
     """
-    rclpy.init(args=args if args is not None else sys.argv)
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+        # SIGINT/SIGTERM only end the spin; the node is then finalised (on_shutdown) and
+        # destroyed while the context is still valid, so no callback runs on dead handles.
+        stop = Future()
+
+        def request_stop(*_):
+            if not stop.done():
+                stop.set_result(True)
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, request_stop)
+        node.context.on_shutdown(request_stop)   # a node may end the run itself (recorder)
         # EventsExecutor.spin() (and any spin without a timeout) of this rclpy build never
-        # dispatches a callback; timed spins until the context's shutdown do.
-        shutdown = Future()
-        node.context.on_shutdown(lambda: shutdown.set_result(True))
+        # dispatches a callback; timed spins until the stop request do.
         try:
-            while not shutdown.done():
-                executor.spin_until_future_complete(shutdown, timeout_sec=1.0)
-        except (KeyboardInterrupt, ExternalShutdownException):
+            while not stop.done():
+                executor.spin_until_future_complete(stop, timeout_sec=1.0)
+        except ExternalShutdownException:
             pass
     finally:
         if node is not None:
