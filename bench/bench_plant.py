@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import time
 
 import numpy as np
 
@@ -19,19 +18,10 @@ from suspension_sim.plant import load_preset
 from suspension_sim.plant.batch import harmonic_road, simulate_batch
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
+from _timing import best_of
 
 CONTROL_PERIOD_S = 1e-3
 SUBSTEPS = 10
-
-
-def best_of(repeats: int, fn) -> float:
-    """Shortest wall time of ``repeats`` calls (the least disturbed on a shared machine)."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

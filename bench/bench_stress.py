@@ -8,11 +8,11 @@ Run: .venv/bin/python bench/bench_stress.py
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
 from suspension_sim.stress import analyse, load_component, stress_history
+from _timing import best_of
 
 
 def synthetic_history(duration_s: float, rate_hz: float, seed: int = 0) -> dict[str, np.ndarray]:
@@ -22,15 +22,6 @@ def synthetic_history(duration_s: float, rate_hz: float, seed: int = 0) -> dict[
     spring = 1500 * np.sin(2 * np.pi * 1.3 * t) + 600 * np.sin(2 * np.pi * 11 * t) + 200 * rng.normal(size=t.size)
     damper = 400 * np.cos(2 * np.pi * 11 * t) + 100 * rng.normal(size=t.size)
     return {"t_s": t, "x_m": 16.7 * t, "spring_force_n": spring, "damper_force_n": damper}
-
-
-def best_of(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -47,7 +38,7 @@ def main() -> None:
     for label, fn in (("stress history", stress_history), ("full analysis", analyse)):
         for mode in ("quasi_static", "transient"):
             fn(comp, history, mode)           # warm-up: numba compile / cache load
-            dt = best_of(lambda: fn(comp, history, mode), args.repeats)
+            dt = best_of(args.repeats, lambda: fn(comp, history, mode))
             rates[label, mode] = n / dt
             print(f"{label:>14} {mode:>13}: {dt:8.3f} s {rates[label, mode]:12.0f} samples/s "
                   f"({rates[label, mode] / args.rate:8.1f} x real time)")

@@ -16,5 +16,5 @@ controller:
 recorder:
   ros__parameters:
     output: ""                    # empty: ./suspension_<UTC date_time>
-    topics: [/suspension/state, /suspension/command, /suspension/status, /clock]
+    topics: [/suspension/state, /suspension/command, /suspension/status, /suspension/stress, /clock]
     stop_on_finished: true

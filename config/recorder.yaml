@@ -4,7 +4,7 @@ recorder:
   ros__parameters:
     # Bag directory to create; empty = ./suspension_<UTC date_time>. Must not exist yet.
     output: ""
-    topics: [/suspension/state, /suspension/command, /suspension/status, /clock]
+    topics: [/suspension/state, /suspension/command, /suspension/status, /suspension/stress, /clock]
     # Explicit types let the recorder subscribe before the simulator starts, so the first
     # states of a lockstep run are never missed. Topics not listed here are typed from
     # the ROS graph once a publisher appears.
@@ -12,6 +12,7 @@ recorder:
       - /suspension/state=suspension_msgs/msg/SuspensionState
       - /suspension/command=suspension_msgs/msg/DamperCommand
       - /suspension/status=suspension_msgs/msg/SimStatus
+      - /suspension/stress=suspension_msgs/msg/ComponentStress   # FE plant only; no channel otherwise
       - /clock=rosgraph_msgs/msg/Clock
     stop_on_finished: true
     # Time after FINISHED to still record the commands answering the last states

@@ -3,7 +3,7 @@
 Sprung body = the FE model's chassis node, unsprung = the wheel centre. Each control
 period runs ``scenario.substeps`` Newmark steps (average acceleration) of the linear
 FE structure with the MR damper (along the strut) and the tire lift-off as nonlinear
-forces solved implicitly at each step end (plant/fe_kernel.py). Newmark is
+forces solved implicitly at each step end (plant/kernel.py). Newmark is
 unconditionally stable and its error is second order in the step, so 2 substeps per
 1 ms period (h = 0.5 ms, ~150 steps per period of the 13 Hz wheel hop) are enough where
 the quarter car's RK4 needs 10. Coordinates are from the static equilibrium under
@@ -17,7 +17,7 @@ import numpy as np
 
 from .fe.newmark import NewmarkStepper
 from .params import ParameterError, load_params_file, resolve_config_file
-from .plant import fe_kernel
+from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
 from .scenario import Scenario
@@ -68,10 +68,10 @@ class FESimulation(Simulation):
         self._P[0, :n], self._P[1, n:2 * n], self._P[2, i_w] = D, D, 1.0
         self._S = self._P @ self._BG
         self._m_row = model.reduce(model.mass())[i_c].toarray().ravel()
-        self._geo = np.zeros(fe_kernel.N_GEO)
-        self._geo[[fe_kernel.G_N_FREE, fe_kernel.G_CHASSIS, fe_kernel.G_WHEEL]] = n, i_c, i_w
-        self._geo[fe_kernel.G_STRUT_RATE] = strut_rate
-        self._geo[fe_kernel.G_MOTION_RATIO] = self._motion_ratio(D_all, i_c, i_w, free)
+        self._geo = np.zeros(kernel.N_GEO)
+        self._geo[[kernel.G_N_FREE, kernel.G_CHASSIS, kernel.G_WHEEL]] = n, i_c, i_w
+        self._geo[kernel.G_STRUT_RATE] = strut_rate
+        self._geo[kernel.G_MOTION_RATIO] = self._motion_ratio(D_all, i_c, i_w, free)
         self._n_state = A.shape[0]
         self._n_free = n
         # Static preload (gravity, relaxed) for the stresses; the dynamic state is relative to it.
@@ -92,7 +92,7 @@ class FESimulation(Simulation):
     def advance(self, command_a: float) -> None:
         """Hold ``command_a`` for one control period (clamped and counted like the quarter car)."""
         row = self._road_row(self._k)
-        self.clamp_count += fe_kernel.step(self._y, command_value(command_a), row[::2], self._A, self._b_road,
+        self.clamp_count += kernel.fe_step(self._y, command_value(command_a), row[::2], self._A, self._b_road,
                                            self._BG, self._P, self._S, self._m_row, self._geo, self._p,
                                            self._n_sub, self._h, self._out)
         self._k += 1
@@ -121,6 +121,6 @@ class FESimulation(Simulation):
         return y
 
     def _evaluate(self, command_a: float) -> None:
-        fe_kernel.evaluate(self._y, command_a, self._road_row(self._k)[0], self._P, self._m_row, self._geo,
+        kernel.fe_evaluate(self._y, command_a, self._road_row(self._k)[0], self._P, self._m_row, self._geo,
                            self._p, self._out)
         self._stamp()

@@ -251,7 +251,7 @@ def test_disk_full_raises_and_keeps_the_written_prefix(tmp_path):
         resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
         from suspension_msgs.msg import SuspensionState
         from suspension_sim.bag.writer import BagWriter, BagWriteError
-        writer = BagWriter({str(tmp_path / 'full')!r}, chunk_size_bytes=20_000)
+        writer = BagWriter({str(tmp_path / 'full')!r}, compression="none", chunk_size_bytes=20_000)
         writer.add_topic("/s", SuspensionState)
         try:
             for i in range(100_000):
@@ -267,7 +267,7 @@ def test_disk_full_raises_and_keeps_the_written_prefix(tmp_path):
     assert "disk full" in proc.stdout and "suspension_bag_restore" in proc.stdout
     data = read_bag(tmp_path / "full")["/s"]
     n = len(data["seq"])
-    assert n > 1000  # most of 200 kB made it
+    assert n > 400  # most of the 200 kB (about 300 B per state) made it
     np.testing.assert_array_equal(data["seq"], np.arange(n))  # an exact, gap-free prefix
     np.testing.assert_array_equal(data["x_m"], np.arange(n, dtype=float))
     assert not (tmp_path / "full" / "metadata.yaml").exists()
@@ -304,3 +304,14 @@ def test_flushed_messages_are_readable_before_close(tmp_path):
     assert [m.log_time_ns for m in source.messages()] == list(range(30)) and not source.complete
     writer.close()
     np.testing.assert_array_equal(read_bag(tmp_path / "open")["/s"]["seq"], np.arange(40))
+
+
+def test_schema_text_has_rosbag2_layout():
+    """Own .msg first, then each nested type once, depth first, after '=' * 80 and 'MSG: pkg/Type'."""
+    text = definition.definition_text("suspension_msgs/msg/ComponentStress")
+    own, header, time_ = text.split("\n" + "=" * 80 + "\n")
+    assert own == definition.msg_text("suspension_msgs/msg/ComponentStress")
+    assert header == "MSG: std_msgs/Header\n" + definition.msg_text("std_msgs/msg/Header")
+    assert time_ == "MSG: builtin_interfaces/Time\n" + definition.msg_text("builtin_interfaces/msg/Time")
+    with pytest.raises(ParameterError, match="not a type name"):
+        definition.type_name("SuspensionState")

@@ -201,7 +201,12 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
     out = tmp_path / "killed"
     proc = _start_recorder(out, "stop_on_finished:=false")
     with ros_context() as ctx:
-        sent, _, _ = _publish_until(proc, ctx, 1.0)
+        sent, sim, executor = _publish_until(proc, ctx, 0.5)
+        mcap = out / "killed_0.mcap"
+        assert spin_until(executor, lambda: mcap.stat().st_size > 2000, 10.0)  # a chunk was flushed
+        for i in range(sent, sent + 50):  # a tail still in flight or in the open chunk
+            sim.step(i)
+        sent += 50
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     assert not (out / "metadata.yaml").exists()

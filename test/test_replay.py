@@ -192,3 +192,21 @@ def test_rerun_through_a_running_controller_node(tmp_path):
     assert report.reproduced and report.compared == 150 and report.max_abs_diff_a == 0.0, report.text()
     # the same comparison catches a controller that answers differently
     assert not compare(run, {seq: a + 0.1 for seq, a in client.outputs_a.items()}).reproduced
+
+
+@pytest.mark.ros
+def test_replay_ends_and_shuts_down_at_the_end_of_the_bag(bag):
+    with ros_context() as ctx:
+        replay = ReplayNode(context=ctx, parameter_overrides=[
+            Parameter("bag", value=str(bag)), Parameter("rate", value=100.0), Parameter("delay_s", value=0.0)])
+        executor = make_executor(ctx, replay)
+        assert spin_until(executor, lambda: not ctx.ok(), 10.0)
+        replay.on_shutdown()
+    assert replay.published == 2 * N + 1  # every topic, every message
+
+
+def test_replay_without_a_bag_is_a_clear_error(capsys):
+    from suspension_sim.nodes.replay_node import main
+
+    assert main(["replay", "--ros-args", "-p", "rate:=2.0"]) == 2
+    assert "bag = '' is not allowed" in capsys.readouterr().err

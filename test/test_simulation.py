@@ -6,7 +6,7 @@ import pytest
 
 from suspension_sim.params import ParameterError, load_params_file
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, list_scenarios, load_scenario
-from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample
+from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample, make_simulation
 
 MSG = Path(__file__).resolve().parent.parent / "msg_defs" / "msg" / "SuspensionState.msg"
 
@@ -51,7 +51,7 @@ def test_shipped_scenarios():
     for name in list_scenarios():
         sc = load_scenario(name)
         assert 3.0 <= sc.duration_s <= 10.0
-        Simulation(sc).advance(1.0)
+        make_simulation(sc).advance(1.0)
 
 
 def test_bump_crossing_moves_the_body_and_settles():

@@ -86,19 +86,13 @@ def _dependencies(text: str, package: str) -> list[str]:
     for line in text.splitlines():
         line = line.split("#", 1)[0]
         m = _FIELD_TYPE.match(line)
-        if m is None or _is_constant(line):
+        if m is None:
             continue
         pkg, typ = m.group(1), m.group(2)
-        if pkg is None and typ in _PRIMITIVES:
+        if pkg is None and typ in _PRIMITIVES:  # constants are always primitive
             continue
         deps.add(f"{pkg or package}/{typ}")
     return sorted(deps)
-
-
-def _is_constant(line: str) -> bool:
-    """``TYPE NAME=VALUE`` declares a constant, not a field."""
-    parts = line.split(None, 1)
-    return len(parts) == 2 and "=" in parts[1].split(None, 1)[0]
 
 
 @functools.lru_cache(maxsize=None)

@@ -24,8 +24,7 @@ def load_messages(path, topics: Iterable[str] | None = None) -> tuple[BagSource,
 
 
 def schedule(messages: list[RawMessage], *, rate: float = 1.0, start_offset_s: float = 0.0, loop: bool = False,
-             should_stop: Callable[[], bool] = lambda: False,
-             clock: Callable[[], float] = time.monotonic) -> Iterator[tuple[float, RawMessage]]:
+             should_stop: Callable[[], bool] = lambda: False) -> Iterator[tuple[float, RawMessage]]:
     """Wait for each message's due time and yield ``(due wall time, message)``."""
     rate = check_positive("rate", rate)
     offset_ns = int(check_nonnegative("start_offset_s", start_offset_s, "s") * 1e9)
@@ -37,10 +36,10 @@ def schedule(messages: list[RawMessage], *, rate: float = 1.0, start_offset_s: f
         last_s = (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
         raise ParameterError(f"start_offset_s = {start_offset_s} is past the end of the bag ({last_s:.3f} s long)")
     while True:
-        wall_start = clock()
+        wall_start = time.monotonic()
         for msg in selected:
             due = wall_start + (msg.log_time_ns - begin_ns) / 1e9 / rate
-            while (left := due - clock()) > 0:
+            while (left := due - time.monotonic()) > 0:
                 if should_stop():
                     return
                 time.sleep(min(left, _MAX_SLEEP_S))

@@ -51,9 +51,8 @@ def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
                 if name not in out.topics:
                     _add_topic(out, info)
         count = out.message_count
-        restored = staging / f"{staging.name}_0.mcap"
         original.replace(original.with_name(original.name + INTERRUPTED_SUFFIX))
-        restored.replace(bag_dir / restored.name)
+        out.file_path.replace(bag_dir / out.file_path.name)
         (staging / METADATA_FILE).replace(bag_dir / METADATA_FILE)
     finally:
         shutil.rmtree(staging.parent, ignore_errors=True)

@@ -70,7 +70,7 @@ class ReplayNode(Node):
             raise ParameterError("bag = '' is not allowed; give the bag directory or .mcap to play (-p bag:=PATH)")
         topics = None if list(cfg["topics"]) in ([], ["-"]) else list(cfg["topics"])
         source, self._messages = load_messages(cfg["bag"], topics)
-        self._publishers = {
+        self._topic_publishers = {
             name: self.create_publisher(message_class(info.type), name, publisher_qos(info.offered_qos_profiles))
             for name, info in source.topics.items() if topics is None or name in topics
         }
@@ -80,7 +80,7 @@ class ReplayNode(Node):
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._play, name="replay", daemon=True)
         self._thread.start()
-        self.get_logger().info(f"playing {len(self._messages)} messages of {', '.join(self._publishers)} "
+        self.get_logger().info(f"playing {len(self._messages)} messages of {', '.join(self._topic_publishers)} "
                                f"from {cfg['bag']} at rate {cfg['rate']}")
 
     def _play(self) -> None:
@@ -90,11 +90,11 @@ class ReplayNode(Node):
         try:
             for _, msg in schedule(self._messages, rate=cfg["rate"], start_offset_s=cfg["start_offset_s"],
                                    loop=cfg["loop"], should_stop=self._stop.is_set):
-                self._publishers[msg.topic].publish(msg.data)
+                self._topic_publishers[msg.topic].publish(msg.data)
                 self.published += 1
         except ParameterError as exc:
             self.get_logger().error(str(exc))
-        for publisher in self._publishers.values():  # let reliable subscribers get the tail
+        for publisher in self._topic_publishers.values():  # let reliable subscribers get the tail
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
         self.finished.set()
         self.get_logger().info(f"playback ended after {self.published} messages")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import config_names, config_path, load_params_file, resolve_config_file
+from ..params import ParameterError, config_names, config_path, load_params_file, resolve_config_file
 from .quarter_car import QuarterCarParams
 
 PRESET_DIR = config_path("presets")
@@ -17,4 +17,7 @@ def load_preset(name_or_path: str | Path) -> QuarterCarParams:
     """A preset by name (``sedan_mr``) or by path to a params file of the same form."""
     path = resolve_config_file("presets", name_or_path, "plant preset")
     d = load_params_file(path)
+    if "model" in d:
+        raise ParameterError(f"plant preset {path.stem} is a finite-element corner (model: {d['model']}); a "
+                             "quarter-car preset is required here (FE presets run through make_simulation)")
     return QuarterCarParams.from_params(d, name=d.get("name", path.stem))
