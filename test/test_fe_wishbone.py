@@ -92,7 +92,7 @@ def test_model_format_errors_name_the_parameter(tmp_path):
         load_fe_model(_write(tmp_path, bad))
     with pytest.raises(ParameterError, match="fe_model"):
         load_fe_model(_write(tmp_path, {"model": {}}))
-    with pytest.raises(ParameterError, match="available: .*wishbone_flexible"):
+    with pytest.raises(ParameterError, match="allowed: .*wishbone_flexible"):
         load_fe_model("no_such_model")
     loop = _write(tmp_path, {"fe_model": {"base": str(tmp_path / "loop.yaml")}}, "loop.yaml")
     with pytest.raises(ParameterError, match="loops"):
