@@ -89,3 +89,14 @@ def test_console_scripts_close_the_loop_and_survive_a_killed_controller(probe):
     for field in ("z_s_m", "a_s_mps2", "z_t_m", "command_a", "current_a"):
         assert np.array_equal(states.column(field)[:first_failsafe], expected[field][:first_failsafe]), field
     assert np.all(applied[first_failsafe:] == FAILSAFE_A)
+
+
+@pytest.mark.parametrize("exe, param, named", [
+    ("simulator", "speed_mps:=-3.0", "speed_mps"),          # rclpy's descriptor range check
+    ("simulator", "road.iso_class:=Z", "road.iso_class"),   # our validation
+    ("controller", "strategy:=bogus", "strategy"),
+])
+def test_bad_start_parameter_gives_a_clear_error_and_exit_status_2(exe, param, named):
+    res = subprocess.run([str(BIN / exe), "--ros-args", "-p", param], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    assert f"{exe}: error:" in res.stderr and named in res.stderr and "Traceback" not in res.stderr

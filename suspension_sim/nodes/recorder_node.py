@@ -210,11 +210,11 @@ def main(args=None) -> int:
     """Exit status 0: bag complete; 1: a write failed (the prefix is kept); 2: bad parameters/path."""
     nodes = []
     try:
-        run_node(lambda: nodes.append(RecorderNode()) or nodes[0], args)
-    except (ParameterError, BagWriteError) as exc:
+        status = run_node(lambda: nodes.append(RecorderNode()) or nodes[0], args)
+    except BagWriteError as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
-    return 1 if nodes and nodes[0].failed else 0
+    return 1 if nodes and nodes[0].failed else status
 
 
 if __name__ == "__main__":

@@ -173,12 +173,7 @@ def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0) -> tuple[dict
 
 
 def main(args=None) -> int:
-    try:
-        run_node(ReplayNode, args)
-    except ParameterError as exc:
-        print(f"replay: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return run_node(ReplayNode, args)
 
 
 if __name__ == "__main__":

@@ -3,13 +3,17 @@ from __future__ import annotations
 
 import signal
 import sys
+from pathlib import Path
 from typing import Callable
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.task import Future
+
+from suspension_sim.params import ParameterError
 
 
 def make_executor():
@@ -23,12 +27,17 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     """Create the node, spin it until shutdown or SIGINT/SIGTERM, then clean up.
 
     A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there);
-    it runs on every exit path so nothing recorded is lost.
+    it runs on every exit path so nothing recorded is lost. A parameter the node refuses
+    at start-up ends the program with the reason and exit status 2, not a traceback.
     """
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = factory()
+        try:
+            node = factory()
+        except (ParameterError, ParameterException) as exc:   # ours, and rclpy's range/type checks
+            print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr)
+            return 2
         executor = make_executor()
         executor.add_node(node)
         # SIGINT/SIGTERM only end the spin; the node is then finalised (on_shutdown) and
