@@ -27,7 +27,7 @@ BIN = Path(sys.prefix) / "bin"
 DURATION_S = 3.0
 KILL_AFTER = 1000
 FAILSAFE_A = 2.0
-TIMEOUT_S = 0.2
+TIMEOUT_S = 0.5
 
 
 def start(exe, *params):

@@ -150,7 +150,9 @@ def test_latched_finished_of_an_earlier_run_is_ignored_and_graph_types_resolve(t
         spin_until(executor, lambda: False, 0.3)
 
     out, rec = record_in_process(tmp_path, 20, before=earlier_run_finished, extra=[
-        Parameter("topics", value=[STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC])])
+        Parameter("topics", value=[STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC]),
+        Parameter("topic_types", value=[f"{STATE_TOPIC}=suspension_msgs/msg/SuspensionState",
+                                        f"{STATUS_TOPIC}=suspension_msgs/msg/SimStatus"])])  # stress: untyped
     data = read_bag(out)
     assert len(data[STATE_TOPIC]["seq"]) == 20  # recording went on after the stale FINISHED
     assert [str(s) for s in data[STATUS_TOPIC]["scenario"]] == ["old run", "test", "test"]

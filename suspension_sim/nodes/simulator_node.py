@@ -48,7 +48,8 @@ NODE_PARAMETERS = [
               min=0.0, max=10.0, unit="s"),
     ParamSpec("failsafe_current_a", 0.0, "Damper current applied while commands are missing or invalid",
               min=0.0, max=2.5, unit="A"),
-    ParamSpec("wait_for_subscribers", 1, "Start only when this many nodes subscribe to the state topic (0: at once)",
+    ParamSpec("wait_for_subscribers", 1, "Start only when this many nodes subscribe to the state topic and a command "
+              "publisher is matched (0: at once)",
               min=0, max=64),
     ParamSpec("publish_clock", True, "Publish /clock with the simulation time"),
     ParamSpec("status_period_s", 0.1, "Simulation time between periodic status messages", min=0.001, max=3600.0,
@@ -57,6 +58,9 @@ NODE_PARAMETERS = [
               min=1, max=100000),
     ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished"),
 ]
+
+#: Wall time the graph must stay matched before a run starts (discovery of the other side).
+STARTUP_SETTLE_S = 0.25
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
 
@@ -78,7 +82,7 @@ class SimulatorNode(Node):
         self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
         self._status_pub = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
         self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-        self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, CONTROL_QOS)
+        self._command_sub = self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, CONTROL_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
 
         self._state_msg = SuspensionState()
@@ -91,6 +95,7 @@ class SimulatorNode(Node):
         self._add_stress_publisher()
         self._run_state = IDLE
         self._loop_timer = None
+        self._ready_since = None
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._publish_status()
 
@@ -110,7 +115,21 @@ class SimulatorNode(Node):
 
     # --- run control --------------------------------------------------------------------
     def _try_start(self) -> None:
-        if self._state_pub.get_subscription_count() < self._cfg["wait_for_subscribers"]:
+        """Start once the subscribers (and, with any, a command publisher) are matched.
+
+        Matching is seen from this side first; STARTUP_SETTLE_S more lets the other side
+        match too, so the first state and the first command are not lost to discovery.
+        """
+        wanted = self._cfg["wait_for_subscribers"]
+        ready = wanted == 0 or (self._state_pub.get_subscription_count() >= wanted
+                                and self._command_sub.get_publisher_count() >= 1)
+        if not ready:
+            self._ready_since = None
+            return
+        now = time.monotonic()
+        if wanted and self._ready_since is None:
+            self._ready_since = now
+        if wanted and now - self._ready_since < STARTUP_SETTLE_S:
             return
         self._start_timer.cancel()
         self._start()
