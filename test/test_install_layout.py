@@ -75,3 +75,13 @@ def test_messages_import_with_clean_environment():
                          env={"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", "/tmp")},
                          capture_output=True, text=True, cwd="/")
     assert res.returncode == 0, res.stderr[-1000:]
+
+
+def test_every_offline_tool_answers_help():
+    """The README promises --help on every tool (the node executables take ROS arguments)."""
+    nodes = {"simulator", "recorder", "replay"} | {n for n in console_scripts() if n.endswith("controller")}
+    tools = sorted(set(console_scripts()) - nodes)
+    assert "suspension_demo" in tools
+    for name in tools:
+        res = subprocess.run([str(PREFIX / "bin" / name), "--help"], capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0 and "usage" in res.stdout.lower(), f"{name} --help: {res.stderr[-500:]}"

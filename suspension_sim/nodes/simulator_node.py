@@ -39,7 +39,8 @@ from suspension_sim.simulation import Simulation, make_simulation
 MODES = ("lockstep", "realtime", "free")
 
 NODE_PARAMETERS = [
-    ParamSpec("mode", "lockstep", "Loop mode: lockstep (deterministic), realtime (wall clock) or free (as fast as possible)",
+    ParamSpec("mode", "lockstep",
+              "Loop mode: lockstep (deterministic), realtime (wall clock) or free (as fast as possible)",
               choices=MODES),
     ParamSpec("real_time_factor", 1.0, "Realtime mode: simulated seconds per wall second", min=0.01, max=100.0),
     ParamSpec("command_timeout_s", 1.0, "Wall time without a valid command before the fail-safe current is applied",
@@ -152,9 +153,9 @@ class SimulatorNode(Node):
         self._wall_start = time.monotonic()
         self._waiting_since = self._wall_start
         self._run_state = RUNNING
-        self.get_logger().info(
-            f"run {s.run_id}: scenario '{self._sim.scenario.name}' on plant '{self._sim.scenario.plant}', "
-            f"{self._cfg['mode']} mode, {self._sim.scenario.duration_s:g} s at dt {self._sim.scenario.control_period_s:g} s")
+        sc = self._sim.scenario
+        self.get_logger().info(f"run {s.run_id}: scenario '{sc.name}' on plant '{sc.plant}', {self._cfg['mode']} "
+                               f"mode, {sc.duration_s:g} s at dt {sc.control_period_s:g} s")
         self._publish_status()
         self._publish_state()
         self._arm_loop()
