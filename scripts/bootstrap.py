@@ -73,6 +73,16 @@ def find_python() -> str:
     )
 
 
+def check_tools() -> None:
+    """The build tools the message package needs, named before anything is started."""
+    missing = [t for t in ("cmake", "make") if shutil.which(t) is None]
+    if not any(shutil.which(c) for c in ("cc", "gcc", "clang")):
+        missing.append("a C compiler (gcc)")
+    if missing:
+        sys.exit(f"bootstrap: {', '.join(missing)} not found; they build the suspension_msgs interface "
+                 "package. On Debian/Ubuntu: apt-get install cmake make g++")
+
+
 def step_venv() -> None:
     if PY.exists():
         return
@@ -170,6 +180,7 @@ def step_ros_layout() -> None:
 
 
 def main() -> int:
+    check_tools()
     step_venv()
     step_dependencies()
     step_messages()
