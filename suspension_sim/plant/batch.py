@@ -88,7 +88,7 @@ def simulate_batch(params: QuarterCarParams, road: RoadCallable | np.ndarray, cu
         clamps[i] = kernel.run_periods(y0.copy(), np.ascontiguousarray(currents[i]), rows, p, table_e,
                                        table_t, substeps, h, field_idx, record[i])
 
-    workers = os.cpu_count() or 1 if workers is None else check_int("workers", workers, 1)
+    workers = (os.cpu_count() or 1) if workers is None else check_int("workers", workers, 1)
     if workers == 1 or n_runs == 1:
         for i in range(n_runs):
             one_run(i)
