@@ -69,6 +69,7 @@ class Simulation:
         self._dt = scenario.control_period_s
         self._n_sub = scenario.substeps
         self._h = self._dt / self._n_sub
+        self._n_steps = scenario.n_steps   # the scenario is frozen: derive once, not per step
         self.speed = scenario.speed()
         self.reset()
 
@@ -117,11 +118,11 @@ class Simulation:
 
     @property
     def n_steps(self) -> int:
-        return self.scenario.n_steps
+        return self._n_steps
 
     @property
     def finished(self) -> bool:
-        return self._k >= self.scenario.n_steps
+        return self._k >= self._n_steps
 
     # --- checkpoints ------------------------------------------------------------------
     def checkpoint(self) -> dict[str, Any]:

@@ -21,23 +21,17 @@ STRESS_TOPIC = "/suspension/stress"
 CLOCK_TOPIC = "/clock"
 RESET_SERVICE = "/suspension/reset"
 
+
+def _loop_qos(depth: int) -> QoSProfile:
+    """The control loop's policies (reliable, volatile) with a history of ``depth``."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 CONTROL_DEPTH = 10
-
-CONTROL_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=CONTROL_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-
 HISTORY_DEPTH = 5000
-
-HISTORY_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=HISTORY_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+CONTROL_QOS = _loop_qos(CONTROL_DEPTH)
+HISTORY_QOS = _loop_qos(HISTORY_DEPTH)
 
 STATUS_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
