@@ -73,3 +73,15 @@ def test_mr_force_in_simulation_is_vertical_law_at_the_state():
         if k % 50 == 0:
             assert s.damper_force_n == pytest.approx(spec_force(s.z_def_m, s.v_def_mps, s.current_a),
                                                      rel=1e-9, abs=1e-9)
+
+
+def test_kernel_tanh_is_libm_tanh_to_a_few_ulp():
+    # the kernel's own tanh (vectorisable, see kernel.tanh) against libm over the whole range
+    from suspension_sim.plant import kernel
+    x = np.concatenate([np.linspace(-25.0, 25.0, 200_001), np.geomspace(1e-300, 30.0, 20_001),
+                        -np.geomspace(1e-300, 30.0, 20_001)])
+    ours = np.array([kernel.tanh(v) for v in x[::7]])
+    ref = np.tanh(x[::7])
+    assert np.max(np.abs(ours - ref) / np.spacing(np.abs(ref))) <= 16
+    assert kernel.tanh(0.0) == 0.0 and math.copysign(1.0, kernel.tanh(-0.0)) == -1.0
+    assert kernel.tanh(40.0) == 1.0 and kernel.tanh(-math.inf) == -1.0 and math.isnan(kernel.tanh(math.nan))

@@ -1,9 +1,11 @@
-"""Batched mode: many independent runs of one plant, each run wholly in compiled code.
+"""Batched mode: many independent runs of one plant integrated side by side.
 
-Every run goes through :func:`kernel.run_periods`, which calls the same
-:func:`kernel.step` as :class:`suspension_sim.simulation.Simulation`, so a batched run
-equals the same run stepped one by one, bit for bit, given the same road heights.
-Runs are spread over threads (the kernel releases the GIL).
+:func:`kernel.run_batch` advances a group of runs together with the runs as SIMD lanes,
+and performs for each run exactly the operations of :func:`kernel.step`, which
+:class:`suspension_sim.simulation.Simulation` calls, so a batched run equals the same run
+stepped one by one, bit for bit, given the same road heights. Groups of runs are spread
+over threads (the kernel releases the GIL); the road is evaluated in blocks of control
+periods, so memory does not grow with the run length.
 
 Sample layout: output column k is the sample after control period k, i.e. the
 Simulation's sample k + 1; ``command_a`` there is the command held over period k.
@@ -22,6 +24,11 @@ from .quarter_car import QuarterCarParams, road_time_grid
 
 #: Fields returned unless asked otherwise.
 DEFAULT_FIELDS = ("z_s_m", "a_s_mps2", "z_u_m", "z_def_m", "z_t_m", "z_r_m", "tire_force_n", "current_a")
+
+#: Runs integrated side by side in one kernel call (a few SIMD vectors' worth).
+MAX_GROUP_RUNS = 64
+#: Control periods per road evaluation.
+STEP_BLOCK = 1000
 
 #: A per-run road: (run index, stage times [s] of shape (n_steps, 2*substeps+1)) -> heights [m].
 RoadCallable = Callable[[int, np.ndarray], np.ndarray]
@@ -68,33 +75,46 @@ def simulate_batch(params: QuarterCarParams, road: RoadCallable | np.ndarray, cu
     field_idx = np.array([kernel.OUT[f] for f in fields], dtype=np.int64)
     t_grid = road_time_grid(0, n_steps, dt, substeps)
     if callable(road):
-        heights = lambda i: np.asarray(road(i, t_grid), dtype=float)  # noqa: E731
+        heights = lambda i, k0, k1: np.asarray(road(i, t_grid[k0:k1]), dtype=float)  # noqa: E731
     else:
         road = np.asarray(road, dtype=float)
         if road.shape != (n_runs,) + t_grid.shape:
             raise ParameterError(f"road heights have shape {road.shape}; required "
                                  f"(n_runs, n_steps, 2*substeps+1) = {(n_runs,) + t_grid.shape}")
-        heights = lambda i: road[i]  # noqa: E731
+        heights = lambda i, k0, k1: road[i, k0:k1]  # noqa: E731
     p, table_e, table_t = params.kernel_arrays()
+    # The parameters go in as a tuple: values, so LLVM need not prove they do not alias
+    # the state arrays, without which it does not vectorise the loop over runs.
+    p_values = tuple(p.tolist())
     h = dt / substeps
     record = np.empty((n_runs, len(fields), n_steps))
     clamps = np.zeros(n_runs, dtype=np.int64)
-    y0 = np.array([0.0, 0.0, 0.0, 0.0, p[kernel.P_CURRENT_MIN]])
-
-    def one_run(i: int) -> None:
-        rows = np.ascontiguousarray(heights(i))
-        if rows.shape != t_grid.shape:
-            raise ParameterError(f"road for run {i} returned shape {rows.shape}; required {t_grid.shape}")
-        clamps[i] = kernel.run_periods(y0.copy(), np.ascontiguousarray(currents[i]), rows, p, table_e,
-                                       table_t, substeps, h, field_idx, record[i])
-
     workers = (os.cpu_count() or 1) if workers is None else check_int("workers", workers, 1)
-    if workers == 1 or n_runs == 1:
-        for i in range(n_runs):
-            one_run(i)
+    group = min(MAX_GROUP_RUNS, -(-n_runs // workers))
+
+    def run_group(first: int) -> None:
+        runs = slice(first, min(first + group, n_runs))
+        y = np.zeros((5, runs.stop - first))
+        y[4] = p_values[kernel.P_CURRENT_MIN]
+        for k0 in range(0, n_steps, STEP_BLOCK):
+            k1 = min(k0 + STEP_BLOCK, n_steps)
+            z_r = np.empty((runs.stop - first, k1 - k0, t_grid.shape[1]))
+            for j in range(z_r.shape[0]):
+                rows = heights(first + j, k0, k1)
+                if rows.shape != z_r.shape[1:]:
+                    raise ParameterError(f"road for run {first + j} returned shape {rows.shape} for stage "
+                                         f"times of shape {z_r.shape[1:]}; it must return that shape")
+                z_r[j] = rows
+            kernel.run_batch(y, currents[runs, k0:k1], z_r, p_values, table_e, table_t, substeps, h,
+                             field_idx, record[runs, :, k0:k1], clamps[runs])
+
+    firsts = range(0, n_runs, group)
+    if workers == 1 or len(firsts) == 1:
+        for first in firsts:
+            run_group(first)
     else:
         with ThreadPoolExecutor(workers) as pool:
-            list(pool.map(one_run, range(n_runs)))
+            list(pool.map(run_group, firsts))
     out = {f: record[:, j, :] for j, f in enumerate(fields)}
     out["t_s"] = np.arange(1, n_steps + 1) * dt
     out["clamp_count"] = clamps

@@ -109,13 +109,13 @@ class FECornerParams:
         D[3 * s.j:3 * s.j + 2] = n
         return D, float(n @ s.stiffness[:2, :2] @ n)
 
-    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(packed force-law parameters of plant/kernel.py, empty spring table x2)."""
+    def kernel_arrays(self) -> tuple[np.ndarray, None, None]:
+        """(packed force-law parameters of plant/kernel.py, no spring table x2)."""
         p = np.zeros(kernel.N_PARAMS)
         Tire(self.tire_rate_n_per_m, self.lift_off).pack(p, self.static_tire_load_n)
         self.end_stops.pack(p)
         self.damper.pack(p)
-        return p, np.zeros(0), np.zeros(0)
+        return p, None, None
 
 
 def _apply_damping(model: FrameModel, d: Mapping[str, Any], where: str) -> None:

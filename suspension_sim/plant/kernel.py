@@ -14,10 +14,17 @@ times t_k + j*h/2 (see :func:`suspension_sim.plant.quarter_car.road_time_grid`).
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numba import njit
+
+# error_model="numpy": a float division by zero gives inf instead of raising; the raise is
+# a branch per division that keeps LLVM from vectorising the batched loop. Divisors are
+# validated non-zero where the parameters are built.
+_jit = functools.partial(njit, cache=True, error_model="numpy")
+_inline = functools.partial(njit, cache=True, inline="always", error_model="numpy")
 
 # --- slots of the packed parameter array -------------------------------------------------
 P_SPRUNG_MASS = 0
@@ -58,13 +65,14 @@ _CURRENT, _COMMAND, _CONTACT, _END_STOP = (OUT[n] for n in (
     "current_a", "command_a", "wheel_contact", "end_stop_active"))
 
 
-@njit(cache=True, inline="always")
+@_inline
 def spring_tension_n(elongation_m, rate_n_per_m, table_elongation_m, table_tension_n):
-    """Spring tension (positive resists extension): constant rate, or the table
-    interpolated linearly and extrapolated linearly from its end segments."""
-    n = table_elongation_m.shape[0]
-    if n == 0:
+    """Spring tension (positive resists extension): constant rate when the table is None
+    (numba then compiles the branch away, which keeps batched loops vectorisable), else
+    the table interpolated linearly and extrapolated linearly from its end segments."""
+    if table_elongation_m is None:
         return rate_n_per_m * elongation_m
+    n = table_elongation_m.shape[0]
     if elongation_m <= table_elongation_m[0]:
         j = 0
     elif elongation_m >= table_elongation_m[n - 1]:
@@ -77,7 +85,7 @@ def spring_tension_n(elongation_m, rate_n_per_m, table_elongation_m, table_tensi
     return f0 + slope * (elongation_m - x0)
 
 
-@njit(cache=True, inline="always")
+@_inline
 def end_stop_tension_n(z_def_m, stroke_ext_m, stroke_comp_m, rate_n_per_m):
     """Stiff spring acting only beyond the stroke limits (tension positive)."""
     if z_def_m > stroke_ext_m:
@@ -87,18 +95,53 @@ def end_stop_tension_n(z_def_m, stroke_ext_m, stroke_comp_m, rate_n_per_m):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+#: Taylor coefficients 1/k! of expm1, highest degree first, for :func:`tanh`.
+_EXPM1_TAYLOR = tuple(1.0 / math.factorial(k) for k in range(12, 0, -1))
+_TANH_DOUBLINGS = 7
+
+
+@_inline
+def tanh(x):
+    """tanh from +, *, / only, so that it vectorises across batched runs (numba cannot
+    vectorise a libm call) and a SIMD lane gives the very bits of the scalar call.
+
+    m = expm1(y) for y = 2|x| / 2^7 <= 0.3125 by its Taylor series to degree 12
+    (truncation < 2e-16 relative), then doubled seven times to m = expm1(2|x|) by
+    expm1(2y) = expm1(y) (expm1(y) + 2), which has no cancellation; tanh(|x|) = m / (m + 2).
+    Within 10 ulp of libm (test_plant_mr). |x| is capped at 20, where tanh rounds to 1.
+    """
+    y = min(abs(x), 20.0) * (2.0 / 2.0 ** _TANH_DOUBLINGS)
+    c = _EXPM1_TAYLOR   # c[j] = 1/(12-j)!
+    y2 = y * y
+    y4 = y2 * y2
+    # Estrin's scheme (short dependency chains) for sum_{k=1..12} y^k / k!
+    q1 = (y * c[11] + y2 * c[10]) + y2 * (y * c[9] + y2 * c[8])
+    q2 = (y * c[7] + y2 * c[6]) + y2 * (y * c[5] + y2 * c[4])
+    q3 = (y * c[3] + y2 * c[2]) + y2 * (y * c[1] + y2 * c[0])
+    m = q1 + y4 * (q2 + y4 * q3)
+    for _ in range(_TANH_DOUBLINGS):
+        m = m * (m + 2.0)
+    return math.copysign(m / (m + 2.0), x)
+
+
+@_inline
 def damper_force_n(x_m, v_mps, current_a, p):
     """Asymmetric tanh MR law (SPEC sec. 2); a linear damper is the case fc = k0 = 0.
 
     F = c0 v + k0 x + u fc tanh(c1 v + k1 x), extension set for v >= 0, else compression.
+    The set is picked coefficient by coefficient (selects, not an indexed load), which
+    keeps the batched loop vectorisable.
     """
-    o = P_DAMPER if v_mps >= 0.0 else P_DAMPER + 5
-    return (p[o] * v_mps + p[o + 1] * x_m
-            + current_a * p[o + 2] * math.tanh(p[o + 3] * v_mps + p[o + 4] * x_m))
+    ext = v_mps >= 0.0
+    c0 = p[P_DAMPER] if ext else p[P_DAMPER + 5]
+    k0 = p[P_DAMPER + 1] if ext else p[P_DAMPER + 6]
+    fc = p[P_DAMPER + 2] if ext else p[P_DAMPER + 7]
+    c1 = p[P_DAMPER + 3] if ext else p[P_DAMPER + 8]
+    k1 = p[P_DAMPER + 4] if ext else p[P_DAMPER + 9]
+    return c0 * v_mps + k0 * x_m + current_a * fc * tanh(c1 * v_mps + k1 * x_m)
 
 
-@njit(cache=True, inline="always")
+@_inline
 def strut_kinematics(z_def_m, v_def_mps, v0_m, h_m, l0_m, motion_ratio):
     """Strut elongation, elongation rate and lever dL/dz_def of the inclined strut.
 
@@ -114,7 +157,7 @@ def strut_kinematics(z_def_m, v_def_mps, v0_m, h_m, l0_m, motion_ratio):
     return elongation, lever * v_def_mps, lever
 
 
-@njit(cache=True, inline="always")
+@_inline
 def tire_force_n(z_u_m, z_r_m, rate_n_per_m, static_load_n, lift_off):
     """Dynamic tire force on the wheel; with lift-off the total force cannot go below 0."""
     f = rate_n_per_m * (z_r_m - z_u_m)
@@ -123,7 +166,7 @@ def tire_force_n(z_u_m, z_r_m, rate_n_per_m, static_load_n, lift_off):
     return f
 
 
-@njit(cache=True, inline="always")
+@_inline
 def _forces(z_s, v_s, z_u, v_u, current_a, z_r, p, table_e, table_t):
     """(a_s, a_u, spring, damper, tire, chassis) for one state; forces vertical."""
     z_def = z_s - z_u
@@ -136,11 +179,12 @@ def _forces(z_s, v_s, z_u, v_u, current_a, z_r, p, table_e, table_t):
     damper = lever * damper_force_n(e, e_rate, current_a, p)
     tire = tire_force_n(z_u, z_r, p[P_TIRE_RATE], p[P_STATIC_TIRE_LOAD], p[P_LIFT_OFF] != 0.0)
     chassis = spring - damper
-    return (chassis / p[P_SPRUNG_MASS], (tire - chassis) / p[P_UNSPRUNG_MASS],
+    # times the inverse masses: the compiler hoists the divisions out of the batched loop
+    return (chassis * (1.0 / p[P_SPRUNG_MASS]), (tire - chassis) * (1.0 / p[P_UNSPRUNG_MASS]),
             spring, damper, tire, chassis)
 
 
-@njit(cache=True, inline="always")
+@_inline
 def clamp_command(command_a, lo, hi):
     """(applied current, 1 if it had to be clamped): NaN/inf go to the lower limit."""
     if not math.isfinite(command_a):
@@ -152,74 +196,85 @@ def clamp_command(command_a, lo, hi):
     return command_a, 0
 
 
-@njit(cache=True)
-def evaluate(y, command_a, z_r, p, table_e, table_t, out):
-    """Fill the physics slots of ``out`` for state ``y`` with road height ``z_r``."""
-    a_s, a_u, spring, damper, tire, chassis = _forces(y[0], y[1], y[2], y[3], y[4], z_r,
-                                                      p, table_e, table_t)
-    out[_Z_S] = y[0]
-    out[_V_S] = y[1]
+@_inline
+def _evaluate_state(zs, vs, zu, vu, cur, command_a, z_r, p, table_e, table_t, out):
+    a_s, a_u, spring, damper, tire, chassis = _forces(zs, vs, zu, vu, cur, z_r, p, table_e, table_t)
+    out[_Z_S] = zs
+    out[_V_S] = vs
     out[_A_S] = a_s
-    out[_Z_U] = y[2]
-    out[_V_U] = y[3]
+    out[_Z_U] = zu
+    out[_V_U] = vu
     out[_A_U] = a_u
     out[_Z_R] = z_r
-    out[_Z_DEF] = y[0] - y[2]
-    out[_V_DEF] = y[1] - y[3]
-    out[_Z_T] = y[2] - z_r
+    out[_Z_DEF] = zs - zu
+    out[_V_DEF] = vs - vu
+    out[_Z_T] = zu - z_r
     out[_F_SPRING] = spring
     out[_F_DAMPER] = damper
     out[_F_TIRE] = tire
     out[_F_CHASSIS] = chassis
-    out[_CURRENT] = y[4]
+    out[_CURRENT] = cur
     out[_COMMAND] = command_a
     out[_CONTACT] = 1.0 if tire > -p[P_STATIC_TIRE_LOAD] else 0.0
-    z_def = y[0] - y[2]
+    z_def = zs - zu
     beyond = z_def > p[P_STROKE_EXT] or z_def < -p[P_STROKE_COMP]
     out[_END_STOP] = 1.0 if (p[P_END_STOPS] != 0.0 and beyond) else 0.0
 
 
-@njit(cache=True)
-def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
-    """Integrate one control period in place: ``substeps`` classic RK4 steps of size h on
-    [z_s, v_s, z_u, v_u] with the command held; the first-order current lag is solved
-    exactly, i(t) = u + (i0 - u) exp(-t / tau), and fed to the stages at their times."""
+@_jit()
+def evaluate(y, command_a, z_r, p, table_e, table_t, out):
+    """Fill the physics slots of ``out`` for state ``y`` with road height ``z_r``."""
+    _evaluate_state(y[0], y[1], y[2], y[3], y[4], command_a, z_r, p, table_e, table_t, out)
+
+
+@_inline
+def lag_decays(p, h):
+    """exp(-h/2tau), exp(-h/tau): the exact first-order current lag over half and whole
+    substeps, i(t) = u + (i0 - u) exp(-t / tau); tau = 0 follows the command at once."""
     tau = p[P_LAG_TAU]
     if tau > 0.0:
-        decay_half = math.exp(-0.5 * h / tau)
-        decay_full = math.exp(-h / tau)
-    else:
-        decay_half = 0.0
-        decay_full = 0.0
+        return math.exp(-0.5 * h / tau), math.exp(-h / tau)
+    return 0.0, 0.0
+
+
+@_inline
+def rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, zr0, zr_mid, zr1, h, p, table_e, table_t):
+    """One classic RK4 step of size h on [z_s, v_s, z_u, v_u]; the lagged current and the
+    road height are given at the stage times (start, middle, end)."""
+    a1s, a1u, _, _, _, _ = _forces(zs, vs, zu, vu, cur, zr0, p, table_e, table_t)
+    hh = 0.5 * h
+    z2s, v2s, z2u, v2u = zs + hh * vs, vs + hh * a1s, zu + hh * vu, vu + hh * a1u
+    a2s, a2u, _, _, _, _ = _forces(z2s, v2s, z2u, v2u, cur_mid, zr_mid, p, table_e, table_t)
+    z3s, v3s, z3u, v3u = zs + hh * v2s, vs + hh * a2s, zu + hh * v2u, vu + hh * a2u
+    a3s, a3u, _, _, _, _ = _forces(z3s, v3s, z3u, v3u, cur_mid, zr_mid, p, table_e, table_t)
+    z4s, v4s, z4u, v4u = zs + h * v3s, vs + h * a3s, zu + h * v3u, vu + h * a3u
+    a4s, a4u, _, _, _, _ = _forces(z4s, v4s, z4u, v4u, cur_end, zr1, p, table_e, table_t)
+    w = h / 6.0
+    return (zs + w * (vs + 2.0 * v2s + 2.0 * v3s + v4s),
+            vs + w * (a1s + 2.0 * a2s + 2.0 * a3s + a4s),
+            zu + w * (vu + 2.0 * v2u + 2.0 * v3u + v4u),
+            vu + w * (a1u + 2.0 * a2u + 2.0 * a3u + a4u))
+
+
+@_jit()
+def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
+    """Integrate one control period in place: ``substeps`` RK4 steps of size h with the
+    command held, the current lag solved exactly and fed to the stages at their times."""
+    decay_half, decay_full = lag_decays(p, h)
     u = command_a
     zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
     for n in range(substeps):
-        zr0 = z_r_row[2 * n]
-        zr_mid = z_r_row[2 * n + 1]
-        zr1 = z_r_row[2 * n + 2]
         cur_mid = u + (cur - u) * decay_half
         cur_end = u + (cur - u) * decay_full
-        a1s, a1u, _, _, _, _ = _forces(zs, vs, zu, vu, cur, zr0, p, table_e, table_t)
-        hh = 0.5 * h
-        z2s, v2s, z2u, v2u = zs + hh * vs, vs + hh * a1s, zu + hh * vu, vu + hh * a1u
-        a2s, a2u, _, _, _, _ = _forces(z2s, v2s, z2u, v2u, cur_mid, zr_mid, p, table_e, table_t)
-        z3s, v3s, z3u, v3u = zs + hh * v2s, vs + hh * a2s, zu + hh * v2u, vu + hh * a2u
-        a3s, a3u, _, _, _, _ = _forces(z3s, v3s, z3u, v3u, cur_mid, zr_mid, p, table_e, table_t)
-        z4s, v4s, z4u, v4u = zs + h * v3s, vs + h * a3s, zu + h * v3u, vu + h * a3u
-        a4s, a4u, _, _, _, _ = _forces(z4s, v4s, z4u, v4u, cur_end, zr1, p, table_e, table_t)
-        w = h / 6.0
-        zs = zs + w * (vs + 2.0 * v2s + 2.0 * v3s + v4s)
-        vs = vs + w * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
-        zu = zu + w * (vu + 2.0 * v2u + 2.0 * v3u + v4u)
-        vu = vu + w * (a1u + 2.0 * a2u + 2.0 * a3u + a4u)
+        zs, vs, zu, vu = rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, z_r_row[2 * n],
+                                     z_r_row[2 * n + 1], z_r_row[2 * n + 2], h, p, table_e, table_t)
         cur = cur_end
     y[0], y[1], y[2], y[3], y[4] = zs, vs, zu, vu, cur
 
 
-@njit(cache=True)
+@_jit()
 def step(y, command_a, z_r_row, p, table_e, table_t, substeps, h, out):
-    """One control period then the sample at its end: the call both the stepping
-    Simulation and the batch loop make, so they give identical numbers.
+    """One control period then the sample at its end (the Simulation's step).
     Returns 1 if the command had to be clamped."""
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])
     advance_period(y, u, z_r_row, p, table_e, table_t, substeps, h)
@@ -227,17 +282,41 @@ def step(y, command_a, z_r_row, p, table_e, table_t, substeps, h, out):
     return clamped
 
 
-@njit(cache=True, nogil=True)
-def run_periods(y, commands_a, z_r_rows, p, table_e, table_t, substeps, h, fields, record):
-    """Run len(commands_a) periods from state y; record[f, k] = out[fields[f]] after
-    period k. Returns the number of clamped commands. Releases the GIL (batch threads)."""
-    out = np.zeros(N_OUT)
-    clamps = 0
-    for k in range(commands_a.shape[0]):
-        clamps += step(y, commands_a[k], z_r_rows[k], p, table_e, table_t, substeps, h, out)
-        for f in range(fields.shape[0]):
-            record[f, k] = out[fields[f]]
-    return clamps
+@_jit(nogil=True)
+def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, record, clamps):
+    """Run R independent runs side by side for n_steps control periods, in place.
+
+    y (5, R) states; commands_a (R, n_steps); z_r (R, n_steps, 2*substeps+1) road heights
+    at the stage times; record (R, len(fields), n_steps) gets out[fields[f]] after each
+    period; clamps (R,) counts clamped commands. The innermost loop runs over the runs,
+    so it vectorises (SIMD lanes are runs); each run still sees exactly the operations of
+    :func:`step`, so a batched run equals the Simulation's bit for bit.
+    Releases the GIL (batch threads).
+    """
+    n_runs = y.shape[1]
+    decay_half, decay_full = lag_decays(p, h)
+    lo, hi = p[P_CURRENT_MIN], p[P_CURRENT_MAX]
+    zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
+    u = np.empty(n_runs)
+    out = np.empty(N_OUT)
+    for k in range(commands_a.shape[1]):
+        for r in range(n_runs):
+            u[r], clamped = clamp_command(commands_a[r, k], lo, hi)
+            clamps[r] += clamped
+        for n in range(substeps):
+            for r in range(n_runs):
+                c = cur[r]
+                cur_mid = u[r] + (c - u[r]) * decay_half
+                cur_end = u[r] + (c - u[r]) * decay_full
+                zs[r], vs[r], zu[r], vu[r] = rk4_substep(
+                    zs[r], vs[r], zu[r], vu[r], c, cur_mid, cur_end, z_r[r, k, 2 * n],
+                    z_r[r, k, 2 * n + 1], z_r[r, k, 2 * n + 2], h, p, table_e, table_t)
+                cur[r] = cur_end
+        for r in range(n_runs):
+            _evaluate_state(zs[r], vs[r], zu[r], vu[r], cur[r], u[r], z_r[r, k, 2 * substeps],
+                            p, table_e, table_t, out)
+            for f in range(fields.shape[0]):
+                record[r, f, k] = out[fields[f]]
 
 
 # === FE corner plant ======================================================================
@@ -287,7 +366,7 @@ N_GEO = 5
         "current_a", "command_a", "wheel_contact", "end_stop_active"))
 
 
-@njit(cache=True, inline="always")
+@_inline
 def _fe_nonlinear(e, e_rate, z_u, z_r, current_a, p):
     """(g0, g1): strut force along the strut and tire lift-off correction."""
     f = damper_force_n(e, e_rate, current_a, p)
@@ -299,7 +378,7 @@ def _fe_nonlinear(e, e_rate, z_u, z_r, current_a, p):
     return -f, tire - kt * (z_r - z_u)
 
 
-@njit(cache=True)
+@_jit()
 def _fe_solve_forces(y0, y1, y2, S, z_r, current_a, p):
     """Newton on g = g(y_lin + S g) for the two nonlinear forces."""
     g0, g1 = _fe_nonlinear(y0, y1, y2, z_r, current_a, p)
@@ -328,7 +407,7 @@ def _fe_solve_forces(y0, y1, y2, S, z_r, current_a, p):
     return g0, g1
 
 
-@njit(cache=True)
+@_jit()
 def fe_advance_period(y, command_a, z_r_ends, A, b_road, BG, P, S, p, substeps, h):
     """``substeps`` Newmark steps of size h with the command held; y = [x..., current].
     z_r_ends[j] is the road height at t_k + j h (j = 0..substeps)."""
@@ -348,7 +427,7 @@ def fe_advance_period(y, command_a, z_r_ends, A, b_road, BG, P, S, p, substeps, 
     y[ns] = cur
 
 
-@njit(cache=True)
+@_jit()
 def fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
     """Fill the physics slots of ``out`` (OUT_FIELDS layout) for state y.
 
@@ -398,7 +477,7 @@ def fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
     out[_O_END_STOP_ACTIVE] = 1.0 if (p[P_END_STOPS] != 0.0 and beyond) else 0.0
 
 
-@njit(cache=True)
+@_jit()
 def fe_step(y, command_a, z_r_ends, A, b_road, BG, P, S, m_row, geo, p, substeps, h, out):
     """One control period then the sample at its end; returns 1 if the command was clamped."""
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])

@@ -76,8 +76,9 @@ class QuarterCarParams:
         p = self.kernel_arrays()[0]
         return float(p[kernel.P_CURRENT_MIN]), float(p[kernel.P_CURRENT_MAX])
 
-    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(packed parameters, spring table elongations, spring table tensions)."""
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """(packed parameters, spring table elongations, spring table tensions); the
+        table is None for a constant-rate spring."""
         p = np.zeros(kernel.N_PARAMS)
         p[kernel.P_SPRUNG_MASS] = self.sprung_mass_kg
         p[kernel.P_UNSPRUNG_MASS] = self.unsprung_mass_kg

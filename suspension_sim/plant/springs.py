@@ -14,9 +14,6 @@ import numpy as np
 from ..params import ParameterError, check_finite, check_nonnegative, check_positive, require
 from . import kernel
 
-_EMPTY = np.zeros(0)
-
-
 @dataclass(frozen=True)
 class ConstantRateSpring:
     rate_n_per_m: float
@@ -24,12 +21,13 @@ class ConstantRateSpring:
     def __post_init__(self):
         check_nonnegative("spring.rate_n_per_m", self.rate_n_per_m, "N/m")
 
-    def kernel_table(self) -> tuple[np.ndarray, np.ndarray]:
-        return _EMPTY, _EMPTY
+    def kernel_table(self) -> tuple[None, None]:
+        """No table: :func:`kernel.spring_tension_n` uses the rate."""
+        return None, None
 
     def force_n(self, compression_m: float) -> float:
         """Force pushing the ends apart at ``compression_m``."""
-        return -kernel.spring_tension_n(-float(compression_m), self.rate_n_per_m, _EMPTY, _EMPTY)
+        return -kernel.spring_tension_n(-float(compression_m), self.rate_n_per_m, None, None)
 
 
 @dataclass(frozen=True)
