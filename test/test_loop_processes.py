@@ -66,7 +66,10 @@ def test_console_scripts_close_the_loop_and_survive_a_killed_controller(probe):
         killed_at = time.monotonic()
         assert spin_until(executor, lambda: any(s.failsafe_active for s in statuses.messages), 10)
         assert time.monotonic() - killed_at < TIMEOUT_S + 2.0, "fail-safe not engaged within the timeout"
-        assert spin_until(executor, lambda: statuses.messages[-1].state == SimStatus.STATE_FINISHED, 120)
+        if not spin_until(executor, lambda: statuses.messages[-1].state == SimStatus.STATE_FINISHED, 120):
+            sim.kill()
+            pytest.fail(f"no FINISHED status (last: {statuses.messages[-1]}); simulator said:\n"
+                        f"{sim.communicate()[0][-3000:]}")
         assert sim.wait(timeout=30) == 0, sim.stdout.read()[-2000:]
     finally:
         for proc in (sim, controller):

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
@@ -62,6 +63,8 @@ NODE_PARAMETERS = [
 
 #: Wall time the graph must stay matched before a run starts (discovery of the other side).
 STARTUP_SETTLE_S = 0.25
+#: shutdown_on_finish: longest wait for subscribers to acknowledge the last samples.
+SHUTDOWN_ACK_TIMEOUT_S = 5.0
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
 
@@ -195,7 +198,19 @@ class SimulatorNode(Node):
             f"{self._status.commands_rejected_invalid + self._status.commands_rejected_seq} commands rejected")
         self._publish_status()
         if self._cfg["shutdown_on_finish"]:
-            self.create_timer(0.2, lambda: self.context.try_shutdown())
+            self._shutdown_timer = self.create_timer(0.2, self._shutdown_when_delivered)
+
+    def _shutdown_when_delivered(self) -> None:
+        """Exit only once every subscriber has acknowledged the last states and the
+        FINISHED status (or SHUTDOWN_ACK_TIMEOUT_S passed): a reliable sample lost on the
+        wire is sent again only while this writer lives, so exiting at once can lose the
+        end of a recording."""
+        self.destroy_timer(self._shutdown_timer)
+        for pub in (self._state_pub, self._stress_pub, self._status_pub):
+            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=SHUTDOWN_ACK_TIMEOUT_S)):
+                self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last samples "
+                                          f"within {SHUTDOWN_ACK_TIMEOUT_S:g} s; shutting down anyway")
+        self.context.try_shutdown()
 
     def _on_reset(self, request, response):
         try:
