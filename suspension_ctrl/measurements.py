@@ -12,8 +12,10 @@ fail-safe wrapper then rejects.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from operator import attrgetter
+from typing import Any
 
 #: Command modes, the DamperCommand ``MODE_*`` values as plain ints (the core has no rclpy).
 MODE_SOFT = 0
@@ -24,10 +26,22 @@ MODE_FAILSAFE = 3
 _NAN = math.nan
 
 
-def _reader(state: Any):
-    if isinstance(state, Mapping):
-        return lambda name: state.get(name, _NAN)
-    return lambda name: getattr(state, name, _NAN)
+_SENSOR_FIELDS = ("a_s_mps2", "z_def_m", "v_def_mps", "a_u_mps2")
+_TRUE_MOTION_FIELDS = _SENSOR_FIELDS + ("v_s_mps", "v_u_mps", "z_s_m")
+# One C-level call reads every field of an object that has them all (a ROS message,
+# a StateSample): this runs every control period in the controller node.
+_READ_SENSORS = attrgetter(*_SENSOR_FIELDS)
+_READ_TRUE_MOTION = attrgetter(*_TRUE_MOTION_FIELDS)
+
+
+def _read(state: Any, true_motion: bool) -> tuple:
+    try:
+        return (_READ_TRUE_MOTION if true_motion else _READ_SENSORS)(state)
+    except AttributeError:     # a mapping, or an object lacking fields: NaN for what is missing
+        names = _TRUE_MOTION_FIELDS if true_motion else _SENSOR_FIELDS
+        if isinstance(state, Mapping):
+            return tuple(state.get(name, _NAN) for name in names)
+        return tuple(getattr(state, name, _NAN) for name in names)
 
 
 @dataclass(slots=True)
@@ -46,11 +60,7 @@ class Measurements:
     @classmethod
     def from_state(cls, state: Any, dt_s: float, true_motion: bool = False) -> "Measurements":
         """Read the sensor fields of ``state``; the true body/wheel motion only if ``true_motion``."""
-        get = _reader(state)
-        if true_motion:
-            return cls(dt_s, get("a_s_mps2"), get("z_def_m"), get("v_def_mps"), get("a_u_mps2"),
-                       get("v_s_mps"), get("v_u_mps"), get("z_s_m"))
-        return cls(dt_s, get("a_s_mps2"), get("z_def_m"), get("v_def_mps"), get("a_u_mps2"))
+        return cls(dt_s, *_read(state, true_motion))
 
 
 @dataclass(slots=True)

@@ -81,6 +81,8 @@ class Simulation:
         self._k = 0
         self.clamp_count = 0
         self._out = np.zeros(kernel.N_OUT)
+        self._values = self._out.view()
+        self._values.flags.writeable = False
         self._block = -1
         self._evaluate(lo)
 
@@ -104,9 +106,7 @@ class Simulation:
     def values(self) -> np.ndarray:
         """The current sample as a read-only float vector in kernel.OUT_FIELDS order
         (cheap; valid until the next advance/reset/restore)."""
-        v = self._out.view()
-        v.flags.writeable = False
-        return v
+        return self._values
 
     @property
     def step_index(self) -> int:

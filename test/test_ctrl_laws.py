@@ -93,6 +93,11 @@ def test_estimating_laws_do_not_read_true_velocity():
         assert make_controller(strategy, None, DT).step_state(state(v_s_mps=math.nan, v_u_mps=math.nan,
                                                                     a_s_mps2=0.3, v_def_mps=0.1)).mode != MODE_FAILSAFE
     assert make_controller("skyhook", TRUE, DT).step_state(sensors_only).mode == MODE_FAILSAFE
+    # a mapping is read like an object: missing fields are NaN, present ones the same values
+    assert make_controller("skyhook", TRUE, DT).step_state(vars(sensors_only)).mode == MODE_FAILSAFE
+    full = state(v_s_mps=0.2, v_def_mps=0.1)
+    assert (make_controller("skyhook", TRUE, DT).step_state(vars(full))
+            == make_controller("skyhook", TRUE, DT).step_state(full))
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])

@@ -24,6 +24,7 @@ def test_empty_profile_is_the_constant_speed():
     assert p.is_constant and p.at(2.0) == (15.0, 7.5)
     t = np.linspace(0, 3, 31)
     assert np.array_equal(p.distance_m(t), 7.5 * t)
+    assert [p.at(ti) for ti in t] == [(x, 7.5) for x in p.distance_m(t).tolist()]   # the same numbers
 
 
 @pytest.mark.parametrize("text, words", [

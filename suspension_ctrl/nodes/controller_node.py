@@ -20,6 +20,7 @@ from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.params import ParamSpec
+from suspension_sim.ros.convert import field_setters
 from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs, validating_callback
 from suspension_sim.ros.spin import run_node
@@ -29,6 +30,10 @@ from ..registry import NODE_SPECS, all_law_specs, check_params, make_controller
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
+#: Setters of the DamperCommand fields filled each step (see suspension_sim.ros.convert).
+_COMMAND_SETTERS = field_setters(DamperCommand, (
+    "header", "seq", "current_a", "mode", "estimated_frequency_hz", "body_velocity_estimate_mps",
+    "switching_function", "invalid_input_count"))
 
 
 def node_specs(default_strategy: str) -> tuple[ParamSpec, ...]:
@@ -88,14 +93,10 @@ class ControllerNode(Node):
         self._last_seq, self._last_t_s = state.seq, state.t_s
         out = controller.step(Measurements.from_state(state, self._dt_s, controller.true_motion))
         command = self._command
-        command.header = state.header
-        command.seq = state.seq
-        command.current_a = out.current_a
-        command.mode = out.mode
-        command.estimated_frequency_hz = out.estimated_frequency_hz
-        command.body_velocity_estimate_mps = out.body_velocity_estimate_mps
-        command.switching_function = out.switching_function
-        command.invalid_input_count = controller.invalid_input_count
+        for setter, value in zip(_COMMAND_SETTERS, (
+                state.header, state.seq, out.current_a, out.mode, out.estimated_frequency_hz,
+                out.body_velocity_estimate_mps, out.switching_function, controller.invalid_input_count)):
+            setter(command, value)
         self._publisher.publish(command)
         if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True

@@ -93,6 +93,8 @@ class SimulatorNode(Node):
         self._clock_msg = Clock()
         self._status = SimStatus()
         self._status.run_id = 0
+        self._commands_accepted = 0
+        self._controller_name = ""
         self._sim = make_simulation(Scenario.from_params(self._scenario_values))
         self._stress_msg = ComponentStress()
         self._stress_pub = None
@@ -143,12 +145,14 @@ class SimulatorNode(Node):
         self._current_range_a = self._sim.params.current_range_a
         s = self._status
         s.step = 0
-        s.commands_accepted = s.commands_rejected_invalid = s.commands_rejected_seq = 0
+        s.commands_rejected_invalid = s.commands_rejected_seq = 0
+        # per-command bookkeeping in plain attributes, copied into the status when it is published
+        self._commands_accepted = 0
+        self._controller_name = ""
         s.command_timeouts = s.current_clamps = s.deadline_misses = 0
         s.failsafe_active = False
         s.command_age_max_s = 0.0
         s.message = ""
-        s.controller = ""
         self._status_every = max(1, round(self._cfg["status_period_s"] / self._sim.scenario.control_period_s))
         self._latest_current_a = None
         self._latest_seq = -1
@@ -254,9 +258,9 @@ class SimulatorNode(Node):
             self._latest_current_a, self._latest_seq, self._latest_wall = msg.current_a, msg.seq, time.monotonic()
 
     def _accept(self, msg: DamperCommand) -> None:
+        self._commands_accepted += 1
+        self._controller_name = msg.controller
         s = self._status
-        s.commands_accepted += 1
-        s.controller = msg.controller
         if s.failsafe_active:
             s.failsafe_active = False
             if self._cfg["mode"] == "lockstep":
@@ -359,6 +363,8 @@ class SimulatorNode(Node):
         s.t_s = self._sim.t_s
         s.duration_s = self._sim.scenario.duration_s
         s.current_clamps = self._sim.clamp_count
+        s.commands_accepted = self._commands_accepted
+        s.controller = self._controller_name
         s.real_time_factor = self._rtf()
         self._status_pub.publish(s)
 

@@ -52,7 +52,10 @@ class SpeedProfile:
         return len(self.times_s) == 1
 
     def at(self, t_s: float) -> tuple[float, float]:
-        """(distance [m], speed [m/s]) at one time, same arithmetic as :meth:`distance_m`."""
+        """(distance [m], speed [m/s]) at one time, same arithmetic as :meth:`distance_m`
+        (for a constant speed that is x = v t: the general formula adds exact zeros)."""
+        if self.is_constant:            # asked every step of the simulator: the short way
+            return self.speeds_mps[0] * t_s, self.speeds_mps[0]
         i = max(0, bisect.bisect_right(self.times_s, t_s) - 1)
         tau = t_s - self.times_s[i]
         a = self._accel[i]

@@ -1,21 +1,38 @@
-"""Core plant samples -> ROS messages. Field names are shared, so copying is by name."""
+"""Core plant samples -> ROS messages. Field names are shared, so copying is by name.
+
+Fields are set through the message properties' setter functions, looked up once: the same
+setters ``msg.name = value`` runs (with rosidl's own checks, when enabled), without the
+attribute lookup per field, which halves the cost of filling a message each step.
+"""
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time
+from suspension_msgs.msg import SuspensionState
 
 from suspension_sim.plant.kernel import OUT, OUT_FIELDS
 
 _FLAGS = ("wheel_contact", "end_stop_active")
-#: (field, index in the kernel's output vector) of every float field of SuspensionState.
-_FLOATS = tuple((f, OUT[f]) for f in OUT_FIELDS if f not in ("seq",) + _FLAGS)
 _SEQ, _T = OUT["seq"], OUT["t_s"]
-_FLAG_INDEX = tuple((f, OUT[f]) for f in _FLAGS)
+
+
+def field_setters(msg_type, names) -> tuple:
+    """The setter functions of the fields ``names`` of a rosidl message class."""
+    return tuple(getattr(msg_type, name).fset for name in names)
+
+
+_FLOAT_FIELDS = tuple(f for f in OUT_FIELDS if f not in ("seq",) + _FLAGS)
+#: (setter, index in the kernel's output vector) of every float / flag field of SuspensionState.
+_FLOATS = tuple(zip(field_setters(SuspensionState, _FLOAT_FIELDS), [OUT[f] for f in _FLOAT_FIELDS]))
+_FLAG_SETTERS = tuple(zip(field_setters(SuspensionState, _FLAGS), [OUT[f] for f in _FLAGS]))
+_SET_SEQ, _SET_PLANT = field_setters(SuspensionState, ("seq", "plant"))
+_SET_SEC, _SET_NANOSEC = field_setters(Time, ("sec", "nanosec"))
 
 
 def set_stamp(msg_time: Time, t_s: float) -> None:
     """Simulation time in seconds -> builtin_interfaces/Time in place (exact to the ns)."""
-    ns = round(t_s * 1e9)
-    msg_time.sec, msg_time.nanosec = divmod(ns, 1_000_000_000)
+    sec, nanosec = divmod(round(t_s * 1e9), 1_000_000_000)
+    _SET_SEC(msg_time, sec)
+    _SET_NANOSEC(msg_time, nanosec)
 
 
 def stamp(t_s: float) -> Time:
@@ -24,14 +41,14 @@ def stamp(t_s: float) -> Time:
     return out
 
 
-def fill_state(msg, values, plant: str) -> None:
+def fill_state(msg: SuspensionState, values, plant: str) -> None:
     """Copy a plant output vector (kernel.OUT_FIELDS order, as ``Simulation.values``) into
     a SuspensionState message in place."""
     v = values.tolist()
     set_stamp(msg.header.stamp, v[_T])
-    msg.seq = int(v[_SEQ])
-    msg.plant = plant
-    for name, i in _FLOATS:
-        setattr(msg, name, v[i])
-    for name, i in _FLAG_INDEX:
-        setattr(msg, name, v[i] != 0.0)
+    _SET_SEQ(msg, int(v[_SEQ]))
+    _SET_PLANT(msg, plant)
+    for setter, i in _FLOATS:
+        setter(msg, v[i])
+    for setter, i in _FLAG_SETTERS:
+        setter(msg, v[i] != 0.0)
