@@ -210,8 +210,10 @@ class SimulatorNode(Node):
         wire is sent again only while this writer lives, so exiting at once can lose the
         end of a recording."""
         self.destroy_timer(self._shutdown_timer)
+        deadline = time.monotonic() + SHUTDOWN_ACK_TIMEOUT_S      # one budget for all publishers
         for pub in (self._state_pub, self._stress_pub, self._status_pub):
-            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=SHUTDOWN_ACK_TIMEOUT_S)):
+            wait = Duration(seconds=max(0.0, deadline - time.monotonic()))
+            if pub is not None and not pub.wait_for_all_acked(wait):
                 self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last samples "
                                           f"within {SHUTDOWN_ACK_TIMEOUT_S:g} s; shutting down anyway")
         self.context.try_shutdown()
