@@ -197,28 +197,35 @@ def clamp_command(command_a, lo, hi):
 
 
 @_inline
-def _evaluate_state(zs, vs, zu, vu, cur, command_a, z_r, p, table_e, table_t, out):
-    a_s, a_u, spring, damper, tire, chassis = _forces(zs, vs, zu, vu, cur, z_r, p, table_e, table_t)
-    out[_Z_S] = zs
-    out[_V_S] = vs
+def _write_sample(out, z_s, v_s, a_s, z_u, v_u, a_u, z_r, spring, damper, tire, chassis, current_a, command_a,
+                  stroke_m, p):
+    """Fill the physics slots of ``out`` (OUT_FIELDS layout): the one writer for both plants.
+    ``stroke_m`` is the travel the end stops act on (z_def, or the FE strut elongation)."""
+    out[_Z_S] = z_s
+    out[_V_S] = v_s
     out[_A_S] = a_s
-    out[_Z_U] = zu
-    out[_V_U] = vu
+    out[_Z_U] = z_u
+    out[_V_U] = v_u
     out[_A_U] = a_u
     out[_Z_R] = z_r
-    out[_Z_DEF] = zs - zu
-    out[_V_DEF] = vs - vu
-    out[_Z_T] = zu - z_r
+    out[_Z_DEF] = z_s - z_u
+    out[_V_DEF] = v_s - v_u
+    out[_Z_T] = z_u - z_r
     out[_F_SPRING] = spring
     out[_F_DAMPER] = damper
     out[_F_TIRE] = tire
     out[_F_CHASSIS] = chassis
-    out[_CURRENT] = cur
+    out[_CURRENT] = current_a
     out[_COMMAND] = command_a
     out[_CONTACT] = 1.0 if tire > -p[P_STATIC_TIRE_LOAD] else 0.0
-    z_def = zs - zu
-    beyond = z_def > p[P_STROKE_EXT] or z_def < -p[P_STROKE_COMP]
+    beyond = stroke_m > p[P_STROKE_EXT] or stroke_m < -p[P_STROKE_COMP]
     out[_END_STOP] = 1.0 if (p[P_END_STOPS] != 0.0 and beyond) else 0.0
+
+
+@_inline
+def _evaluate_state(zs, vs, zu, vu, cur, command_a, z_r, p, table_e, table_t, out):
+    a_s, a_u, spring, damper, tire, chassis = _forces(zs, vs, zu, vu, cur, z_r, p, table_e, table_t)
+    _write_sample(out, zs, vs, a_s, zu, vu, a_u, z_r, spring, damper, tire, chassis, cur, command_a, zs - zu, p)
 
 
 @_jit()
@@ -356,15 +363,6 @@ G_STRUT_RATE = 3        # axial rate of the strut spring [N/m]
 G_MOTION_RATIO = 4      # static strut elongation per unit z_def (wheel-level force reports)
 N_GEO = 5
 
-# Output slots as plain ints (numba freezes global ints, not dicts).
-(_O_Z_S_M, _O_V_S_MPS, _O_A_S_MPS2, _O_Z_U_M, _O_V_U_MPS, _O_A_U_MPS2, _O_Z_R_M,
- _O_Z_DEF_M, _O_V_DEF_MPS, _O_Z_T_M, _O_SPRING_FORCE_N, _O_DAMPER_FORCE_N, _O_TIRE_FORCE_N, _O_CHASSIS_FORCE_N,
- _O_CURRENT_A, _O_COMMAND_A, _O_WHEEL_CONTACT, _O_END_STOP_ACTIVE) = (
-    OUT[n] for n in (
-        "z_s_m", "v_s_mps", "a_s_mps2", "z_u_m", "v_u_mps", "a_u_mps2", "z_r_m",
-        "z_def_m", "v_def_mps", "z_t_m", "spring_force_n", "damper_force_n", "tire_force_n", "chassis_force_n",
-        "current_a", "command_a", "wheel_contact", "end_stop_active"))
-
 
 @_inline
 def _fe_nonlinear(e, e_rate, z_u, z_r, current_a, p):
@@ -456,25 +454,8 @@ def fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
     chassis = 0.0
     for j in range(n):
         chassis += m_row[j] * y[2 * n + j]
-    out[_O_Z_S_M] = z_s
-    out[_O_V_S_MPS] = v_s
-    out[_O_A_S_MPS2] = a_s
-    out[_O_Z_U_M] = z_u
-    out[_O_V_U_MPS] = v_u
-    out[_O_A_U_MPS2] = a_u
-    out[_O_Z_R_M] = z_r
-    out[_O_Z_DEF_M] = z_s - z_u
-    out[_O_V_DEF_MPS] = v_s - v_u
-    out[_O_Z_T_M] = z_u - z_r
-    out[_O_SPRING_FORCE_N] = -ratio * (geo[G_STRUT_RATE] * e + stop)
-    out[_O_DAMPER_FORCE_N] = ratio * damper_force_n(e, e_rate, cur, p)
-    out[_O_TIRE_FORCE_N] = tire
-    out[_O_CHASSIS_FORCE_N] = chassis
-    out[_O_CURRENT_A] = cur
-    out[_O_COMMAND_A] = command_a
-    out[_O_WHEEL_CONTACT] = 1.0 if tire > -p[P_STATIC_TIRE_LOAD] else 0.0
-    beyond = e > p[P_STROKE_EXT] or e < -p[P_STROKE_COMP]
-    out[_O_END_STOP_ACTIVE] = 1.0 if (p[P_END_STOPS] != 0.0 and beyond) else 0.0
+    _write_sample(out, z_s, v_s, a_s, z_u, v_u, a_u, z_r, -ratio * (geo[G_STRUT_RATE] * e + stop),
+                  ratio * damper_force_n(e, e_rate, cur, p), tire, chassis, cur, command_a, e, p)
 
 
 @_jit()
