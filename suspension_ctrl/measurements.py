@@ -34,11 +34,16 @@ _READ_SENSORS = attrgetter(*_SENSOR_FIELDS)
 _READ_TRUE_MOTION = attrgetter(*_TRUE_MOTION_FIELDS)
 
 
+def signal_fields(true_motion: bool) -> tuple[str, ...]:
+    """The SuspensionState fields a Measurements is read from, in its field order after ``dt_s``."""
+    return _TRUE_MOTION_FIELDS if true_motion else _SENSOR_FIELDS
+
+
 def _read(state: Any, true_motion: bool) -> tuple:
     try:
         return (_READ_TRUE_MOTION if true_motion else _READ_SENSORS)(state)
     except AttributeError:     # a mapping, or an object lacking fields: NaN for what is missing
-        names = _TRUE_MOTION_FIELDS if true_motion else _SENSOR_FIELDS
+        names = signal_fields(true_motion)
         if isinstance(state, Mapping):
             return tuple(state.get(name, _NAN) for name in names)
         return tuple(getattr(state, name, _NAN) for name in names)

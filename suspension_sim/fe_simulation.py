@@ -91,12 +91,11 @@ class FESimulation(Simulation):
     # --- stepping ---------------------------------------------------------------------
     def advance(self, command_a: float) -> None:
         """Hold ``command_a`` for one control period (clamped and counted like the quarter car)."""
-        row = self._road_row(self._k)
-        self.clamp_count += kernel.fe_step(self._y, command_value(command_a), row[::2], self._A, self._b_road,
-                                           self._BG, self._P, self._S, self._m_row, self._geo, self._p,
-                                           self._n_sub, self._h, self._out)
+        i = self._block_index(self._k)
+        self.clamp_count += kernel.fe_step(self._y, command_value(command_a), self._rows, self._stamps, i, self._A,
+                                           self._b_road, self._BG, self._P, self._S, self._m_row, self._geo,
+                                           self._p, self._n_sub, self._h, self._out)
         self._k += 1
-        self._stamp()
 
     def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """(point names, axial, bending, shear, von Mises [Pa]) at the preset's recovery points
@@ -121,6 +120,6 @@ class FESimulation(Simulation):
         return y
 
     def _evaluate(self, command_a: float) -> None:
-        kernel.fe_evaluate(self._y, command_a, self._road_row(self._k)[0], self._P, self._m_row, self._geo,
-                           self._p, self._out)
-        self._stamp()
+        i = self._block_index(self._k)    # (re)computes the block the arguments read
+        kernel.fe_evaluate(self._y, command_a, self._rows, self._stamps, i, self._P,
+                           self._m_row, self._geo, self._p, self._out)

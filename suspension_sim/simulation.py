@@ -25,7 +25,6 @@ STATE_FIELDS = ("seq", "t_s", "plant", "z_s_m", "v_s_mps", "a_s_mps2", "z_u_m", 
                 "damper_force_n", "tire_force_n", "chassis_force_n", "current_a", "command_a",
                 "wheel_contact", "end_stop_active")
 BOOL_FIELDS = ("wheel_contact", "end_stop_active")
-_SEQ, _T, _X, _SPEED = (kernel.OUT[n] for n in ("seq", "t_s", "x_m", "speed_mps"))
 _CHECKPOINT_FORMAT = 1
 
 
@@ -57,8 +56,9 @@ def command_value(command_a) -> float:
 
 
 class Simulation:
-    #: Road heights are computed for this many control periods at a time, in blocks
-    #: aligned to multiples of it, so a resumed run sees exactly the same numbers.
+    #: Road heights and sample stamps are computed for this many control periods at a
+    #: time, in blocks aligned to multiples of it, so a resumed run sees exactly the same
+    #: numbers.
     ROAD_BLOCK_STEPS = 1024
 
     def __init__(self, scenario: Scenario, params: QuarterCarParams | None = None):
@@ -89,11 +89,10 @@ class Simulation:
     def advance(self, command_a: float) -> None:
         """Hold ``command_a`` for one control period. Out-of-range commands are clamped
         and counted; NaN/inf (or a non-number) counts as a clamp to the lower limit."""
-        row = self._road_row(self._k)
-        self.clamp_count += kernel.step(self._y, command_value(command_a), row, self._p, self._table_e, self._table_t,
-                                        self._n_sub, self._h, self._out)
+        i = self._block_index(self._k)
+        self.clamp_count += kernel.step(self._y, command_value(command_a), self._rows, self._stamps, i, self._p,
+                                        self._table_e, self._table_t, self._n_sub, self._h, self._out)
         self._k += 1
-        self._stamp()
 
     def sample(self) -> StateSample:
         return StateSample(self.params.name, self._out)
@@ -154,25 +153,24 @@ class Simulation:
     def _rest_state(self, current_a: float) -> np.ndarray:
         return np.array([0.0, 0.0, 0.0, 0.0, current_a])
 
-    def _road_row(self, k: int) -> np.ndarray:
+    def _block_index(self, k: int) -> int:
+        """Period k's row in the current block (``_rows``, ``_stamps``), computing the block first if needed."""
         b, i = divmod(k, self.ROAD_BLOCK_STEPS)
         if b != self._block:
             n = self.ROAD_BLOCK_STEPS
             t = road_time_grid(b * n, n, self._dt, self._n_sub)
-            self._rows = self.road.height_m(self.speed.distance_m(t))
+            x = self.speed.distance_m(t)
+            self._rows = self.road.height_m(x)
+            # the samples b*n ... b*n + n are at the periods' first stage times and the last end
+            t_k, x_k = np.append(t[:, 0], t[-1, -1]), np.append(x[:, 0], x[-1, -1])
+            self._stamps = np.column_stack((np.arange(b * n, b * n + n + 1), t_k, x_k, self.speed.speed_mps(t_k)))
             self._block = b
-        return self._rows[i]
+        return i
 
     def _evaluate(self, command_a: float) -> None:
-        kernel.evaluate(self._y, command_a, self._road_row(self._k)[0], self._p, self._table_e,
-                        self._table_t, self._out)
-        self._stamp()
-
-    def _stamp(self) -> None:
-        t = self._k * self._dt
-        self._out[_SEQ] = self._k
-        self._out[_T] = t
-        self._out[_X], self._out[_SPEED] = self.speed.at(t)
+        i = self._block_index(self._k)    # (re)computes the block the arguments read
+        kernel.evaluate(self._y, command_a, self._rows, self._stamps, i, self._p,
+                        self._table_e, self._table_t, self._out)
 
 
 def make_simulation(scenario: Scenario):

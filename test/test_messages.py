@@ -98,3 +98,22 @@ def test_publish_and_receive(ros_node, msg_type):
     ros_node.destroy_publisher(pub)
     assert received, f"no {msg_type.__name__} received within 10 s"
     assert same(sent, received[0])
+
+
+def test_field_writer_and_reader_act_as_the_properties():
+    from suspension_sim.ros.convert import field_reader, field_writer
+    names = ("seq", "current_a", "controller")
+    write, read = field_writer(smsg.DamperCommand, names), field_reader(smsg.DamperCommand, names)
+    values = (7, 1.25, "feb")
+    for checks in (False, True):
+        msg = smsg.DamperCommand(check_fields=checks)
+        write(msg, values)
+        assert (msg.seq, msg.current_a, msg.controller) == values == read(msg)
+        assert serialize_message(msg) == serialize_message(smsg.DamperCommand(seq=7, current_a=1.25, controller="feb"))
+    # a message that asks for rosidl's field checks gets them, as with msg.current_a = "x"
+    with pytest.raises(AssertionError, match="current_a"):
+        write(smsg.DamperCommand(check_fields=True), (7, "x", "feb"))
+    with pytest.raises(ValueError, match="no field curent_a; its fields: header, seq"):
+        field_writer(smsg.DamperCommand, ("curent_a",))
+    with pytest.raises(ValueError, match="no field z"):
+        field_reader(smsg.SuspensionState, ("seq", "z"))

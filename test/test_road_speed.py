@@ -14,17 +14,14 @@ def test_ramp_then_hold_integrates_exactly():
     # 0-2 s: a = 5, x = 2.5 t^2; then 10 m/s; 4-5 s: a = -5; then hold 5 m/s
     x = np.array([0.0, 2.5, 10.0, 20.0, 30.0, 30 + 5 - 0.625, 37.5, 47.5])
     np.testing.assert_allclose(p.distance_m(t), x, rtol=1e-14)
-    for ti, xi in zip(t, x):
-        assert p.at(ti)[0] == pytest.approx(xi, rel=1e-14)
-    assert p.at(1.0)[1] == 5.0 and p.at(6.0)[1] == 5.0
+    np.testing.assert_allclose(p.speed_mps(t), [0.0, 5.0, 10.0, 10.0, 10.0, 7.5, 5.0, 5.0], rtol=1e-14)
 
 
 def test_empty_profile_is_the_constant_speed():
     p = SpeedProfile.parse("", 7.5)
-    assert p.is_constant and p.at(2.0) == (15.0, 7.5)
+    assert p.is_constant
     t = np.linspace(0, 3, 31)
-    assert np.array_equal(p.distance_m(t), 7.5 * t)
-    assert [p.at(ti) for ti in t] == [(x, 7.5) for x in p.distance_m(t).tolist()]   # the same numbers
+    assert np.array_equal(p.distance_m(t), 7.5 * t) and np.array_equal(p.speed_mps(t), np.full(31, 7.5))
 
 
 @pytest.mark.parametrize("text, words", [

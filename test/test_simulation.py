@@ -1,10 +1,12 @@
 """Simulation contract: SuspensionState field names, timing, scenarios and their parameters."""
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from suspension_sim.params import ParameterError, load_params_file
+from suspension_sim.plant import kernel
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, list_scenarios, load_scenario
 from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample, make_simulation
 
@@ -62,6 +64,21 @@ def test_bump_crossing_moves_the_body_and_settles():
         z.append(sim.sample().z_s_m)
     z = np.array(z)
     assert 0.02 < z.max() < 0.1 and np.all(np.isfinite(z))
+
+
+def test_free_decay_comes_to_rest_exactly_without_subnormal_floats():
+    # After the bump the car decays freely towards equilibrium. The kernel sets state components
+    # below kernel.TINY_STATE to 0, so rest is exact and no value ever turns subnormal (< 2.2e-308),
+    # on which x86 arithmetic runs 10-20x slower: without it the run crawled from about 160 s on.
+    sim = Simulation(dataclasses.replace(load_scenario("mr_test1_bump"), duration_s=200.0))
+    out = np.empty((sim.n_steps, kernel.N_OUT))
+    for k in range(sim.n_steps):
+        sim.advance(0.0)
+        out[k] = sim.values
+    assert not np.any((out != 0.0) & (np.abs(out) < np.finfo(float).tiny))
+    motion = [kernel.OUT[f] for f in ("z_s_m", "v_s_mps", "a_s_mps2", "z_u_m", "v_u_mps", "a_u_mps2", "current_a")]
+    assert np.abs(out[:, kernel.OUT["z_s_m"]]).max() > 0.01          # the bump did move the body
+    assert np.all(out[-1, motion] == 0.0)
 
 
 def test_from_params_dotted_and_nested_agree():

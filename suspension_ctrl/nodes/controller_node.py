@@ -20,18 +20,21 @@ from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.params import ParamSpec
-from suspension_sim.ros.convert import field_setters
+from suspension_sim.ros.convert import field_reader, field_writer
 from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs, validating_callback
 from suspension_sim.ros.spin import run_node
 
-from ..measurements import MODE_FAILSAFE, Measurements
+from ..measurements import MODE_FAILSAFE, Measurements, signal_fields
 from ..registry import NODE_SPECS, all_law_specs, check_params, make_controller
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
-#: Setters of the DamperCommand fields filled each step (see suspension_sim.ros.convert).
-_COMMAND_SETTERS = field_setters(DamperCommand, (
+#: Read and fill the message fields of each step in one call each (see suspension_sim.ros.convert).
+_READ_HEAD = field_reader(SuspensionState, ("seq", "t_s", "header"))
+#: Measurements' signals of a state, by whether the law reads the true motion.
+_READ_SIGNALS = {true_motion: field_reader(SuspensionState, signal_fields(true_motion)) for true_motion in (False, True)}
+_WRITE_COMMAND = field_writer(DamperCommand, (
     "header", "seq", "current_a", "mode", "estimated_frequency_hz", "body_velocity_estimate_mps",
     "switching_function", "invalid_input_count"))
 
@@ -47,7 +50,7 @@ class ControllerNode(Node):
         super().__init__(node_name, **kwargs)
         self._specs = node_specs(strategy)
         self._values = declare_specs(self, self._specs)
-        self._dt_s = self._values["control_period_s"]
+        self._set_period(self._values["control_period_s"])
         check_params(self._law_values(self._values), self._dt_s)  # a bad preset fails at start, for any law
         self._controller = self._build(self._values)
         self.add_on_set_parameters_callback(validating_callback(self._specs, self._on_change))
@@ -76,40 +79,43 @@ class ControllerNode(Node):
         check_params(self._law_values(values), values["control_period_s"],
                      None if "control_period_s" in changed else set(changed))
         new = self._build(values, old)
-        self._controller, self._values, self._dt_s = new, values, values["control_period_s"]
+        self._controller, self._values = new, values
+        self._set_period(values["control_period_s"])
         self._command.controller = new.strategy
         if new.strategy != old.strategy:
             self.get_logger().info(f"strategy switched: {old.strategy} -> {new.strategy} (from the next state)")
         else:
             self.get_logger().info(f"parameters changed: {', '.join(f'{k}={v}' for k, v in changed.items())}")
 
+    def _set_period(self, dt_s: float) -> None:
+        self._dt_s = dt_s
+        self._period_tolerance_s = PERIOD_TOLERANCE * dt_s
+
     def _on_state(self, state: SuspensionState) -> None:
+        seq, t_s, header = _READ_HEAD(state)
         controller = self._controller
-        if state.seq <= self._last_seq:
-            self.get_logger().info(f"state seq went back to {state.seq}: new run, estimators restarted")
+        if seq <= self._last_seq:
+            self.get_logger().info(f"state seq went back to {seq}: new run, estimators restarted")
             controller = self._controller = self._build(self._values)
-        elif state.seq == self._last_seq + 1 and not self._period_warned:
-            self._check_period(state.t_s - self._last_t_s)
-        self._last_seq, self._last_t_s = state.seq, state.t_s
-        out = controller.step(Measurements.from_state(state, self._dt_s, controller.true_motion))
+        elif (seq == self._last_seq + 1 and not self._period_warned
+              and abs(t_s - self._last_t_s - self._dt_s) > self._period_tolerance_s):
+            self._period_warned = True
+            self.get_logger().warning(f"states arrive every {t_s - self._last_t_s} s but control_period_s = "
+                                      f"{self._dt_s} s; set control_period_s to the simulator's control period")
+        self._last_seq, self._last_t_s = seq, t_s
+        # Measurements.from_state's fields, read in one call (the message type is known here)
+        out = controller.step(Measurements(self._dt_s, *_READ_SIGNALS[controller.true_motion](state)))
         command = self._command
-        for setter, value in zip(_COMMAND_SETTERS, (
-                state.header, state.seq, out.current_a, out.mode, out.estimated_frequency_hz,
-                out.body_velocity_estimate_mps, out.switching_function, controller.invalid_input_count)):
-            setter(command, value)
+        _WRITE_COMMAND(command, (header, seq, out.current_a, out.mode, out.estimated_frequency_hz,
+                                 out.body_velocity_estimate_mps, out.switching_function,
+                                 controller.invalid_input_count))
         self._publisher.publish(command)
         if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True
             self.get_logger().warning(
-                f"invalid measurements at seq {state.seq} (NaN/inf in {', '.join(controller.law.uses)}): "
+                f"invalid measurements at seq {seq} (NaN/inf in {', '.join(controller.law.uses)}): "
                 f"fail-safe current {out.current_a} A; further invalid samples are only counted "
                 "(invalid_input_count in the commands)")
-
-    def _check_period(self, observed_s: float) -> None:
-        if abs(observed_s - self._dt_s) > PERIOD_TOLERANCE * self._dt_s:
-            self._period_warned = True
-            self.get_logger().warning(f"states arrive every {observed_s} s but control_period_s = {self._dt_s} s; "
-                                      "set control_period_s to the simulator's control period")
 
 
 def main(args=None, strategy: str = "passive") -> int:

@@ -29,7 +29,7 @@ from std_srvs.srv import Trigger
 from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, SuspensionState
 
 from suspension_sim.params import ParameterError, ParamSpec
-from suspension_sim.ros.convert import fill_state, stamp
+from suspension_sim.ros.convert import field_reader, fill_state, stamp
 from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
                                           RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
 from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
@@ -67,6 +67,7 @@ STARTUP_SETTLE_S = 0.25
 SHUTDOWN_ACK_TIMEOUT_S = 5.0
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
+_READ_COMMAND = field_reader(DamperCommand, ("seq", "current_a", "controller"))
 
 
 class SimulatorNode(Node):
@@ -95,6 +96,7 @@ class SimulatorNode(Node):
         self._status.run_id = 0
         self._commands_accepted = 0
         self._controller_name = ""
+        self._failsafe_active = False
         self._sim = make_simulation(Scenario.from_params(self._scenario_values))
         self._stress_msg = ComponentStress()
         self._stress_pub = None
@@ -143,14 +145,15 @@ class SimulatorNode(Node):
     def _start(self) -> None:
         self._sim.reset()
         self._current_range_a = self._sim.params.current_range_a
+        self._plant_name = self._sim.params.name
         s = self._status
         s.step = 0
         s.commands_rejected_invalid = s.commands_rejected_seq = 0
         # per-command bookkeeping in plain attributes, copied into the status when it is published
         self._commands_accepted = 0
         self._controller_name = ""
+        self._failsafe_active = False
         s.command_timeouts = s.current_clamps = s.deadline_misses = 0
-        s.failsafe_active = False
         s.command_age_max_s = 0.0
         s.message = ""
         self._status_every = max(1, round(self._cfg["status_period_s"] / self._sim.scenario.control_period_s))
@@ -179,7 +182,7 @@ class SimulatorNode(Node):
         if mode == "lockstep":
             # A quarter of the wait that is being timed: coarse while commands flow (no
             # per-step timer cost), fine while the fail-safe is stepping the plant.
-            wait = self._cfg["failsafe_wait_s"] if self._status.failsafe_active else self._cfg["command_timeout_s"]
+            wait = self._cfg["failsafe_wait_s"] if self._failsafe_active else self._cfg["command_timeout_s"]
             period = max(1e-4, wait / 4)
             self._watchdog_period_s = period
             self._last_watchdog = time.monotonic()
@@ -233,46 +236,43 @@ class SimulatorNode(Node):
         return response
 
     # --- commands -----------------------------------------------------------------------
-    def _valid_current(self, msg: DamperCommand) -> bool:
-        lo, hi = self._current_range_a
-        if math.isfinite(msg.current_a) and lo <= msg.current_a <= hi:
-            return True
-        self._status.commands_rejected_invalid += 1
-        self._status.message = f"rejected command seq {msg.seq}: current {msg.current_a!r} A outside [{lo}, {hi}] A"
-        return False
-
     def _on_command(self, msg: DamperCommand) -> None:
-        if self._run_state != RUNNING or not self._valid_current(msg):
+        seq, current_a, controller = _READ_COMMAND(msg)
+        if self._run_state != RUNNING:
+            return
+        lo, hi = self._current_range_a
+        if not lo <= current_a <= hi:           # also false for NaN, and the range is finite
+            self._status.commands_rejected_invalid += 1
+            self._status.message = f"rejected command seq {seq}: current {current_a!r} A outside [{lo}, {hi}] A"
             return
         k = self._sim.step_index
         if self._cfg["mode"] == "lockstep":
-            if msg.seq != k:
+            if seq != k:
                 self._status.commands_rejected_seq += 1
-                self._status.message = f"rejected command seq {msg.seq}: waiting for seq {k}"
+                self._status.message = f"rejected command seq {seq}: waiting for seq {k}"
                 return
-            self._accept(msg)
-            self._step(msg.current_a)
-        elif msg.seq > k:
+            self._accept(seq, controller)
+            self._step(current_a)
+        elif seq > k:
             self._status.commands_rejected_seq += 1
-            self._status.message = f"rejected command seq {msg.seq}: newest state is seq {k}"
-        elif msg.seq >= self._latest_seq:
-            self._accept(msg)
-            self._latest_current_a, self._latest_seq, self._latest_wall = msg.current_a, msg.seq, time.monotonic()
+            self._status.message = f"rejected command seq {seq}: newest state is seq {k}"
+        elif seq >= self._latest_seq:
+            self._accept(seq, controller)
+            self._latest_current_a, self._latest_seq, self._latest_wall = current_a, seq, time.monotonic()
 
-    def _accept(self, msg: DamperCommand) -> None:
+    def _accept(self, seq: int, controller: str) -> None:
         self._commands_accepted += 1
-        self._controller_name = msg.controller
-        s = self._status
-        if s.failsafe_active:
-            s.failsafe_active = False
+        self._controller_name = controller
+        if self._failsafe_active:
+            self._failsafe_active = False
             if self._cfg["mode"] == "lockstep":
                 self._arm_loop()
-            self.get_logger().info(f"commands resumed at seq {msg.seq}: fail-safe released")
+            self.get_logger().info(f"commands resumed at seq {seq}: fail-safe released")
 
     def _engage_failsafe(self, why: str) -> float:
         s = self._status
-        if not s.failsafe_active:
-            s.failsafe_active = True
+        if not self._failsafe_active:
+            self._failsafe_active = True
             if self._cfg["mode"] == "lockstep":
                 self._arm_loop()
             s.command_timeouts += 1
@@ -303,7 +303,7 @@ class SimulatorNode(Node):
             self._waiting_since += starved_s
         if self._run_state != RUNNING:
             return
-        limit = self._cfg["failsafe_wait_s"] if self._status.failsafe_active else self._cfg["command_timeout_s"]
+        limit = self._cfg["failsafe_wait_s"] if self._failsafe_active else self._cfg["command_timeout_s"]
         if now - self._waiting_since >= limit:
             why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
             self._step(self._engage_failsafe(why))
@@ -334,7 +334,7 @@ class SimulatorNode(Node):
 
     # --- publishing ---------------------------------------------------------------------
     def _publish_state(self) -> None:
-        fill_state(self._state_msg, self._sim.values, self._sim.params.name)
+        fill_state(self._state_msg, self._sim.values, self._plant_name)
         self._state_pub.publish(self._state_msg)
         stresses = self._sim.stresses() if self._stress_pub is not None else None
         if stresses is not None:
@@ -367,6 +367,7 @@ class SimulatorNode(Node):
         s.current_clamps = self._sim.clamp_count
         s.commands_accepted = self._commands_accepted
         s.controller = self._controller_name
+        s.failsafe_active = self._failsafe_active
         s.real_time_factor = self._rtf()
         self._status_pub.publish(s)
 

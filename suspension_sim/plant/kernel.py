@@ -10,7 +10,10 @@ would otherwise dominate the four RK4 stages.
 
 State vector ``y`` = [z_s, v_s, z_u, v_u, i] (m, m/s, m, m/s, effective current A).
 Road heights for one control period are a row of 2*substeps+1 values at the RK4 stage
-times t_k + j*h/2 (see :func:`suspension_sim.plant.quarter_car.road_time_grid`).
+times t_k + j*h/2 (see :func:`suspension_sim.plant.quarter_car.road_time_grid`). The
+stepping Simulation hands over a block of such rows, ``z_r_rows``, with the matching
+``stamps``: (seq, t_s, x_m, speed_mps) of every sample of the block, row i the sample at
+the start of period i, row i+1 the one at its end (STAMP_FIELDS).
 """
 from __future__ import annotations
 
@@ -63,6 +66,9 @@ _Z_DEF, _V_DEF, _Z_T, _F_SPRING, _F_DAMPER, _F_TIRE, _F_CHASSIS = (OUT[n] for n 
     "chassis_force_n"))
 _CURRENT, _COMMAND, _CONTACT, _END_STOP = (OUT[n] for n in (
     "current_a", "command_a", "wheel_contact", "end_stop_active"))
+#: The time slots of a sample, one row of the ``stamps`` block per sample.
+STAMP_FIELDS = ("seq", "t_s", "x_m", "speed_mps")
+_SEQ, _T, _X, _SPEED = (OUT[n] for n in STAMP_FIELDS)
 
 
 @_inline
@@ -98,6 +104,13 @@ def end_stop_tension_n(z_def_m, stroke_ext_m, stroke_comp_m, rate_n_per_m):
 #: Taylor coefficients 1/k! of expm1, highest degree first, for :func:`tanh`.
 _EXPM1_TAYLOR = tuple(1.0 / math.factorial(k) for k in range(12, 0, -1))
 _TANH_DOUBLINGS = 7
+#: Below this |x|, tanh(x) rounds to x (x^2/3 < half an ulp).
+_TANH_LINEAR = 2.0 ** -27
+#: State components (m, m/s, A) smaller than this are set to exactly 0 at the end of each
+#: period: a free decay would otherwise reach subnormal floats (below 2.2e-308), on which
+#: x86 arithmetic runs 10-20x slower, and stall there. 1e-50 is far below anything physical,
+#: and products of a few such values stay normal.
+TINY_STATE = 1e-50
 
 
 @_inline
@@ -108,9 +121,11 @@ def tanh(x):
     m = expm1(y) for y = 2|x| / 2^7 <= 0.3125 by its Taylor series to degree 12
     (truncation < 2e-16 relative), then doubled seven times to m = expm1(2|x|) by
     expm1(2y) = expm1(y) (expm1(y) + 2), which has no cancellation; tanh(|x|) = m / (m + 2).
-    Within 10 ulp of libm (test_plant_mr). |x| is capped at 20, where tanh rounds to 1.
+    Within 10 ulp of libm (test_plant_mr). |x| is capped at 20, where tanh rounds to 1, and
+    below _TANH_LINEAR tanh(x) = x is exact and spares the polynomial subnormal powers of y.
     """
-    y = min(abs(x), 20.0) * (2.0 / 2.0 ** _TANH_DOUBLINGS)
+    ax = abs(x)
+    y = min(max(ax, _TANH_LINEAR), 20.0) * (2.0 / 2.0 ** _TANH_DOUBLINGS)
     c = _EXPM1_TAYLOR   # c[j] = 1/(12-j)!
     y2 = y * y
     y4 = y2 * y2
@@ -121,7 +136,13 @@ def tanh(x):
     m = q1 + y4 * (q2 + y4 * q3)
     for _ in range(_TANH_DOUBLINGS):
         m = m * (m + 2.0)
-    return math.copysign(m / (m + 2.0), x)
+    return x if ax < _TANH_LINEAR else math.copysign(m / (m + 2.0), x)
+
+
+@_inline
+def flush_tiny(x):
+    """x, or exactly 0 if |x| < TINY_STATE."""
+    return 0.0 if abs(x) < TINY_STATE else x
 
 
 @_inline
@@ -228,10 +249,19 @@ def _evaluate_state(zs, vs, zu, vu, cur, command_a, z_r, p, table_e, table_t, ou
     _write_sample(out, zs, vs, a_s, zu, vu, a_u, z_r, spring, damper, tire, chassis, cur, command_a, zs - zu, p)
 
 
+@_inline
+def _write_stamp(out, stamp):
+    out[_SEQ] = stamp[0]
+    out[_T] = stamp[1]
+    out[_X] = stamp[2]
+    out[_SPEED] = stamp[3]
+
+
 @_jit()
-def evaluate(y, command_a, z_r, p, table_e, table_t, out):
-    """Fill the physics slots of ``out`` for state ``y`` with road height ``z_r``."""
-    _evaluate_state(y[0], y[1], y[2], y[3], y[4], command_a, z_r, p, table_e, table_t, out)
+def evaluate(y, command_a, z_r_rows, stamps, i, p, table_e, table_t, out):
+    """Fill ``out`` with the sample of state ``y`` at the start of period i of the block."""
+    _evaluate_state(y[0], y[1], y[2], y[3], y[4], command_a, z_r_rows[i, 0], p, table_e, table_t, out)
+    _write_stamp(out, stamps[i])
 
 
 @_inline
@@ -276,16 +306,17 @@ def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
         zs, vs, zu, vu = rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, z_r_row[2 * n],
                                      z_r_row[2 * n + 1], z_r_row[2 * n + 2], h, p, table_e, table_t)
         cur = cur_end
-    y[0], y[1], y[2], y[3], y[4] = zs, vs, zu, vu, cur
+    y[0], y[1], y[2], y[3], y[4] = flush_tiny(zs), flush_tiny(vs), flush_tiny(zu), flush_tiny(vu), flush_tiny(cur)
 
 
 @_jit()
-def step(y, command_a, z_r_row, p, table_e, table_t, substeps, h, out):
-    """One control period then the sample at its end (the Simulation's step).
+def step(y, command_a, z_r_rows, stamps, i, p, table_e, table_t, substeps, h, out):
+    """Period i of the block, then the sample at its end (the Simulation's step).
     Returns 1 if the command had to be clamped."""
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])
-    advance_period(y, u, z_r_row, p, table_e, table_t, substeps, h)
-    evaluate(y, u, z_r_row[2 * substeps], p, table_e, table_t, out)
+    advance_period(y, u, z_r_rows[i], p, table_e, table_t, substeps, h)
+    _evaluate_state(y[0], y[1], y[2], y[3], y[4], u, z_r_rows[i, 2 * substeps], p, table_e, table_t, out)
+    _write_stamp(out, stamps[i + 1])
     return clamped
 
 
@@ -320,6 +351,8 @@ def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, reco
                     z_r[r, k, 2 * n + 1], z_r[r, k, 2 * n + 2], h, p, table_e, table_t)
                 cur[r] = cur_end
         for r in range(n_runs):
+            zs[r], vs[r], zu[r], vu[r], cur[r] = (flush_tiny(zs[r]), flush_tiny(vs[r]), flush_tiny(zu[r]),
+                                                  flush_tiny(vu[r]), flush_tiny(cur[r]))
             _evaluate_state(zs[r], vs[r], zu[r], vu[r], cur[r], u[r], z_r[r, k, 2 * substeps],
                             p, table_e, table_t, out)
             for f in range(fields.shape[0]):
@@ -421,12 +454,13 @@ def fe_advance_period(y, command_a, z_r_ends, A, b_road, BG, P, S, p, substeps, 
         y_lin = P @ x_lin
         g0, g1 = _fe_solve_forces(y_lin[0], y_lin[1], y_lin[2], S, z_r, cur, p)
         x = x_lin + BG[:, 0] * g0 + BG[:, 1] * g1
-    y[:ns] = x
-    y[ns] = cur
+    for j in range(ns):
+        y[j] = flush_tiny(x[j])
+    y[ns] = flush_tiny(cur)
 
 
-@_jit()
-def fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
+@_inline
+def _fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
     """Fill the physics slots of ``out`` (OUT_FIELDS layout) for state y.
 
     Spring and damper are reported at wheel level (strut force times the motion
@@ -459,9 +493,19 @@ def fe_evaluate(y, command_a, z_r, P, m_row, geo, p, out):
 
 
 @_jit()
-def fe_step(y, command_a, z_r_ends, A, b_road, BG, P, S, m_row, geo, p, substeps, h, out):
-    """One control period then the sample at its end; returns 1 if the command was clamped."""
+def fe_evaluate(y, command_a, z_r_rows, stamps, i, P, m_row, geo, p, out):
+    """Fill ``out`` with the sample of state ``y`` at the start of period i of the block."""
+    _fe_evaluate(y, command_a, z_r_rows[i, 0], P, m_row, geo, p, out)
+    _write_stamp(out, stamps[i])
+
+
+@_jit()
+def fe_step(y, command_a, z_r_rows, stamps, i, A, b_road, BG, P, S, m_row, geo, p, substeps, h, out):
+    """Period i of the block (Newmark steps end at the substep ends, the even stage times),
+    then the sample at its end; returns 1 if the command was clamped."""
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])
+    z_r_ends = z_r_rows[i, ::2]
     fe_advance_period(y, u, z_r_ends, A, b_road, BG, P, S, p, substeps, h)
-    fe_evaluate(y, u, z_r_ends[substeps], P, m_row, geo, p, out)
+    _fe_evaluate(y, u, z_r_ends[substeps], P, m_row, geo, p, out)
+    _write_stamp(out, stamps[i + 1])
     return clamped

@@ -6,8 +6,6 @@ for which x = v t exactly.
 """
 from __future__ import annotations
 
-import bisect
-
 import numpy as np
 
 from ..params import ParameterError, check_finite, check_nonnegative
@@ -51,19 +49,17 @@ class SpeedProfile:
     def is_constant(self) -> bool:
         return len(self.times_s) == 1
 
-    def at(self, t_s: float) -> tuple[float, float]:
-        """(distance [m], speed [m/s]) at one time, same arithmetic as :meth:`distance_m`
-        (for a constant speed that is x = v t: the general formula adds exact zeros)."""
-        if self.is_constant:            # asked every step of the simulator: the short way
-            return self.speeds_mps[0] * t_s, self.speeds_mps[0]
-        i = max(0, bisect.bisect_right(self.times_s, t_s) - 1)
-        tau = t_s - self.times_s[i]
-        a = self._accel[i]
-        return self._x0[i] + self.speeds_mps[i] * tau + 0.5 * a * tau * tau, self.speeds_mps[i] + a * tau
-
-    def distance_m(self, t_s: np.ndarray) -> np.ndarray:
+    def _segments(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment index, time into it) of each time."""
         t = np.asarray(t_s, dtype=float)
         i = np.maximum(0, np.searchsorted(self.times_s, t, side="right") - 1)
-        tau = t - np.asarray(self.times_s)[i]
+        return i, t - np.asarray(self.times_s)[i]
+
+    def distance_m(self, t_s: np.ndarray) -> np.ndarray:
+        i, tau = self._segments(t_s)
         a = np.asarray(self._accel)[i]
         return np.asarray(self._x0)[i] + np.asarray(self.speeds_mps)[i] * tau + 0.5 * a * tau * tau
+
+    def speed_mps(self, t_s: np.ndarray) -> np.ndarray:
+        i, tau = self._segments(t_s)
+        return np.asarray(self.speeds_mps)[i] + np.asarray(self._accel)[i] * tau

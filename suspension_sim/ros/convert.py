@@ -1,38 +1,68 @@
 """Core plant samples -> ROS messages. Field names are shared, so copying is by name.
 
-Fields are set through the message properties' setter functions, looked up once: the same
-setters ``msg.name = value`` runs (with rosidl's own checks, when enabled), without the
-attribute lookup per field, which halves the cost of filling a message each step.
+Filling a message is on the loop's hot path, once per control period on each side. A
+rosidl message keeps each field ``f`` in a slot ``_f`` behind a Python property whose
+setter, unless the message's ``_check_fields`` is set (``ROS_PYTHON_CHECK_FIELDS=1``),
+only stores into that slot. :func:`field_writer` compiles, once per message type and
+field list, a function that does exactly that in one unpacking assignment: a plain store
+into the slots, or the properties (with rosidl's checks) for a message that asks for
+checks. It costs about a quarter of calling the setters one by one.
 """
 from __future__ import annotations
+
+from operator import attrgetter, itemgetter
 
 from builtin_interfaces.msg import Time
 from suspension_msgs.msg import SuspensionState
 
 from suspension_sim.plant.kernel import OUT, OUT_FIELDS
 
+
+def _check_fields_exist(msg_type, names) -> None:
+    fields = msg_type.get_fields_and_field_types()
+    unknown = [n for n in names if n not in fields]
+    if unknown:
+        raise ValueError(f"{msg_type.__name__} has no field {', '.join(unknown)}; its fields: {', '.join(fields)}")
+
+
+def field_writer(msg_type, names):
+    """``write(msg, values)``: stores ``values`` (a sequence as long as ``names``) into the
+    fields ``names`` of a ``msg_type`` message, as ``msg.name = value`` would."""
+    _check_fields_exist(msg_type, names)
+    checked = ", ".join(f"msg.{n}" for n in names) + ","
+    if "_check_fields" not in msg_type.__slots__:       # older rosidl: the setters always check
+        body = f"{checked} = values"
+    else:
+        plain = ", ".join(f"msg._{n}" for n in names) + ","
+        body = f"if msg._check_fields:\n        {checked} = values\n    else:\n        {plain} = values"
+    namespace = {}
+    exec(f"def write(msg, values):\n    {body}\n", namespace)   # field names are identifiers (checked above)
+    write = namespace["write"]
+    write.__qualname__ = write.__name__ = f"write_{msg_type.__name__}_fields"
+    return write
+
+
+def field_reader(msg_type, names):
+    """``read(msg) -> tuple`` of the fields ``names`` of a ``msg_type`` message, in one C-level
+    call that reads the slots (the properties' getters only return them)."""
+    _check_fields_exist(msg_type, names)
+    slots = ["_" + n for n in names]
+    return attrgetter(*slots) if set(slots) <= set(msg_type.__slots__) else attrgetter(*names)
+
+
 _FLAGS = ("wheel_contact", "end_stop_active")
-_SEQ, _T = OUT["seq"], OUT["t_s"]
-
-
-def field_setters(msg_type, names) -> tuple:
-    """The setter functions of the fields ``names`` of a rosidl message class."""
-    return tuple(getattr(msg_type, name).fset for name in names)
-
-
 _FLOAT_FIELDS = tuple(f for f in OUT_FIELDS if f not in ("seq",) + _FLAGS)
-#: (setter, index in the kernel's output vector) of every float / flag field of SuspensionState.
-_FLOATS = tuple(zip(field_setters(SuspensionState, _FLOAT_FIELDS), [OUT[f] for f in _FLOAT_FIELDS]))
-_FLAG_SETTERS = tuple(zip(field_setters(SuspensionState, _FLAGS), [OUT[f] for f in _FLAGS]))
-_SET_SEQ, _SET_PLANT = field_setters(SuspensionState, ("seq", "plant"))
-_SET_SEC, _SET_NANOSEC = field_setters(Time, ("sec", "nanosec"))
+_SEQ, _T = OUT["seq"], OUT["t_s"]
+_WC, _ES = (OUT[f] for f in _FLAGS)
+#: The float fields of SuspensionState out of the kernel's output vector, in writing order.
+_PICK_FLOATS = itemgetter(*(OUT[f] for f in _FLOAT_FIELDS))
+_WRITE_STATE = field_writer(SuspensionState, ("seq", "plant") + _FLAGS + _FLOAT_FIELDS)
+_WRITE_TIME = field_writer(Time, ("sec", "nanosec"))
 
 
 def set_stamp(msg_time: Time, t_s: float) -> None:
     """Simulation time in seconds -> builtin_interfaces/Time in place (exact to the ns)."""
-    sec, nanosec = divmod(round(t_s * 1e9), 1_000_000_000)
-    _SET_SEC(msg_time, sec)
-    _SET_NANOSEC(msg_time, nanosec)
+    _WRITE_TIME(msg_time, divmod(round(t_s * 1e9), 1_000_000_000))
 
 
 def stamp(t_s: float) -> Time:
@@ -46,9 +76,4 @@ def fill_state(msg: SuspensionState, values, plant: str) -> None:
     a SuspensionState message in place."""
     v = values.tolist()
     set_stamp(msg.header.stamp, v[_T])
-    _SET_SEQ(msg, int(v[_SEQ]))
-    _SET_PLANT(msg, plant)
-    for setter, i in _FLOATS:
-        setter(msg, v[i])
-    for setter, i in _FLAG_SETTERS:
-        setter(msg, v[i] != 0.0)
+    _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *_PICK_FLOATS(v)))
