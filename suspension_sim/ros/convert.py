@@ -10,7 +10,7 @@ checks. It costs about a quarter of calling the setters one by one.
 """
 from __future__ import annotations
 
-from operator import attrgetter, itemgetter
+from operator import attrgetter
 
 from builtin_interfaces.msg import Time
 from suspension_msgs.msg import SuspensionState
@@ -51,12 +51,13 @@ def field_reader(msg_type, names):
 
 
 _FLAGS = ("wheel_contact", "end_stop_active")
-_FLOAT_FIELDS = tuple(f for f in OUT_FIELDS if f not in ("seq",) + _FLAGS)
 _SEQ, _T = OUT["seq"], OUT["t_s"]
 _WC, _ES = (OUT[f] for f in _FLAGS)
-#: The float fields of SuspensionState out of the kernel's output vector, in writing order.
-_PICK_FLOATS = itemgetter(*(OUT[f] for f in _FLOAT_FIELDS))
-_WRITE_STATE = field_writer(SuspensionState, ("seq", "plant") + _FLAGS + _FLOAT_FIELDS)
+#: The float fields of SuspensionState: one run of the kernel's output vector (a list slice).
+_FLOATS = slice(OUT["t_s"], OUT["command_a"] + 1)
+if set(OUT_FIELDS[_FLOATS]) != set(OUT_FIELDS) - {"seq", *_FLAGS}:
+    raise RuntimeError(f"kernel.OUT_FIELDS {OUT_FIELDS} no longer hold the float fields in one run")
+_WRITE_STATE = field_writer(SuspensionState, ("seq", "plant") + _FLAGS + OUT_FIELDS[_FLOATS])
 _WRITE_TIME = field_writer(Time, ("sec", "nanosec"))
 
 
@@ -76,4 +77,4 @@ def fill_state(msg: SuspensionState, values, plant: str) -> None:
     a SuspensionState message in place."""
     v = values.tolist()
     set_stamp(msg.header.stamp, v[_T])
-    _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *_PICK_FLOATS(v)))
+    _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *v[_FLOATS]))
