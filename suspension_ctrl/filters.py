@@ -18,20 +18,21 @@ class RecursiveFilter:
     """A discrete filter given as second-order sections, stepped one sample at a time
     (transposed direct form II, zero initial state)."""
 
-    __slots__ = ("_sections", "_state")
+    __slots__ = ("_sections",)
 
     def __init__(self, sos: np.ndarray):
         sos = np.atleast_2d(np.asarray(sos, dtype=float))
-        # Normalised so that a0 == 1; kept as tuples of Python floats for fast scalar arithmetic.
-        self._sections = [tuple(float(c) for c in (row[:3] / row[3]).tolist() + (row[4:] / row[3]).tolist())
+        # Per section [b0, b1, b2, a1, a2, z0, z1]: coefficients normalised so that a0 == 1,
+        # then the two state values; Python floats in one flat list for fast scalar arithmetic.
+        self._sections = [[float(c) for c in (row[:3] / row[3]).tolist() + (row[4:] / row[3]).tolist()] + [0.0, 0.0]
                           for row in sos]
-        self._state = [[0.0, 0.0] for _ in self._sections]
 
     def step(self, x: float) -> float:
-        for (b0, b1, b2, a1, a2), z in zip(self._sections, self._state):
-            y = b0 * x + z[0]
-            z[0] = b1 * x - a1 * y + z[1]
-            z[1] = b2 * x - a2 * y
+        for s in self._sections:
+            b0, b1, b2, a1, a2, z0, z1 = s
+            y = b0 * x + z0
+            s[5] = b1 * x - a1 * y + z1
+            s[6] = b2 * x - a2 * y
             x = y
         return x
 

@@ -30,10 +30,11 @@ from ..registry import NODE_SPECS, all_law_specs, check_params, make_controller
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
-#: Read and fill the message fields of each step in one call each (see suspension_sim.ros.convert).
+#: The message fields of each step, read and filled in one call each (see suspension_sim.ros.convert).
 _READ_HEAD = field_reader(SuspensionState, ("seq", "t_s", "header"))
 #: Measurements' signals of a state, by whether the law reads the true motion.
-_READ_SIGNALS = {true_motion: field_reader(SuspensionState, signal_fields(true_motion)) for true_motion in (False, True)}
+_READ_SIGNALS = {true_motion: field_reader(SuspensionState, signal_fields(true_motion))
+                 for true_motion in (False, True)}
 _WRITE_COMMAND = field_writer(DamperCommand, (
     "header", "seq", "current_a", "mode", "estimated_frequency_hz", "body_velocity_estimate_mps",
     "switching_function", "invalid_input_count"))
