@@ -3,8 +3,9 @@
 The ping node publishes a prefilled SuspensionState, the pong node answers each with a
 DamperCommand carrying its seq, and ping publishes the next state only on that answer:
 the lockstep loop with all physics and control taken out. Same message types, QoS
-(CONTROL_QOS) and executor (EventsExecutor) as the simulator and controller nodes; own
-topics, so a pong partner never answers a real simulator (or a controller a ping).
+(publishers HISTORY_QOS, subscriptions CONTROL_QOS) and executor (EventsExecutor) as the
+simulator and controller nodes; own topics, so a pong partner never answers a real
+simulator (or a controller a ping).
 A state whose answer is lost to late discovery (the only loss a reliable topic has) is
 sent again after ``RESEND_AFTER_S``; runs meant for timing should show no resends.
 """
@@ -16,7 +17,7 @@ from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.ros.convert import fill_state
-from suspension_sim.ros.interface import CONTROL_QOS
+from suspension_sim.ros.interface import CONTROL_QOS, HISTORY_QOS
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import Simulation
 
@@ -34,7 +35,7 @@ class PingNode(Node):
         self._state = SuspensionState()
         sim = Simulation(load_scenario("mr_test1_bump"))
         fill_state(self._state, sim.values, sim.params.name)
-        self._pub = self.create_publisher(SuspensionState, PING_TOPIC, CONTROL_QOS)
+        self._pub = self.create_publisher(SuspensionState, PING_TOPIC, HISTORY_QOS)
         self._sub = self.create_subscription(DamperCommand, PONG_TOPIC, self._on_command, CONTROL_QOS)
         self._n_steps = 0
         self.steps_done = 0
@@ -86,7 +87,7 @@ class PongNode(Node):
     def __init__(self, **kwargs):
         super().__init__("bench_pong", **kwargs)
         self._command = DamperCommand(controller="pingpong", current_a=1.0)
-        self._pub = self.create_publisher(DamperCommand, PONG_TOPIC, CONTROL_QOS)
+        self._pub = self.create_publisher(DamperCommand, PONG_TOPIC, HISTORY_QOS)
         self.create_subscription(SuspensionState, PING_TOPIC, self._on_state, CONTROL_QOS)
 
     def _on_state(self, state: SuspensionState) -> None:
