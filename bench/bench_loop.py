@@ -7,12 +7,10 @@ EventsExecutor; (b) the simulator here and the ``controller`` console script as 
 process. Each loop is set beside the ping-pong of the same two messages in the same
 layout (bench/_pingpong.py), measured in this run and interleaved with the loop runs, so
 machine noise hits both: the ping-pong is the ceiling any node pair can reach here.
-Goal: loop / ceiling >= 0.8, each taken at its fastest of --repeats runs of --steps
-control periods: on a shared machine other load only ever adds time, so the fastest run
-is the one least disturbed (timeit's rule). The median over the runs of each loop run's
-rate over the ping-pong run just before it is printed beside it as a check. The loop's
-speed is read from the simulator's FINISHED status (steps and real-time factor over the
-wall time from the first state to the last step).
+Goal: loop / ceiling >= 0.8 (median over the runs of each run's rate over that of the
+ping-pong run just before it). The loop's speed is read from the simulator's FINISHED
+status (steps and real-time factor over the wall time from the first state to the last
+step); every figure is the median of --repeats runs of --steps control periods.
 """
 from __future__ import annotations
 
@@ -77,10 +75,6 @@ class Series:
     @property
     def median(self) -> float:
         return statistics.median(self.rates)
-
-    @property
-    def best(self) -> float:
-        return max(self.rates)
 
 
 class Bench:
@@ -253,27 +247,26 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
 
 
 def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
-    print(f"\nLockstep closed loop at {1 / CONTROL_PERIOD_S:g} Hz, {steps} steps per run, {repeats} runs each "
-          f"(ping-pong: one before each loop run). /ceiling: fastest loop run over fastest ping-pong run; "
-          f"pairs: median of each loop run over the ping-pong run before it\n")
-    header = (f"{'configuration':<46} {'best steps/s':>12} {'RTF':>7} {'median':>8} {'min-max steps/s':>16} "
-              f"{'/ceiling':>8} {'pairs':>6}  goal >= {GOAL_RATIO:g}")
+    print(f"\nLockstep closed loop at {1 / CONTROL_PERIOD_S:g} Hz, {steps} steps per run, median of {repeats} runs "
+          f"(ping-pong: of all its runs, one before each loop run)\n")
+    header = (f"{'configuration':<46} {'steps/s':>8} {'RTF':>7} {'min-max steps/s':>16} {'/ceiling':>8}  "
+              f"goal >= {GOAL_RATIO:g}")
     print(header)
     print("-" * len(header))
     all_met = True
     for ceiling, *loops in results:
         layout = "1 process" if ceiling.processes == 1 else f"{ceiling.processes} processes"
         for s in (ceiling, *loops):
-            line = (f"{s.label + ', ' + layout:<46} {s.best:>12,.0f} {s.best * CONTROL_PERIOD_S:>6.2f}x "
-                    f"{s.median:>8,.0f} {f'{min(s.rates):,.0f}-{max(s.rates):,.0f}':>16}")
+            line = (f"{s.label + ', ' + layout:<46} {s.median:>8,.0f} {s.median * CONTROL_PERIOD_S:>6.2f}x "
+                    f"{f'{min(s.rates):,.0f}-{max(s.rates):,.0f}':>16}")
             notes = f"  [{'; '.join(sorted(s.notes))}]" if s.notes else ""
             if s is ceiling:
-                print(f"{line} {'1.00':>8} {'':>6}  (ceiling){notes}")
+                print(f"{line} {'1.00':>8}  (ceiling){notes}")
                 continue
-            ratio = s.best / ceiling.best
+            ratio = statistics.median(s.ratios)
             met = ratio >= GOAL_RATIO and not s.notes
             all_met &= met
-            print(f"{line} {ratio:>8.2f} {statistics.median(s.ratios):>6.2f}  {'met' if met else 'NOT MET'} "
+            print(f"{line} {ratio:>8.2f}  {'met' if met else 'NOT MET'} "
                   f"(issue expects ~{EXPECTED_RTF[s.processes]:g}x here){notes}")
     print(f"\nGoal, every loop at >= {GOAL_RATIO:g} of its ping-pong ceiling: {'MET' if all_met else 'NOT MET'}")
 
@@ -281,8 +274,7 @@ def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=5000, help="control periods (1 ms each) per run; default 5000")
-    ap.add_argument("--repeats", type=int, default=7,
-                    help="runs per configuration; the fastest is compared, the median shown; default 7")
+    ap.add_argument("--repeats", type=int, default=7, help="runs per configuration, the median is reported; default 7")
     ap.add_argument("--strategy", default="skyhook",
                     help=f"control law of the loop, passive is always run too; one of {', '.join(STRATEGIES)}")
     ap.add_argument("--pong-partner", action="store_true", help=argparse.SUPPRESS)
