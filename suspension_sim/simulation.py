@@ -83,7 +83,7 @@ class Simulation:
         self._out = np.zeros(kernel.N_OUT)
         self._values = self._out.view()
         self._values.flags.writeable = False
-        self._block = -1
+        self._block_start = -self.ROAD_BLOCK_STEPS     # no block yet
         self._evaluate(lo)
 
     def advance(self, command_a: float) -> None:
@@ -155,17 +155,19 @@ class Simulation:
 
     def _block_index(self, k: int) -> int:
         """Period k's row in the current block (``_rows``, ``_stamps``), computing the block first if needed."""
-        b, i = divmod(k, self.ROAD_BLOCK_STEPS)
-        if b != self._block:
-            n = self.ROAD_BLOCK_STEPS
-            t = road_time_grid(b * n, n, self._dt, self._n_sub)
-            x = self.speed.distance_m(t)
-            self._rows = self.road.height_m(x)
-            # the samples b*n ... b*n + n are at the periods' first stage times and the last end
-            t_k, x_k = np.append(t[:, 0], t[-1, -1]), np.append(x[:, 0], x[-1, -1])
-            self._stamps = np.column_stack((np.arange(b * n, b * n + n + 1), t_k, x_k, self.speed.speed_mps(t_k)))
-            self._block = b
-        return i
+        n = self.ROAD_BLOCK_STEPS
+        i = k - self._block_start
+        if 0 <= i < n:
+            return i
+        first = k - k % n
+        t = road_time_grid(first, n, self._dt, self._n_sub)
+        x = self.speed.distance_m(t)
+        self._rows = self.road.height_m(x)
+        # the samples first ... first + n are at the periods' first stage times and the last end
+        t_k, x_k = np.append(t[:, 0], t[-1, -1]), np.append(x[:, 0], x[-1, -1])
+        self._stamps = np.column_stack((np.arange(first, first + n + 1), t_k, x_k, self.speed.speed_mps(t_k)))
+        self._block_start = first
+        return k - first
 
     def _evaluate(self, command_a: float) -> None:
         i = self._block_index(self._k)    # (re)computes the block the arguments read

@@ -283,14 +283,13 @@ class SimulatorNode(Node):
 
     # --- loops --------------------------------------------------------------------------
     def _step(self, current_a: float) -> None:
-        self._sim.advance(current_a)
+        sim = self._sim
+        sim.advance(current_a)
         self._waiting_since = time.monotonic()
-        if self._sim.finished:
-            self._publish_state()
-            self._finish()
-            return
         self._publish_state()
-        if self._sim.step_index % self._status_every == 0:
+        if sim.finished:
+            self._finish()
+        elif sim.step_index % self._status_every == 0:
             self._publish_status()
 
     def _lockstep_watchdog(self) -> None:
