@@ -266,7 +266,7 @@ def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
             ratio = statistics.median(s.ratios)
             met = ratio >= GOAL_RATIO and not s.notes
             all_met &= met
-            print(f"{line} {ratio:>8.2f}  {'met' if met else 'NOT MET'} "
+            print(f"{line} {ratio:>8.3f}  {'met' if met else 'NOT MET'} "
                   f"(issue expects ~{EXPECTED_RTF[s.processes]:g}x here){notes}")
     print(f"\nGoal, every loop at >= {GOAL_RATIO:g} of its ping-pong ceiling: {'MET' if all_met else 'NOT MET'}")
 
