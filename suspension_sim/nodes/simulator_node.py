@@ -264,17 +264,19 @@ class SimulatorNode(Node):
         self._commands_accepted += 1
         self._controller_name = controller
         if self._failsafe_active:
-            self._failsafe_active = False
-            if self._cfg["mode"] == "lockstep":
-                self._arm_loop()
+            self._set_failsafe(False)
             self.get_logger().info(f"commands resumed at seq {seq}: fail-safe released")
+
+    def _set_failsafe(self, active: bool) -> None:
+        """Lockstep re-arms its watchdog: the wait it times depends on the fail-safe."""
+        self._failsafe_active = active
+        if self._cfg["mode"] == "lockstep":
+            self._arm_loop()
 
     def _engage_failsafe(self, why: str) -> float:
         s = self._status
         if not self._failsafe_active:
-            self._failsafe_active = True
-            if self._cfg["mode"] == "lockstep":
-                self._arm_loop()
+            self._set_failsafe(True)
             s.command_timeouts += 1
             s.message = why
             self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")

@@ -275,6 +275,20 @@ def lag_decays(p, h):
 
 
 @_inline
+def lagged_currents(command_a, current_a, decay_half, decay_full):
+    """The lagged current half-way through and at the end of a substep that starts at
+    ``current_a`` with ``command_a`` held (decays from :func:`lag_decays`)."""
+    return (command_a + (current_a - command_a) * decay_half,
+            command_a + (current_a - command_a) * decay_full)
+
+
+@_inline
+def flush_state(zs, vs, zu, vu, cur):
+    """The quarter-car state at the end of a period, tiny components set to 0 (TINY_STATE)."""
+    return flush_tiny(zs), flush_tiny(vs), flush_tiny(zu), flush_tiny(vu), flush_tiny(cur)
+
+
+@_inline
 def rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, zr0, zr_mid, zr1, h, p, table_e, table_t):
     """One classic RK4 step of size h on [z_s, v_s, z_u, v_u]; the lagged current and the
     road height are given at the stage times (start, middle, end)."""
@@ -301,12 +315,11 @@ def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
     u = command_a
     zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
     for n in range(substeps):
-        cur_mid = u + (cur - u) * decay_half
-        cur_end = u + (cur - u) * decay_full
+        cur_mid, cur_end = lagged_currents(u, cur, decay_half, decay_full)
         zs, vs, zu, vu = rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, z_r_row[2 * n],
                                      z_r_row[2 * n + 1], z_r_row[2 * n + 2], h, p, table_e, table_t)
         cur = cur_end
-    y[0], y[1], y[2], y[3], y[4] = flush_tiny(zs), flush_tiny(vs), flush_tiny(zu), flush_tiny(vu), flush_tiny(cur)
+    y[0], y[1], y[2], y[3], y[4] = flush_state(zs, vs, zu, vu, cur)
 
 
 @_jit()
@@ -344,15 +357,13 @@ def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, reco
         for n in range(substeps):
             for r in range(n_runs):
                 c = cur[r]
-                cur_mid = u[r] + (c - u[r]) * decay_half
-                cur_end = u[r] + (c - u[r]) * decay_full
+                cur_mid, cur_end = lagged_currents(u[r], c, decay_half, decay_full)
                 zs[r], vs[r], zu[r], vu[r] = rk4_substep(
                     zs[r], vs[r], zu[r], vu[r], c, cur_mid, cur_end, z_r[r, k, 2 * n],
                     z_r[r, k, 2 * n + 1], z_r[r, k, 2 * n + 2], h, p, table_e, table_t)
                 cur[r] = cur_end
         for r in range(n_runs):
-            zs[r], vs[r], zu[r], vu[r], cur[r] = (flush_tiny(zs[r]), flush_tiny(vs[r]), flush_tiny(zu[r]),
-                                                  flush_tiny(vu[r]), flush_tiny(cur[r]))
+            zs[r], vs[r], zu[r], vu[r], cur[r] = flush_state(zs[r], vs[r], zu[r], vu[r], cur[r])
             _evaluate_state(zs[r], vs[r], zu[r], vu[r], cur[r], u[r], z_r[r, k, 2 * substeps],
                             p, table_e, table_t, out)
             for f in range(fields.shape[0]):
