@@ -167,6 +167,22 @@ def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
     assert applied[-1] != 2.0, "commands did not take over again"
 
 
+def test_status_keeps_coming_on_the_wall_clock_while_the_loop_waits(graph):
+    """The periodic status runs on the wall clock: a lockstep loop whose controller never
+    answers (and whose fail-safe is far off) still reports, at status_period_s."""
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=1.0, command_timeout_s=30.0, status_period_s=0.05, wait_for_subscribers=1))
+    probe.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)   # matched, silent
+    assert spin_until(executor, lambda: sim.run_state == SimStatus.STATE_RUNNING, 30)
+    t0, n0 = time.monotonic(), len(statuses.messages)
+    assert spin_until(executor, lambda: len(statuses.messages) >= n0 + 4, 5)
+    waited_s = time.monotonic() - t0
+    new = statuses.messages[n0:]
+    assert all(s.state == SimStatus.STATE_RUNNING and s.step == 0 and not s.failsafe_active for s in new)
+    assert waited_s >= 3 * 0.05 * 0.5, f"{len(new)} statuses in {waited_s:.3f} s: not on a 0.05 s period"
+    assert sim.simulation.step_index == 0
+
+
 def test_reset_service_restarts_with_identical_results(graph):
     executor, add, probe, states, statuses = graph
     sim = add(simulator(duration_s=0.5))

@@ -54,8 +54,9 @@ NODE_PARAMETERS = [
               "publisher is matched (0: at once)",
               min=0, max=64),
     ParamSpec("publish_clock", True, "Publish /clock with the simulation time"),
-    ParamSpec("status_period_s", 0.1, "Simulation time between periodic status messages", min=0.001, max=3600.0,
-              unit="s"),
+    ParamSpec("status_period_s", 0.1, "Wall time between periodic status messages while a run is going (a status "
+              "also goes out at every start and finish, and when the fail-safe engages or is released)",
+              min=0.001, max=3600.0, unit="s"),
     ParamSpec("free_batch_steps", 50, "Free mode: steps per executor turn (commands are read between turns)",
               min=1, max=100000),
     ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished"),
@@ -103,6 +104,7 @@ class SimulatorNode(Node):
         self._add_stress_publisher()
         self._run_state = IDLE
         self._loop_timer = None
+        self._status_timer = None
         self._ready_since = None
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._publish_status()
@@ -117,9 +119,13 @@ class SimulatorNode(Node):
     def _on_node_change(self, values: dict) -> None:
         mode_changed = "mode" in values and values["mode"] != self._cfg["mode"]
         self._cfg.update(values)
-        if mode_changed and self._run_state == RUNNING:
-            self.get_logger().info(f"mode -> {self._cfg['mode']}")
+        if self._run_state != RUNNING:
+            return
+        if mode_changed:
             self._arm_loop()
+            self.get_logger().info(f"mode -> {self._cfg['mode']}")
+        if "status_period_s" in values:
+            self._arm_status_timer()
 
     # --- run control --------------------------------------------------------------------
     def _try_start(self) -> None:
@@ -156,7 +162,6 @@ class SimulatorNode(Node):
         s.command_timeouts = s.current_clamps = s.deadline_misses = 0
         s.command_age_max_s = 0.0
         s.message = ""
-        self._status_every = max(1, round(self._cfg["status_period_s"] / self._sim.scenario.control_period_s))
         self._latest_current_a = None
         self._latest_seq = -1
         self._latest_wall = -math.inf
@@ -169,6 +174,7 @@ class SimulatorNode(Node):
         self._publish_status()
         self._publish_state()
         self._arm_loop()
+        self._arm_status_timer()
 
     def _add_stress_publisher(self) -> None:
         """Plants with stress recovery points (the FE corner) also publish ComponentStress."""
@@ -194,11 +200,19 @@ class SimulatorNode(Node):
         else:
             self._loop_timer = self.create_timer(0.0, self._free_tick)
 
+    def _arm_status_timer(self) -> None:
+        """The periodic status runs on the wall clock, not per step: a stalled loop still
+        reports, and a loop far faster than real time does not spend its time on status."""
+        if self._status_timer is not None:
+            self.destroy_timer(self._status_timer)
+        self._status_timer = self.create_timer(self._cfg["status_period_s"], self._publish_status)
+
     def _finish(self) -> None:
         self._run_state = FINISHED
-        if self._loop_timer is not None:
-            self.destroy_timer(self._loop_timer)
-            self._loop_timer = None
+        for timer in (self._loop_timer, self._status_timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self._loop_timer = self._status_timer = None
         self.get_logger().info(
             f"run {self._status.run_id} finished: {self._sim.step_index} steps, {self._sim.t_s:g} s simulated, "
             f"RTF {self._rtf():.2f}, {self._status.command_timeouts} fail-safe engagements, "
@@ -266,6 +280,7 @@ class SimulatorNode(Node):
         if self._failsafe_active:
             self._set_failsafe(False)
             self.get_logger().info(f"commands resumed at seq {seq}: fail-safe released")
+            self._publish_status()
 
     def _set_failsafe(self, active: bool) -> None:
         """Lockstep re-arms its watchdog: the wait it times depends on the fail-safe."""
@@ -291,8 +306,6 @@ class SimulatorNode(Node):
         self._publish_state()
         if sim.finished:
             self._finish()
-        elif sim.step_index % self._status_every == 0:
-            self._publish_status()
 
     def _lockstep_watchdog(self) -> None:
         now = time.monotonic()

@@ -32,13 +32,13 @@ _CACHE_CHUNKS = 256
 
 @njit(cache=True)
 def _chunk_nodes(cos_offset, sin_offset, a_cos, a_sin):
-    """sum_i a_cos_i cos(offset_ji) - a_sin_i sin(offset_ji) for every node j."""
-    out = np.empty(cos_offset.shape[0])
-    for j in range(cos_offset.shape[0]):
-        s = 0.0
-        for i in range(cos_offset.shape[1]):
-            s += cos_offset[j, i] * a_cos[i] - sin_offset[j, i] * a_sin[i]
-        out[j] = s
+    """sum_i a_cos_i cos(offset_ij) - a_sin_i sin(offset_ij) for every node j, summed over
+    i in ascending order. The nodes are the inner loop: independent sums, so it vectorises
+    and each node still adds its terms in the same order."""
+    out = np.zeros(cos_offset.shape[1])
+    for i in range(cos_offset.shape[0]):
+        for j in range(cos_offset.shape[1]):
+            out[j] += cos_offset[i, j] * a_cos[i] - sin_offset[i, j] * a_sin[i]
     return out
 
 
@@ -62,7 +62,7 @@ class ISO8608Road(Road):
         self.phase_rad = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n)
         self._chunks: dict[int, np.ndarray] = {}
         self._lock = threading.Lock()     # batch runs may share one road across threads
-        offset = 2.0 * np.pi * np.outer(np.arange(_CHUNK_NODES + 1) * self.grid_step, self.n_cpm)
+        offset = 2.0 * np.pi * np.outer(self.n_cpm, np.arange(_CHUNK_NODES + 1) * self.grid_step)  # [component, node]
         self._cos_offset, self._sin_offset = np.cos(offset), np.sin(offset)
 
     @property

@@ -25,12 +25,12 @@ class SpeedProfile:
         self.times_s = t
         self.speeds_mps = v
         # per segment: start distance and acceleration (the last segment holds its speed)
-        self._accel = [(v[i + 1] - v[i]) / (t[i + 1] - t[i]) for i in range(len(t) - 1)] + [0.0]
+        accel = [(v[i + 1] - v[i]) / (t[i + 1] - t[i]) for i in range(len(t) - 1)] + [0.0]
         x = [0.0]
         for i in range(len(t) - 1):
             dt = t[i + 1] - t[i]
-            x.append(x[-1] + v[i] * dt + 0.5 * self._accel[i] * dt * dt)
-        self._x0 = x
+            x.append(x[-1] + v[i] * dt + 0.5 * accel[i] * dt * dt)
+        self._t0, self._v0, self._a, self._x0 = (np.array(k) for k in (t, v, accel, x))
 
     @classmethod
     def parse(cls, text: str, constant_speed_mps: float) -> "SpeedProfile":
@@ -52,14 +52,17 @@ class SpeedProfile:
     def _segments(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment index, time into it) of each time."""
         t = np.asarray(t_s, dtype=float)
-        i = np.maximum(0, np.searchsorted(self.times_s, t, side="right") - 1)
-        return i, t - np.asarray(self.times_s)[i]
+        i = np.maximum(0, np.searchsorted(self._t0, t, side="right") - 1)
+        return i, t - self._t0[i]
 
     def distance_m(self, t_s: np.ndarray) -> np.ndarray:
+        if self.is_constant:     # the general formula gives exactly this, at a tenth of the cost
+            return self._v0[0] * np.asarray(t_s, dtype=float)
         i, tau = self._segments(t_s)
-        a = np.asarray(self._accel)[i]
-        return np.asarray(self._x0)[i] + np.asarray(self.speeds_mps)[i] * tau + 0.5 * a * tau * tau
+        return self._x0[i] + self._v0[i] * tau + 0.5 * self._a[i] * tau * tau
 
     def speed_mps(self, t_s: np.ndarray) -> np.ndarray:
+        if self.is_constant:
+            return np.full(np.shape(t_s), self._v0[0])
         i, tau = self._segments(t_s)
-        return np.asarray(self.speeds_mps)[i] + np.asarray(self._accel)[i] * tau
+        return self._v0[i] + self._a[i] * tau
