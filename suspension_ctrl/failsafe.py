@@ -8,15 +8,26 @@ construction, so no clamping is needed here.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-from operator import attrgetter
 from typing import Any
 
 from .estimator_pool import EstimatorPool
 from .laws.base import Law
 from .measurements import MODE_FAILSAFE, ControlOutput, Measurements
 
-_isfinite = math.isfinite
+
+def _all_finite_check(fields: tuple[str, ...]):
+    """``check(m) -> bool``: every one of ``fields`` of a Measurements is finite. Compiled
+    into one ``isfinite(m.a) and isfinite(m.b) ...`` expression: it runs every period, and
+    a generic ``all(map(isfinite, ...))`` costs three times as much."""
+    known = {f.name for f in dataclasses.fields(Measurements)}
+    unknown = [f for f in fields if f not in known]
+    if unknown:
+        raise ValueError(f"Measurements has no field {', '.join(unknown)}; its fields: {', '.join(sorted(known))}")
+    namespace = {"_isfinite": math.isfinite}
+    exec("def all_finite(m):\n    return " + " and ".join(f"_isfinite(m.{f})" for f in fields), namespace)
+    return namespace["all_finite"]
 
 
 class Controller:
@@ -29,13 +40,11 @@ class Controller:
         self.pool = pool
         self.invalid_input_count = invalid_input_count
         self.true_motion = law.true_motion
-        fields = ("dt_s",) + law.uses
-        getter = attrgetter(*fields)
-        self._read_checked = (lambda m: (getter(m),)) if len(fields) == 1 else getter
+        self._all_finite = _all_finite_check(("dt_s",) + law.uses)
         self._failsafe = ControlOutput(law.failsafe_current_a, MODE_FAILSAFE)
 
     def step(self, m: Measurements) -> ControlOutput:
-        if not all(map(_isfinite, self._read_checked(m))):
+        if not self._all_finite(m):
             self.invalid_input_count += 1
             return self._failsafe
         return self.law.step(m)
