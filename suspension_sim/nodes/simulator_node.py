@@ -181,31 +181,33 @@ class SimulatorNode(Node):
         if self._stress_pub is None and self._sim.stresses() is not None:
             self._stress_pub = self.create_publisher(ComponentStress, STRESS_TOPIC, HISTORY_QOS)
 
+    def _replace_timer(self, timer, period_s: float, callback):
+        """A new timer in place of ``timer`` (None: there was none)."""
+        if timer is not None:
+            self.destroy_timer(timer)
+        return self.create_timer(period_s, callback)
+
     def _arm_loop(self) -> None:
-        if self._loop_timer is not None:
-            self.destroy_timer(self._loop_timer)
         mode = self._cfg["mode"]
         if mode == "lockstep":
             # A quarter of the wait that is being timed: coarse while commands flow (no
             # per-step timer cost), fine while the fail-safe is stepping the plant.
             wait = self._cfg["failsafe_wait_s"] if self._failsafe_active else self._cfg["command_timeout_s"]
-            period = max(1e-4, wait / 4)
+            period, tick = max(1e-4, wait / 4), self._lockstep_watchdog
             self._watchdog_period_s = period
             self._last_watchdog = time.monotonic()
-            self._loop_timer = self.create_timer(period, self._lockstep_watchdog)
         elif mode == "realtime":
             self._rt_origin = (time.monotonic(), self._sim.step_index)
-            period = self._sim.scenario.control_period_s / self._cfg["real_time_factor"]
-            self._loop_timer = self.create_timer(period, self._realtime_tick)
+            period, tick = self._sim.scenario.control_period_s / self._cfg["real_time_factor"], self._realtime_tick
         else:
-            self._loop_timer = self.create_timer(0.0, self._free_tick)
+            period, tick = 0.0, self._free_tick
+        self._loop_timer = self._replace_timer(self._loop_timer, period, tick)
 
     def _arm_status_timer(self) -> None:
         """The periodic status runs on the wall clock, not per step: a stalled loop still
         reports, and a loop far faster than real time does not spend its time on status."""
-        if self._status_timer is not None:
-            self.destroy_timer(self._status_timer)
-        self._status_timer = self.create_timer(self._cfg["status_period_s"], self._publish_status)
+        self._status_timer = self._replace_timer(self._status_timer, self._cfg["status_period_s"],
+                                                 self._publish_status)
 
     def _finish(self) -> None:
         self._run_state = FINISHED
@@ -278,24 +280,24 @@ class SimulatorNode(Node):
         self._commands_accepted += 1
         self._controller_name = controller
         if self._failsafe_active:
-            self._set_failsafe(False)
             self.get_logger().info(f"commands resumed at seq {seq}: fail-safe released")
-            self._publish_status()
+            self._set_failsafe(False)
 
     def _set_failsafe(self, active: bool) -> None:
-        """Lockstep re-arms its watchdog: the wait it times depends on the fail-safe."""
+        """Every change goes out in a status. Lockstep re-arms its watchdog: the wait it
+        times depends on the fail-safe."""
         self._failsafe_active = active
         if self._cfg["mode"] == "lockstep":
             self._arm_loop()
+        self._publish_status()
 
     def _engage_failsafe(self, why: str) -> float:
         s = self._status
         if not self._failsafe_active:
-            self._set_failsafe(True)
             s.command_timeouts += 1
             s.message = why
             self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
-            self._publish_status()
+            self._set_failsafe(True)
         return self._cfg["failsafe_current_a"]
 
     # --- loops --------------------------------------------------------------------------

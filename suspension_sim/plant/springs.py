@@ -14,6 +14,7 @@ import numpy as np
 from ..params import ParameterError, check_finite, check_nonnegative, check_positive, require
 from . import kernel
 
+
 @dataclass(frozen=True)
 class ConstantRateSpring:
     rate_n_per_m: float
