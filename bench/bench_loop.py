@@ -1,6 +1,6 @@
 """Lockstep closed loop over ROS 2 (simulator + controller) against a bare rclpy ping-pong.
 
-    .venv/bin/python bench/bench_loop.py [--steps 5000] [--repeats 7] [--strategy skyhook]
+    .venv/bin/python bench/bench_loop.py [--steps 5000] [--repeats 7] [--strategy skyhook[,feb,...] | all]
 
 1 kHz control period. Layouts: (a) simulator and controller in one process, one
 EventsExecutor; (b) the simulator here and the ``controller`` console script as a second
@@ -15,6 +15,7 @@ step); every figure is the median of --repeats runs of --steps control periods.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import subprocess
@@ -249,8 +250,8 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
 def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
     print(f"\nLockstep closed loop at {1 / CONTROL_PERIOD_S:g} Hz, {steps} steps per run, median of {repeats} runs "
           f"(ping-pong: of all its runs, one before each loop run)\n")
-    header = (f"{'configuration':<46} {'steps/s':>8} {'RTF':>7} {'min-max steps/s':>16} {'/ceiling':>8}  "
-              f"goal >= {GOAL_RATIO:g}")
+    header = (f"{'configuration':<46} {'steps/s':>8} {'RTF':>7} {'min-max steps/s':>16} {'/ceiling':>8} "
+              f"{'pairs min-max':>13}  goal >= {GOAL_RATIO:g}")
     print(header)
     print("-" * len(header))
     all_met = True
@@ -261,14 +262,20 @@ def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
                     f"{f'{min(s.rates):,.0f}-{max(s.rates):,.0f}':>16}")
             notes = f"  [{'; '.join(sorted(s.notes))}]" if s.notes else ""
             if s is ceiling:
-                print(f"{line} {'1.00':>8}  (ceiling){notes}")
+                print(f"{line} {'1.00':>8} {'':>13}  (ceiling){notes}")
                 continue
             ratio = statistics.median(s.ratios)
             met = ratio >= GOAL_RATIO and not s.notes
             all_met &= met
-            print(f"{line} {ratio:>8.3f}  {'met' if met else 'NOT MET'} "
+            print(f"{line} {_floor3(ratio):>8.3f} {f'{_floor3(min(s.ratios)):.3f}-{_floor3(max(s.ratios)):.3f}':>13}  "
+                  f"{'met' if met else 'NOT MET'} "
                   f"(issue expects ~{EXPECTED_RTF[s.processes]:g}x here){notes}")
     print(f"\nGoal, every loop at >= {GOAL_RATIO:g} of its ping-pong ceiling: {'MET' if all_met else 'NOT MET'}")
+
+
+def _floor3(ratio: float) -> float:
+    """Rounded down to 3 decimals, so a printed ratio never reads as meeting a goal it misses."""
+    return math.floor(ratio * 1000.0) / 1000.0
 
 
 def main() -> int:
@@ -276,7 +283,8 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=5000, help="control periods (1 ms each) per run; default 5000")
     ap.add_argument("--repeats", type=int, default=7, help="runs per configuration, the median is reported; default 7")
     ap.add_argument("--strategy", default="skyhook",
-                    help=f"control law of the loop, passive is always run too; one of {', '.join(STRATEGIES)}")
+                    help="control law(s) of the loop, comma-separated, or 'all'; passive is always run too; "
+                         f"from {', '.join(STRATEGIES)}")
     ap.add_argument("--pong-partner", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(remove_ros_args(sys.argv)[1:])
     if args.pong_partner:
@@ -284,10 +292,12 @@ def main() -> int:
     try:
         check_int("steps", args.steps, WARMUP_STEPS)
         check_int("repeats", args.repeats, 1)
-        check_choice("strategy", args.strategy, STRATEGIES)
+        names = list(STRATEGIES) if args.strategy == "all" else args.strategy.split(",")
+        for name in names:
+            check_choice("strategy", name, STRATEGIES)
     except ParameterError as exc:
         ap.error(str(exc))
-    strategies = list(dict.fromkeys([args.strategy, "passive"]))
+    strategies = list(dict.fromkeys(names + ["passive"]))
 
     t0 = time.monotonic()
     rclpy.init(args=ROS_ARGS)

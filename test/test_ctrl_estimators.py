@@ -73,6 +73,15 @@ def test_feb_is_hard_without_an_estimate():
     assert math.isnan(out.estimated_frequency_hz) and out.mode == MODE_HARD
 
 
+@pytest.mark.parametrize("f_hz, soft", [(0.5, False), (1.0, True), (1.999, True), (2.0, False), (4.999, False),
+                                        (5.0, True), (1e9, True), (math.inf, False), (math.nan, False)])
+def test_feb_band_edges(f_hz, soft):
+    """A band is lo <= f < hi: its low edge belongs to it, its high edge does not; NaN is hard."""
+    c = make_controller("feb", {"feb.soft_bands_hz": [1.0, 2.0, 5.0, math.inf]}, DT)
+    c.law._estimator = SimpleNamespace(update=lambda a_s_mps2, dt_s: f_hz)   # the band test alone
+    assert c.step_state(SimpleNamespace(a_s_mps2=0.0)).mode == (MODE_SOFT if soft else MODE_HARD)
+
+
 def run_filter(filt, x):
     return np.array([filt.step(v) for v in x])
 

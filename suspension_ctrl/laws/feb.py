@@ -9,6 +9,7 @@ a band is ``lo <= f < hi``; ``.inf`` is allowed as the last edge.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 from suspension_sim.params import ParameterError, ParamSpec
 
@@ -47,12 +48,15 @@ class FebLaw(Law):
 
     def __init__(self, values, dt_s, pool):
         super().__init__(values, dt_s, pool)
-        self._bands = parse_bands(values[BANDS])
+        # validated ascending edges, flat: [lo1, hi1, lo2, hi2, ...]
+        self._edges = [edge for band in parse_bands(values[BANDS]) for edge in band]
         config = tuple(values[s.name] for s in ESTIMATOR_SPECS)
         self._estimator = pool.get(("frequency", dt_s) + config,
                                    lambda: ZeroCrossingFrequencyEstimator(dt_s, *config))
 
     def step(self, m: Measurements) -> ControlOutput:
         f = self._estimator.update(m.a_s_mps2, m.dt_s)
-        soft = any(lo <= f < hi for lo, hi in self._bands)  # False for NaN: hard until an estimate exists
+        # f lies in a band lo <= f < hi exactly when an odd number of the ascending edges are <= f.
+        # NaN compares false, so it counts as above every edge: hard until an estimate exists.
+        soft = bisect_right(self._edges, f) & 1 == 1
         return self.two_state(not soft, -1.0 if soft else 1.0, frequency_hz=f)
