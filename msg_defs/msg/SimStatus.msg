@@ -3,7 +3,8 @@
 uint8 STATE_IDLE = 0         # loaded, waiting to start
 uint8 STATE_RUNNING = 1
 uint8 STATE_FINISHED = 2     # end of scenario reached: recorders may close
-uint8 STATE_ABORTED = 3      # stopped before the end (shutdown, error)
+uint8 STATE_ABORTED = 3      # stopped before the end (shutdown, signal, error)
+uint8 STATE_FAULT = 4        # stopped because the plant state went non-finite
 
 std_msgs/Header header       # stamp = simulation time
 uint8 state                  # one of STATE_*
@@ -20,10 +21,12 @@ float64 duration_s           # scenario duration [s]
 uint32 commands_accepted          # commands applied to the plant
 uint32 commands_rejected_invalid   # NaN/inf/out-of-range current
 uint32 commands_rejected_seq       # wrong sequence number
+uint32 commands_rejected_foreign   # lockstep: from a publisher other than the controller the run locked onto
 uint32 command_timeouts            # times the fail-safe current was engaged
 bool failsafe_active               # fail-safe current is being applied now
 uint32 current_clamps              # commands clamped to the damper's range
 uint32 deadline_misses             # realtime mode: steps started late
 float64 command_age_max_s          # realtime mode: oldest command applied [s]
 float64 real_time_factor           # simulated seconds per wall second so far
+uint32 other_state_publishers      # state-topic publishers on the graph besides this simulator (0 = graph to itself)
 string message                     # human-readable note (last fault, reason for ABORTED)
