@@ -155,7 +155,7 @@ def test_latched_finished_of_an_earlier_run_is_ignored_and_graph_types_resolve(t
                                         f"{STATUS_TOPIC}=suspension_msgs/msg/SimStatus"])])  # stress: untyped
     data = read_bag(out)
     assert len(data[STATE_TOPIC]["seq"]) == 20  # recording went on after the stale FINISHED
-    assert [str(s) for s in data[STATUS_TOPIC]["scenario"]] == ["old run", "test", "test"]
+    assert [str(s) for s in data[STATUS_TOPIC]["scenario"]] == ["test", "test"]  # the earlier run's is not this bag's
     assert list(data[STRESS_TOPIC]["seq"]) == [5] and data[STRESS_TOPIC]["axial_pa"][0][0] == 1e6
 
 

@@ -40,6 +40,7 @@ class BagSummary:
     topics: list[TopicRecord] = field(default_factory=list)
     start_ns: int | None = None
     end_ns: int | None = None
+    custom_data: dict[str, str] = field(default_factory=dict)  # rosbag2's free string map
 
     @property
     def message_count(self) -> int:
@@ -85,7 +86,7 @@ class BagSummary:
                     "message_count": self.message_count,
                 }
             ],
-            "custom_data": None,
+            "custom_data": dict(self.custom_data) or None,
             "ros_distro": ROS_DISTRO,
         }
 

@@ -22,6 +22,7 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
+from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag import definition
 from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
@@ -45,14 +46,30 @@ class RawMessage:
     publish_time_ns: int
 
 
+def check_mcap_file(path: str | Path) -> Path:
+    """``path`` if it is a file starting with the MCAP magic bytes; else a one-line error."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(MCAP0_MAGIC))
+    except OSError as exc:
+        raise ParameterError(f"bag file '{path}' cannot be read: {exc.strerror or exc}") from None
+    if head != MCAP0_MAGIC:
+        raise ParameterError(f"bag file '{path}' is not an MCAP file (it does not start with the MCAP magic "
+                             "bytes); give a bag directory or a .mcap file written by a recorder")
+    return path
+
+
 class BagSource:
-    """The MCAP files of a bag directory (or one bare ``.mcap``), read in order."""
+    """The MCAP files of a bag directory (or one bare ``.mcap``), read in order.
+
+    Every file must be MCAP (magic bytes) and lie inside the bag directory."""
 
     def __init__(self, path: str | Path):
         path = Path(path)
         if path.is_dir():
             if (path / METADATA_FILE).is_file():
-                self.files = [path / p for p in read_metadata(path)["relative_file_paths"]]
+                self.files = [path / _inside(path, p) for p in read_metadata(path).get("relative_file_paths") or []]
             else:  # interrupted recording: no metadata.yaml yet
                 self.files = sorted(path.glob("*.mcap"))
             if not self.files:
@@ -61,6 +78,8 @@ class BagSource:
             self.files = [path]
         else:
             raise ParameterError(f"bag path = '{path}' does not exist; give a bag directory or an .mcap file")
+        for file in self.files:
+            check_mcap_file(file)
         self.path = path
         self.topics: dict[str, TopicInfo] = {}
         self.complete = True  # False once a file turns out to end without its footer
@@ -103,6 +122,14 @@ class BagSource:
         self.topics.setdefault(channel.topic, TopicInfo(
             channel.topic, schema.name, schema.data.decode(),
             channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", "")))
+
+
+def _inside(bag_dir: Path, relative) -> str:
+    """A metadata.yaml file entry, refused if it points outside the bag directory."""
+    if not isinstance(relative, str) or Path(relative).is_absolute() or ".." in Path(relative).parts:
+        raise ParameterError(f"bag '{bag_dir}': {METADATA_FILE} lists file {relative!r}; only names inside "
+                             "the bag directory are allowed")
+    return relative
 
 
 # -- numpy conversion ----------------------------------------------------------------

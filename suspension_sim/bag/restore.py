@@ -16,8 +16,8 @@ from pathlib import Path
 from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
-from suspension_sim.bag.reader import BagSource
-from suspension_sim.bag.writer import BagWriteError, BagWriter
+from suspension_sim.bag.reader import BagSource, check_mcap_file
+from suspension_sim.bag.writer import BagWriteError, BagWriter, bag_file_name
 from suspension_sim.params import ParameterError
 
 INTERRUPTED_SUFFIX = ".interrupted"
@@ -31,6 +31,8 @@ def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
     """
     path = Path(path)
     bag_dir = path.parent if path.is_file() else path
+    if path.is_file():
+        _check_bag_file(check_mcap_file(path))
     source = BagSource(bag_dir)
     if len(source.files) != 1:
         raise ParameterError(f"bag path = '{bag_dir}' holds {len(source.files)} .mcap files; restore handles one")
@@ -57,6 +59,14 @@ def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
     finally:
         shutil.rmtree(staging.parent, ignore_errors=True)
     return bag_dir, count, True
+
+
+def _check_bag_file(file: Path) -> None:
+    """Restoring writes beside the file: only do it inside that file's own bag directory."""
+    if file.name != bag_file_name(file.parent):
+        raise ParameterError(f"'{file}' is not the bag file of its directory ('{bag_file_name(file.parent)}' expected "
+                             f"in '{file.parent}'); restore works only inside a bag directory and never touches other "
+                             "files: move the file into a directory of its own and give that directory")
 
 
 def _is_finalised(file: Path) -> bool:

@@ -146,6 +146,11 @@ class BagWriter:
     def message_count(self) -> int:
         return self._summary.message_count
 
+    @property
+    def custom_data(self) -> dict[str, str]:
+        """metadata.yaml's ``custom_data`` (strings to strings), written at :meth:`close`."""
+        return self._summary.custom_data
+
     def flush(self) -> None:
         """Complete the chunk in progress so it survives a crash (costs some compression)."""
         self._guard(self._mcap.flush)

@@ -10,12 +10,21 @@ Topic types come from ``topic_types`` (``"topic=pkg/msg/Type"``) or, for topics 
 without one, from the ROS graph once a publisher appears. A topic's channel is written
 at its first message, with the QoS its publishers offer at that moment.
 
-The bag is finalised (index, metadata.yaml) on SIGINT/SIGTERM and, unless
-``stop_on_finished`` is false, ``finish_grace_s`` after the simulator reports FINISHED
-(so the commands answering the last states are still recorded). A FINISHED status
-latched from an earlier run (transient-local QoS) is ignored: the recorder only stops
-after it has seen this run running. Every ``flush_period_s`` the chunk in progress is
-completed, so a SIGKILL loses at most that much; ``suspension_bag_restore`` indexes the rest.
+One bag holds one run. The bag is finalised (index, metadata.yaml) on SIGINT/SIGTERM
+and, unless ``stop_on_finished`` is false, when the run ends: ``finish_grace_s`` after
+the simulator reports FINISHED, ABORTED or FAULT (so the commands answering the last
+states are still recorded), or ``simulator_lost_timeout_s`` after the simulator left
+the graph (no publisher left on the status or the state topic). A new run (another
+``run_id`` in the status, or the state ``seq`` starting over) closes the bag at once,
+whatever ``stop_on_finished`` says, and the recorder exits: a run is never written into
+another run's bag. An end status latched from an earlier run (transient-local QoS) is
+neither recorded nor obeyed: the recorder follows the run it has seen running.
+
+Gaps in ``seq`` on the state and command topics (a recorder stalled by the OS, a lossy
+QoS, a late start) are logged as they appear and written into metadata.yaml's
+``custom_data`` with the reason the bag was closed (see :mod:`suspension_sim.bag.completeness`).
+Every ``flush_period_s`` the chunk in progress is completed, so a SIGKILL loses at most
+that much; ``suspension_bag_restore`` indexes the rest.
 """
 from __future__ import annotations
 
@@ -25,9 +34,12 @@ from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from suspension_msgs.msg import SimStatus
 
 from suspension_sim.bag import definition
+from suspension_sim.bag.completeness import SEQ_TYPES, STATE_TYPE, STATUS_TYPE, SeqTracker, custom_data, \
+    describe_gaps, header_seq
 from suspension_sim.bag.writer import COMPRESSIONS, BagWriteError, BagWriter
 from suspension_sim.params import ParameterError, ParamSpec, config_path, load_params_file
 from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC,
@@ -37,6 +49,9 @@ from suspension_sim.ros.spin import run_node
 
 NODE_NAME = "recorder"
 DISCOVERY_PERIOD_S = 0.2
+GAP_LOG_PERIOD_S = 1.0  # at most one gap warning per topic this often
+END_STATES = {SimStatus.STATE_FINISHED: "FINISHED", SimStatus.STATE_ABORTED: "ABORTED",
+              SimStatus.STATE_FAULT: "FAULT"}
 
 #: QoS of the suite's own topics, used before their publishers are discovered.
 KNOWN_QOS = {STATE_TOPIC: CONTROL_QOS, COMMAND_TOPIC: CONTROL_QOS, STRESS_TOPIC: CONTROL_QOS,
@@ -46,8 +61,12 @@ PARAMETERS = [
     ParamSpec("output", "", "Bag directory to create (must not exist); empty: ./suspension_<UTC date_time>"),
     ParamSpec("topics", [STATE_TOPIC], "Topics to record"),
     ParamSpec("topic_types", ["-"], "Explicit types as 'topic=pkg/msg/Type'; other topics are typed from the graph"),
-    ParamSpec("stop_on_finished", True, "Finalise and exit when the simulator reports FINISHED"),
-    ParamSpec("finish_grace_s", 0.5, "Wall time recorded after FINISHED before closing", min=0.0, max=60.0, unit="s"),
+    ParamSpec("stop_on_finished", True, "Finalise and exit when the run ends (FINISHED, ABORTED or FAULT status, "
+              "or the simulator gone from the graph); a new run always closes the bag"),
+    ParamSpec("finish_grace_s", 0.5, "Wall time recorded after the end status before closing",
+              min=0.0, max=60.0, unit="s"),
+    ParamSpec("simulator_lost_timeout_s", 2.0, "Close the bag when, during a run, the status or state topic has "
+              "had no publisher this long (the simulator crashed or left)", min=0.05, max=3600.0, unit="s"),
     ParamSpec("compression", "zstd", "Chunk compression", choices=tuple(COMPRESSIONS)),
     ParamSpec("chunk_size_bytes", 1 << 20, "Uncompressed chunk size", min=1024, max=1 << 30),
     ParamSpec("flush_period_s", 1.0, "Complete a chunk at least this often (bounds the loss on a crash)",
@@ -90,8 +109,12 @@ class RecorderNode(Node):
         self._recording_subs = {}
         self._registered: set[str] = set()
         self.failed: BagWriteError | None = None
-        self._seen_running = False
+        self.trackers: dict[str, SeqTracker] = {}  # seq gaps per state/command topic
+        self.run_id: int | None = None             # the run this bag holds, once seen
+        self.end_reason = ""                        # why the bag was (or is being) closed
         self._finish_timer = None
+        self._lost_since: float | None = None
+        self._watched = [STATUS_TOPIC] + [t for t in topics if t == STATE_TOPIC]  # the simulator's topics
         self._pending = [t for t in topics if t not in types]  # typed from the graph later
         for topic in topics:
             if topic in types:
@@ -99,8 +122,9 @@ class RecorderNode(Node):
         self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover) if self._pending else None
         self._discover()
         self._flush_timer = self.create_timer(cfg["flush_period_s"], self._flush)
-        if cfg["stop_on_finished"]:
+        if STATUS_TOPIC not in topics:  # the run is followed even when its status is not recorded
             self.create_subscription(SimStatus, STATUS_TOPIC, self._on_status, STATUS_QOS)
+        self._lost_timer = self.create_timer(min(0.25, cfg["simulator_lost_timeout_s"] / 4), self._check_simulator)
         self.get_logger().info(f"recording {', '.join(topics)} to {self.writer.path}")
 
     # -- subscriptions -------------------------------------------------------
@@ -121,10 +145,28 @@ class RecorderNode(Node):
     def _subscribe(self, topic: str, msg_type: str) -> None:
         cls = definition.message_class(msg_type)
         qos = self._subscription_qos(topic)
+        tracker = self.trackers.setdefault(topic, SeqTracker()) if msg_type in SEQ_TYPES else None
+        restarts_run = msg_type == STATE_TYPE  # the simulator numbers a run's states from 0
+        follows_run = msg_type == STATUS_TYPE and topic == STATUS_TOPIC
 
         def on_message(data: bytes) -> None:
             if self.writer is None:
                 return  # already closed; a message was still queued
+            if tracker is not None:
+                seq = header_seq(data)
+                if restarts_run and seq < tracker.next_seq:
+                    self._end_run(f"{topic} seq started over at {seq} after {tracker.next_seq - 1}: a new run; "
+                                  "this bag holds one run", 0.0)
+                    return
+                gap = tracker.add(seq)
+                if gap is not None:
+                    self.get_logger().warning(
+                        f"{topic}: seq {gap[0]}-{gap[1]} never arrived ({tracker.missing} missing so far); "
+                        "the bag will be marked incomplete", throttle_duration_sec=GAP_LOG_PERIOD_S)
+            elif follows_run and not self._on_status(deserialize_message(data, SimStatus)):
+                return
+            if self.writer is None:
+                return  # the status just closed the bag
             try:
                 if topic not in self._registered:
                     self._register(topic, msg_type, qos)
@@ -155,16 +197,60 @@ class RecorderNode(Node):
         if not self._pending and self._discovery is not None:
             self._discovery.cancel()
 
-    # -- stopping ------------------------------------------------------------
-    def _on_status(self, status: SimStatus) -> None:
+    # -- following the run ----------------------------------------------------
+    def _on_status(self, status: SimStatus) -> bool:
+        """Follow the run; False for a status that must not go into this bag."""
         if self.writer is None:
+            return False
+        ended = status.state in END_STATES
+        if self.run_id is None:
+            if status.state == SimStatus.STATE_RUNNING or (ended and self._recorded_live_data()):
+                self.run_id = status.run_id
+                self.get_logger().info(f"recording run {self.run_id}")
+            elif ended:
+                return False  # latched from an earlier run: not this recording's
+            else:
+                return True
+        if status.run_id != self.run_id:
+            self._end_run(f"run {status.run_id} started; this bag holds run {self.run_id} only", 0.0)
+            return False
+        if ended and self._finish_timer is None:
+            note = f": {status.message}" if status.message else ""
+            reason = f"run {self.run_id} {END_STATES[status.state]} at step {status.step}{note}"
+            if self._cfg["stop_on_finished"]:
+                self._end_run(reason, self._cfg["finish_grace_s"])
+            else:
+                self.end_reason = reason + " (recording went on: stop_on_finished is false)"
+        return True
+
+    def _check_simulator(self) -> None:
+        """During a run: close the bag once the simulator has been gone for the timeout."""
+        if self.writer is None or self.run_id is None or self._finish_timer is not None \
+                or not self._cfg["stop_on_finished"]:
             return
-        if status.state == SimStatus.STATE_RUNNING:
-            self._seen_running = True
-        elif status.state == SimStatus.STATE_FINISHED and self._finish_timer is None and (
-                self._seen_running or self._recorded_live_data()):
-            self.get_logger().info(f"scenario finished; closing in {self._cfg['finish_grace_s']} s")
-            self._finish_timer = self.create_timer(self._cfg["finish_grace_s"], self._stop)
+        gone = [t for t in self._watched if self.count_publishers(t) == 0]
+        now = time.monotonic()
+        if not gone:
+            self._lost_since = None
+        elif self._lost_since is None:
+            self._lost_since = now
+            self.get_logger().warning(f"no publisher on {', '.join(gone)}: the simulator left the graph; closing "
+                                      f"the bag if it is not back within {self._cfg['simulator_lost_timeout_s']:g} s")
+        elif now - self._lost_since >= self._cfg["simulator_lost_timeout_s"]:
+            self._end_run(f"simulator lost: no publisher on {', '.join(gone)} for "
+                          f"{self._cfg['simulator_lost_timeout_s']:g} s during run {self.run_id}", 0.0)
+
+    def _end_run(self, reason: str, grace_s: float) -> None:
+        """Close the bag ``grace_s`` from now (0: at once) and say why."""
+        if self._finish_timer is not None and grace_s > 0.0:
+            return
+        self.end_reason = reason
+        if grace_s > 0.0:
+            self.get_logger().info(f"{reason}; closing in {grace_s:g} s")
+            self._finish_timer = self.create_timer(grace_s, self._stop)
+        else:
+            self.get_logger().warning(f"{reason}; closing the bag now")
+            self._stop()
 
     def _recorded_live_data(self) -> bool:
         """True once a topic other than the (latched) status topic has messages."""
@@ -197,13 +283,19 @@ class RecorderNode(Node):
         if self.writer is None:
             return
         writer, self.writer = self.writer, None
+        if not self.end_reason:
+            self.end_reason = "recorder shut down" + (f" during run {self.run_id}" if self.run_id is not None else "")
+        writer.custom_data.update(custom_data(self.trackers, self.run_id, self.end_reason))
         try:
             writer.close()
         except BagWriteError as exc:
             self.get_logger().error(str(exc))
             self.failed = exc
             return
-        self.get_logger().info(f"bag {writer.path} closed: {writer.message_count} messages")
+        gaps = [f"{t}: {describe_gaps(k.gaps, k.missing)}" for t, k in self.trackers.items() if k.gaps]
+        self.get_logger().info(f"bag {writer.path} closed ({self.end_reason}): {writer.message_count} messages")
+        if gaps:
+            self.get_logger().error(f"bag {writer.path} is incomplete: {'; '.join(gaps)}")
 
 
 def main(args=None) -> int:

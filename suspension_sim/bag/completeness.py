@@ -1,0 +1,211 @@
+"""Is a bag a complete record of a finished run? One verdict, with its reasons, for every tool.
+
+A bag is complete when
+
+* every MCAP file ends with its footer (the recorder closed it; a crash leaves none),
+* the state and command topics have no gap in ``seq``: the simulator numbers its states
+  0, 1, 2, ... and each command echoes the state it answers, so a missing number is a
+  message that never reached the bag (a recorder stalled by the OS, a lossy QoS, a
+  recorder started late),
+* its last status (when it recorded the status topic) says FINISHED, all status messages
+  belong to one run, and the bag holds every state of that run: ``step + 1`` of them
+  (seq 0 is the initial state, then one per completed step).
+
+The recorder tracks the same gaps while it records (:class:`SeqTracker`) and writes them
+into ``custom_data`` of metadata.yaml (keys :data:`GAPS_KEY`, :data:`END_KEY`, ...).
+Analysis tools call :func:`require_complete`: an incomplete bag is refused with the
+reasons (:class:`IncompleteBagError`, exit 2) unless the user allows it, and then every
+figure and table names the run as incomplete (:meth:`Completeness.mark`).
+"""
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from suspension_sim.params import ParameterError
+
+STATE_TYPE = "suspension_msgs/msg/SuspensionState"
+COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
+STATUS_TYPE = "suspension_msgs/msg/SimStatus"
+#: Message types whose ``seq`` (right after the header) must count up without gaps.
+SEQ_TYPES = (STATE_TYPE, COMMAND_TYPE)
+ALLOW_OPTION = "--allow-incomplete"
+INCOMPLETE_LABEL = "INCOMPLETE RUN"
+
+# metadata.yaml custom_data keys written by the recorder (rosbag2: a map of strings)
+GAPS_KEY = "suspension.seq_gaps"          # JSON {topic: [[first missing, last missing], ...]}
+MISSING_KEY = "suspension.seq_missing"    # JSON {topic: number of missing seqs}
+RUN_ID_KEY = "suspension.run_id"
+END_KEY = "suspension.run_end"            # why the recorder closed the bag
+MAX_LISTED_GAPS = 100                     # per topic, in custom_data and in reasons
+
+_STATUS_NAMES = {0: "IDLE", 1: "RUNNING", 2: "FINISHED", 3: "ABORTED", 4: "FAULT"}
+_FINISHED = 2
+
+
+class IncompleteBagError(ParameterError):
+    """A bag is not a complete record of a finished run (and that was not allowed)."""
+
+
+def header_seq(cdr: bytes) -> int:
+    """``seq`` of a serialized message that starts ``std_msgs/Header header; uint64 seq``.
+
+    CDR: 4-byte encapsulation header (byte 1: 1 = little endian), stamp (int32 + uint32),
+    frame_id (uint32 length incl. NUL, bytes), then seq aligned to 8 from the body start.
+    """
+    order = "<" if cdr[1] & 1 else ">"
+    (length,) = struct.unpack_from(order + "I", cdr, 12)
+    offset = (8 + 4 + length + 7) & ~7
+    return struct.unpack_from(order + "Q", cdr, 4 + offset)[0]
+
+
+class SeqTracker:
+    """Gaps in a stream of ``seq`` that should run 0, 1, 2, ...
+
+    A number below the next expected one (a repeat, or a late arrival) is counted in
+    :attr:`repeated` and changes nothing else.
+    """
+
+    __slots__ = ("next_seq", "gaps", "missing", "repeated", "count")
+
+    def __init__(self):
+        self.next_seq = 0
+        self.gaps: list[tuple[int, int]] = []   # (first missing, last missing), in order
+        self.missing = 0
+        self.repeated = 0
+        self.count = 0
+
+    def add(self, seq: int) -> tuple[int, int] | None:
+        """Take the next message's seq; returns the gap it reveals, if any."""
+        self.count += 1
+        expected = self.next_seq
+        if seq == expected:
+            self.next_seq = seq + 1
+            return None
+        if seq < expected:
+            self.repeated += 1
+            return None
+        gap = (expected, seq - 1)
+        self.gaps.append(gap)
+        self.missing += seq - expected
+        self.next_seq = seq + 1
+        return gap
+
+
+def describe_gaps(gaps: list[tuple[int, int]], missing: int) -> str:
+    """``"3 missing in 2 gaps (seq 5-6, 9)"``."""
+    shown = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in gaps[:MAX_LISTED_GAPS // 10])
+    more = ", ..." if len(gaps) > MAX_LISTED_GAPS // 10 else ""
+    return f"{missing} missing in {len(gaps)} gap{'s' if len(gaps) != 1 else ''} (seq {shown}{more})"
+
+
+def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: str) -> dict[str, str]:
+    """The recorder's custom_data entries for metadata.yaml (all values strings)."""
+    data = {GAPS_KEY: json.dumps({t: [list(g) for g in s.gaps[:MAX_LISTED_GAPS]] for t, s in trackers.items()}),
+            MISSING_KEY: json.dumps({t: s.missing for t, s in trackers.items()}),
+            END_KEY: run_end}
+    if run_id is not None:
+        data[RUN_ID_KEY] = str(run_id)
+    return data
+
+
+@dataclass
+class Completeness:
+    """The verdict on one bag: complete, or the reasons why not."""
+
+    path: str
+    reasons: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return not self.reasons
+
+    def text(self) -> str:
+        if self.complete:
+            return f"bag {self.path} is complete"
+        return f"bag {self.path} is incomplete: " + "; ".join(self.reasons)
+
+    def mark(self, label: str) -> str:
+        """``label`` as it must appear on every figure and table of this run."""
+        return label if self.complete else f"{label} [{INCOMPLETE_LABEL}]"
+
+
+def is_bag_path(path: str | Path) -> bool:
+    """A bag directory or a bare .mcap (trajectory .npz/.csv files are not bags)."""
+    path = Path(path)
+    return path.is_dir() or path.suffix == ".mcap"
+
+
+def check_bag(path: str | Path) -> Completeness:
+    """Read the whole bag (raw, without deserialising states) and judge it."""
+    from suspension_sim.bag.reader import BagSource
+
+    source = BagSource(path)
+    verdict = Completeness(str(path))
+    trackers: dict[str, SeqTracker] = {}
+    statuses: list[bytes] = []
+    for msg in source.messages():
+        msg_type = source.topics[msg.topic].type
+        if msg_type in SEQ_TYPES:
+            trackers.setdefault(msg.topic, SeqTracker()).add(header_seq(msg.data))
+        elif msg_type == STATUS_TYPE:
+            statuses.append(msg.data)
+    if not source.complete:
+        verdict.reasons.append("no MCAP footer: the recording was cut short (a crash or a kill); "
+                               "suspension_bag_restore indexes what is there, the lost part stays lost")
+    for topic, tracker in trackers.items():
+        if tracker.gaps:
+            verdict.reasons.append(f"{topic}: {describe_gaps(tracker.gaps, tracker.missing)}")
+    states = [t for topic, t in trackers.items() if source.topics[topic].type == STATE_TYPE]
+    verdict.reasons.extend(_run_reasons(statuses, states, _recorder_end(source)))
+    return verdict
+
+
+def _recorder_end(source) -> str:
+    """Why the recorder closed the bag, from its metadata.yaml ('' if it did not say)."""
+    from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
+
+    if not (source.path.is_dir() and (source.path / METADATA_FILE).is_file()):
+        return ""
+    return str((read_metadata(source.path).get("custom_data") or {}).get(END_KEY, ""))
+
+
+def _run_reasons(statuses: list[bytes], states: list[SeqTracker], recorder_end: str) -> list[str]:
+    if not statuses:
+        return []   # no status topic recorded (e.g. an offline run saved as a bag): nothing to compare
+    from rclpy.serialization import deserialize_message  # works without rclpy.init
+
+    from suspension_sim.bag.definition import message_class
+
+    cls = message_class(STATUS_TYPE)
+    decoded = [deserialize_message(data, cls) for data in statuses]
+    reasons = []
+    run_ids = sorted({s.run_id for s in decoded if s.state != 0})
+    if len(run_ids) > 1:
+        reasons.append(f"the bag mixes runs {', '.join(map(str, run_ids))}")
+    last = decoded[-1]
+    if last.state != _FINISHED:
+        name = _STATUS_NAMES.get(last.state, str(last.state))
+        note = f": {last.message}" if last.message else ""
+        closed = f" (recorder: {recorder_end})" if recorder_end else ""
+        reasons.append(f"the run did not finish: last status {name} at step {last.step}{note}{closed}")
+    elif states:
+        expected = last.step + 1
+        recorded = states[0].next_seq
+        if recorded < expected:
+            reasons.append(f"the FINISHED status reports {last.step} steps ({expected} states) but the bag's "
+                           f"states end at seq {recorded - 1}: {expected - recorded} missing at the end")
+    return reasons
+
+
+def require_complete(path: str | Path, allow_incomplete: bool = False) -> Completeness:
+    """The verdict on ``path``; an incomplete bag raises :class:`IncompleteBagError` unless
+    ``allow_incomplete``. Paths that are not bags (trajectory files) are complete."""
+    if not is_bag_path(path):
+        return Completeness(str(path))
+    verdict = check_bag(path)
+    if not verdict.complete and not allow_incomplete:
+        raise IncompleteBagError(f"{verdict.text()}; to analyse it anyway give {ALLOW_OPTION}")
+    return verdict
