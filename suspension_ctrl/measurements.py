@@ -7,7 +7,8 @@ are read the same way. Only sensor signals are read by default: body acceleratio
 (stroke sensor) and wheel acceleration ``a_u_mps2`` (wheel accelerometer; no law uses it
 yet). The true body/wheel motion (``v_s_mps``, ``v_u_mps``, ``z_s_m``) is read only for
 laws configured with ``use_true_velocity``. A missing field reads as NaN, which the
-fail-safe wrapper then rejects.
+fail-safe wrapper then rejects, as it rejects a value outside the field's plausible range
+(:mod:`suspension_ctrl.sensor_ranges`).
 """
 from __future__ import annotations
 
@@ -24,6 +25,9 @@ MODE_CONTINUOUS = 2
 MODE_FAILSAFE = 3
 
 _NAN = math.nan
+
+#: The control periods a controller is built for (s); a Measurements.dt_s outside is invalid.
+CONTROL_PERIOD_RANGE_S = (1e-5, 1.0)
 
 
 _SENSOR_FIELDS = ("a_s_mps2", "z_def_m", "v_def_mps", "a_u_mps2")

@@ -4,6 +4,7 @@ Parameter names: the current limits, the fail-safe current and the body-velocity
 (``i_min_a``, ``i_max_a``, ``failsafe_current_a``, ``use_true_velocity``,
 ``integrator_cutoff_hz``) are shared by every law that uses them; a law's own parameters
 are namespaced by its strategy name (``mix1.alpha_radps``, ``feb.soft_bands_hz``, ...).
+The plausible measurement ranges (``sensor_range.a_s_mps2.min``, ...) apply to every law.
 """
 from __future__ import annotations
 
@@ -22,15 +23,18 @@ from .laws.mix1 import Mix1Law
 from .laws.passive import PassiveLaw
 from .laws.sh_add import ShAddLaw
 from .laws.skyhook import SkyhookLaw
+from .measurements import CONTROL_PERIOD_RANGE_S
+from .sensor_ranges import SPECS as SENSOR_RANGE_SPECS, sensor_ranges
 
 LAWS = {law.name: law for law in (PassiveLaw, Mix1Law, FebLaw, SkyhookLaw, GroundhookLaw, AddLaw, ShAddLaw)}
 STRATEGIES = tuple(LAWS)
+_RANGE_NAMES = frozenset(s.name for s in SENSOR_RANGE_SPECS)
 
 #: Node-level parameters of a preset file (not law parameters).
 NODE_SPECS = (
     ParamSpec("strategy", "passive", "control law; may be changed while running", choices=STRATEGIES),
     ParamSpec("control_period_s", 0.001, "control period: the sample time the law's filters are designed for",
-              min=1e-5, max=1.0, unit="s"),
+              min=CONTROL_PERIOD_RANGE_S[0], max=CONTROL_PERIOD_RANGE_S[1], unit="s"),
 )
 
 
@@ -42,6 +46,11 @@ def law_specs(strategy: str) -> tuple[ParamSpec, ...]:
 def all_law_specs() -> tuple[ParamSpec, ...]:
     """The union of every law's parameters (each name once), e.g. for the generic node."""
     return tuple({s.name: s for law in LAWS.values() for s in law.specs}.values())
+
+
+def controller_specs() -> tuple[ParamSpec, ...]:
+    """Every parameter :func:`make_controller` reads: all laws' and the sensor ranges."""
+    return all_law_specs() + SENSOR_RANGE_SPECS
 
 
 def make_controller(strategy: str, params: Mapping[str, Any] | None = None, dt_s: float = 0.001,
@@ -59,15 +68,20 @@ def make_controller(strategy: str, params: Mapping[str, Any] | None = None, dt_s
     flat = _flat_known(params or {})
     own = {s.name for s in law_cls.specs}
     values = validate_all(law_cls.specs, {k: v for k, v in flat.items() if k in own})
+    ranges = _sensor_ranges(flat)
     pool = EstimatorPool(previous.pool if previous is not None else None)
-    return Controller(law_cls(values, dt_s, pool), dt_s, pool,
+    return Controller(law_cls(values, dt_s, pool), dt_s, pool, ranges,
                       previous.invalid_input_count if previous is not None else 0)
+
+
+def _sensor_ranges(flat: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    return sensor_ranges(validate_all(SENSOR_RANGE_SPECS, {k: v for k, v in flat.items() if k in _RANGE_NAMES}))
 
 
 def _flat_known(params: Mapping[str, Any]) -> dict[str, Any]:
     """Dotted names of ``params``; unknown names are an error (catches typos in presets)."""
     flat = flatten(params)
-    known = {s.name for s in all_law_specs()}
+    known = {s.name for s in controller_specs()}
     unknown = sorted(set(flat) - known)
     if unknown:
         raise ParameterError(f"unknown controller parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
@@ -78,9 +92,12 @@ def check_params(params: Mapping[str, Any], dt_s: float, names: set[str] | None 
     """Raise ParameterError unless every law reading one of ``names`` (default: all given
     names) accepts ``params``. Builds those laws once, so the cross-parameter checks
     (current limits, band edges, filter edges vs the control rate) apply to inactive laws
-    too, e.g. before a node accepts a new ``feb.soft_bands_hz`` while running Skyhook."""
+    too, e.g. before a node accepts a new ``feb.soft_bands_hz`` while running Skyhook.
+    The sensor ranges, read by every law, are checked once."""
     flat = _flat_known(params)
     names = set(flat) if names is None else set(names)
+    if names & _RANGE_NAMES:
+        _sensor_ranges(flat)
     for strategy, law_cls in LAWS.items():
         if names & {s.name for s in law_cls.specs}:
             make_controller(strategy, flat, dt_s)

@@ -6,3 +6,10 @@ controller:
     i_min_a: 0.0
     i_max_a: 2.5
     failsafe_current_a: 1.25  # not published: mid-range, firm enough for road holding, not harsh
+    sensor_range:  # plausible measurements the law reads; beyond = invalid like NaN, see mix1.yaml
+      a_s_mps2:
+        min: -156.9
+        max: 156.9
+      v_def_mps:
+        min: -5.0
+        max: 5.0

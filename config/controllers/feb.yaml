@@ -17,3 +17,7 @@ controller:
       bandpass_high_hz: 25.0  # above the frequency-response range (0-20 Hz); rejects noise
       hysteresis_mps2: 0.05   # a little above accelerometer noise: tiny motion is not counted
       window_periods: 2       # averages 2 periods: reacts within ~2 periods, smooths mixed content
+    sensor_range:  # plausible measurements the law reads; beyond = invalid like NaN, see mix1.yaml
+      a_s_mps2:
+        min: -156.9
+        max: 156.9

@@ -10,3 +10,10 @@ controller:
     integrator_cutoff_hz: 0.1  # see mix1.yaml
     sh_add:
       alpha_radps: 12.57  # see mix1.yaml: same crossover
+    sensor_range:  # plausible measurements the law reads; beyond = invalid like NaN, see mix1.yaml
+      a_s_mps2:
+        min: -156.9
+        max: 156.9
+      v_def_mps:
+        min: -5.0
+        max: 5.0

@@ -8,3 +8,10 @@ controller:
     failsafe_current_a: 1.25  # not published: mid-range, firm enough for road holding, not harsh
     use_true_velocity: false
     integrator_cutoff_hz: 0.1  # see mix1.yaml
+    sensor_range:  # plausible measurements the law reads; beyond = invalid like NaN, see mix1.yaml
+      a_s_mps2:
+        min: -156.9
+        max: 156.9
+      v_def_mps:
+        min: -5.0
+        max: 5.0

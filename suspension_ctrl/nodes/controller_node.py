@@ -3,9 +3,11 @@
 One generic node serves every law; its ``strategy`` parameter selects the law and may
 be changed while running (takes effect at the next state, logged, visible in the
 ``controller`` field of the commands). The per-law executables (``feb_controller``, ...)
-are the same node with another default strategy. Every law parameter is declared (the
-union over all laws, see :mod:`suspension_ctrl.registry`), each with a descriptor; an
-invalid value is refused with the reason and the old value stays.
+are the same node with another default strategy. Every law parameter (the union over all
+laws, see :mod:`suspension_ctrl.registry`) and every plausible measurement range
+(``sensor_range.<field>.min/max``) is declared, each with a descriptor; an invalid value
+(also an inconsistent pair, e.g. a range's min >= max) is refused with the reason and the
+old value stays.
 
 The law's filters are designed for a fixed sample time, taken from the parameter
 ``control_period_s`` (not from consecutive ``t_s``, which would make the filter design
@@ -26,7 +28,7 @@ from suspension_sim.ros.parameters import declare_specs, validating_callback
 from suspension_sim.ros.spin import run_node
 
 from ..measurements import MODE_FAILSAFE, Measurements, signal_fields
-from ..registry import NODE_SPECS, all_law_specs, check_params, make_controller
+from ..registry import NODE_SPECS, check_params, controller_specs, make_controller
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
@@ -43,7 +45,7 @@ _WRITE_COMMAND = field_writer(DamperCommand, (
 def node_specs(default_strategy: str) -> tuple[ParamSpec, ...]:
     strategy, period = NODE_SPECS
     return (ParamSpec(strategy.name, default_strategy, strategy.description, choices=strategy.choices),
-            period) + all_law_specs()
+            period) + controller_specs()
 
 
 class ControllerNode(Node):
@@ -52,7 +54,7 @@ class ControllerNode(Node):
         self._specs = node_specs(strategy)
         self._values = declare_specs(self, self._specs)
         self._set_period(self._values["control_period_s"])
-        check_params(self._law_values(self._values), self._dt_s)  # a bad preset fails at start, for any law
+        check_params(self._controller_values(self._values), self._dt_s)  # a bad preset fails at start, for any law
         self._controller = self._build(self._values)
         self.add_on_set_parameters_callback(validating_callback(self._specs, self._on_change))
         self._command = DamperCommand()
@@ -66,18 +68,18 @@ class ControllerNode(Node):
         self.get_logger().info(f"controller '{self._controller.strategy}' at {self._dt_s} s control period")
 
     @staticmethod
-    def _law_values(values: dict) -> dict:
-        return {s.name: values[s.name] for s in all_law_specs()}
+    def _controller_values(values: dict) -> dict:
+        return {s.name: values[s.name] for s in controller_specs()}
 
     @classmethod
     def _build(cls, values: dict, previous=None):
-        return make_controller(values["strategy"], cls._law_values(values), values["control_period_s"], previous)
+        return make_controller(values["strategy"], cls._controller_values(values), values["control_period_s"], previous)
 
     def _on_change(self, changed: dict) -> None:
         values = {**self._values, **changed}
         old = self._controller
         # ParameterError from either call -> the set is refused and the old values stay
-        check_params(self._law_values(values), values["control_period_s"],
+        check_params(self._controller_values(values), values["control_period_s"],
                      None if "control_period_s" in changed else set(changed))
         new = self._build(values, old)
         self._controller, self._values = new, values
@@ -105,7 +107,8 @@ class ControllerNode(Node):
                                       f"{self._dt_s} s; set control_period_s to the simulator's control period")
         self._last_seq, self._last_t_s = seq, t_s
         # Measurements.from_state's fields, read in one call (the message type is known here)
-        out = controller.step(Measurements(self._dt_s, *_READ_SIGNALS[controller.true_motion](state)))
+        m = Measurements(self._dt_s, *_READ_SIGNALS[controller.true_motion](state))
+        out = controller.step(m)
         command = self._command
         _WRITE_COMMAND(command, (header, seq, out.current_a, out.mode, out.estimated_frequency_hz,
                                  out.body_velocity_estimate_mps, out.switching_function,
@@ -114,7 +117,7 @@ class ControllerNode(Node):
         if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True
             self.get_logger().warning(
-                f"invalid measurements at seq {seq} (NaN/inf in {', '.join(controller.law.uses)}): "
+                f"invalid measurements at seq {seq} ({controller.implausible(m)}): "
                 f"fail-safe current {out.current_a} A; further invalid samples are only counted "
                 "(invalid_input_count in the commands)")
 
