@@ -14,10 +14,16 @@ recorder:
       - /suspension/status=suspension_msgs/msg/SimStatus
       - /suspension/stress=suspension_msgs/msg/ComponentStress   # FE plant only; no channel otherwise
       - /clock=rosgraph_msgs/msg/Clock
+    # Close the bag when the run ends: FINISHED, ABORTED or FAULT status, or the simulator
+    # gone from the graph. A new run (run_id) always closes the bag: one bag, one run.
     stop_on_finished: true
-    # Time after FINISHED to still record the commands answering the last states
+    # Time after the end status to still record the commands answering the last states
     # (a command arrives within one control period; 0.5 s is generous on a loaded PC).
     finish_grace_s: 0.5
+    # A simulator that crashed leaves the graph without an end status: close the bag when
+    # its status/state publishers have been gone this long. Fast DDS notices a killed
+    # process only when its lease (20 s by default) runs out; a clean exit at once.
+    simulator_lost_timeout_s: 2.0
     # zstd: best ratio at a CPU cost still far below one core at 5 kHz; lz4: faster, bigger.
     compression: zstd
     # 1 MiB uncompressed, rosbag2's order of magnitude: about 4000 states per chunk.

@@ -148,6 +148,9 @@ def main(argv=None) -> int:
     parser.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS),
                         help="controller presets (config/controllers) or params files")
     parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit per run [s]")
+    from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
+
+    add_allow_incomplete_option(parser)
     args = parser.parse_args(argv)
 
     from suspension_sim.analysis.metrics import compute_metrics, read_state
@@ -169,6 +172,10 @@ def main(argv=None) -> int:
                 print(f"[demo] {scenario} / {label}: running through ROS ...", flush=True)
                 t0 = time.monotonic()
                 run_through_ros(scenario, preset, bag, args.timeout)
+                verdict = require_complete(bag, args.allow_incomplete)
+                if not verdict.complete:
+                    print(f"[demo]   warning: {verdict.text()}", file=sys.stderr, flush=True)
+                    label = verdict.mark(label)   # in the table and on every figure
                 state = read_state(bag)
                 row = {"scenario": Path(scenario).stem, "controller": label,
                        **compute_metrics(state, static_load_n=static_load_n, stroke_m=stroke_m),

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
+from ..bag.completeness import add_allow_incomplete_option
 from ..params import ParameterError
 
 
@@ -26,17 +27,22 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 
 # --- metrics ----------------------------------------------------------------------------
 def _metrics(args: argparse.Namespace) -> int:
+    from ..bag.completeness import require_complete
     from ..plant.presets import load_preset
     from .metrics import METRIC_INFO, compute_metrics, read_state
     from .report import Report
     from .scenario_matrix import plant_reference
 
-    rows = []
+    rows, incomplete = [], []
     for source in args.inputs:
+        verdict = require_complete(source, args.allow_incomplete)
+        if not verdict.complete:
+            print(f"warning: {verdict.text()}", file=sys.stderr)
+            incomplete.append(verdict.text())
         state = read_state(source)
         plant = args.plant or str(state["plant"][0])
         static, stroke = plant_reference(load_preset(plant))
-        rows.append((Path(source).name, plant,
+        rows.append((verdict.mark(Path(source).name), plant,
                      compute_metrics(state, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)))
     for name, plant, m in rows:
         print(f"{name} ({plant})")
@@ -44,6 +50,8 @@ def _metrics(args: argparse.Namespace) -> int:
             print(f"  {key:22s} {m[key]:12.5g} {unit:6s} {meaning}")
     if args.out:
         rep = Report("Ride and handling metrics")
+        for text in incomplete:
+            rep.paragraph(f"**Warning: {text}.** Its metrics describe only what was recorded.")
         rep.heading("Metrics")
         rep.table(["run", "plant", *METRIC_INFO],
                   [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows])
@@ -60,6 +68,7 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--plant", help="plant preset (static load, stroke); default: the run's plant field")
     p.add_argument("--t-start", type=float, default=0.0, help="ignore samples before this time [s]")
     p.add_argument("--out", type=Path, help="also write metrics.md/.html into this folder")
+    add_allow_incomplete_option(p)
     return _run(_metrics, p, argv)
 
 

@@ -19,6 +19,7 @@ figure and table names the run as incomplete (:meth:`Completeness.mark`).
 """
 from __future__ import annotations
 
+import argparse
 import json
 import struct
 from dataclasses import dataclass, field
@@ -209,3 +210,11 @@ def require_complete(path: str | Path, allow_incomplete: bool = False) -> Comple
     if not verdict.complete and not allow_incomplete:
         raise IncompleteBagError(f"{verdict.text()}; to analyse it anyway give {ALLOW_OPTION}")
     return verdict
+
+
+def add_allow_incomplete_option(parser: argparse.ArgumentParser) -> None:
+    """The ``--allow-incomplete`` flag, worded the same in every tool."""
+    parser.add_argument(ALLOW_OPTION, action="store_true", help=(
+        "analyse bags that are not a complete record of a finished run (no MCAP footer, seq gaps, fewer states "
+        f"than the FINISHED status says, run not FINISHED); their rows and figures are marked {INCOMPLETE_LABEL}. "
+        "Without it such a bag is refused (exit 2)"))

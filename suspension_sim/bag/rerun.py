@@ -16,6 +16,7 @@ import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
 from suspension_sim.params import ParameterError, check_nonnegative
@@ -122,10 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tolerance-a", type=float, default=0.0, help="allowed |difference| [A] (default 0: exact)")
     parser.add_argument("--state-topic", default=None)
     parser.add_argument("--command-topic", default=None)
+    add_allow_incomplete_option(parser)
     args = parser.parse_args(argv)
     if args.ros == (args.controller is not None):
         parser.error("give either a controller preset or --ros")
     try:
+        verdict = require_complete(args.bag, args.allow_incomplete)
+        if not verdict.complete:
+            print(f"warning: {verdict.text()}", file=sys.stderr)
         if args.ros:
             from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
 
@@ -142,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"suspension_rerun: error: {exc}", file=sys.stderr)
         return 2
-    print(report.text())
+    print(report.text() if verdict.complete else f"{verdict.mark('re-run')}: {verdict.text()}\n{report.text()}")
     return 0 if report.reproduced else 1
 
 

@@ -13,6 +13,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from ..bag.completeness import add_allow_incomplete_option, require_complete
 from ..params import ParameterError
 from .component import ComponentModel, load_component
 from .history import load_history
@@ -40,7 +41,8 @@ def _critical_point(results: Mapping[str, StressResult]) -> str:
     return best.name
 
 
-def write_report(component: ComponentModel, results: Mapping[str, StressResult], out_dir: str | Path) -> Path:
+def write_report(component: ComponentModel, results: Mapping[str, StressResult], out_dir: str | Path,
+                 warnings: Sequence[str] = ()) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -59,6 +61,7 @@ def write_report(component: ComponentModel, results: Mapping[str, StressResult],
         f"at {sn.endurance_cycles:.3g} cycles, mean-stress correction {sn.mean_stress}, "
         f"below endurance: {sn.below_endurance}.",
         "",
+        *(f"**Warning: {text}.** Its stresses and damage cover only what was recorded.\n" for text in warnings),
         "Stresses include the static preload; DLF = peak / static von Mises; safety factors = limit / peak "
         "von Mises; damage by rainflow (ASTM E1049) and Miner's rule on the signed von Mises stress.",
         "",
@@ -133,11 +136,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="quasi_static: influence coefficients (fast); transient: Newmark on the component")
     ap.add_argument("--material", help="override the component's material (a key of config/materials.yaml)")
     ap.add_argument("--out", default="stress_report", help="output folder (default: %(default)s)")
+    add_allow_incomplete_option(ap)
     args = ap.parse_args(argv)
     try:
         component = load_component(args.component, material=args.material)
-        runs = {name: load_history(path) for name, path in args.run}
-        path = write_report(component, compare_runs(component, runs, args.mode), args.out)
+        runs, warnings = {}, []
+        for name, path in args.run:
+            verdict = require_complete(path, args.allow_incomplete)
+            if not verdict.complete:
+                print(f"warning: {verdict.text()}", file=sys.stderr)
+                warnings.append(verdict.text())
+            runs[verdict.mark(name)] = load_history(path)
+        path = write_report(component, compare_runs(component, runs, args.mode), args.out, warnings)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,172 @@
+"""Fault class: recordings that would lie. Every analysis tool refuses a bag that is not a
+complete record of a finished run (exit 2, with the reason) unless --allow-incomplete, and
+then marks its rows and figures; restore and replay refuse what is not MCAP and touch
+nothing but the bag they were given.
+
+Bags are built here with BagWriter from an offline run (states, the commands answering
+them, RUNNING and end status), so each fault is exactly one known defect.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+
+from suspension_ctrl.registry import controller_from_preset
+from suspension_sim import demo
+from suspension_sim.analysis import cli
+from suspension_sim.bag import completeness, rerun, restore
+from suspension_sim.bag.completeness import SeqTracker, check_bag, require_complete
+from suspension_sim.bag.playback import load_messages
+from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.writer import BagWriter
+from suspension_sim.plant.kernel import OUT_FIELDS
+from suspension_sim.ros.convert import fill_state
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
+from suspension_sim.stress import report as stress_report
+
+DT_S = 1e-3
+
+
+@pytest.fixture(scope="module")
+def run():
+    """A short offline run of the MR bump test with the passive law: (state rows, plant, commands)."""
+    sc = load_scenario("mr_test1_bump")
+    controller = controller_from_preset("passive", DT_S)
+    traj = run_offline(sc, controller, duration_s=0.2)
+    rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])
+    return rows, str(traj["plant"][0])
+
+
+def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISHED, end_run_id=0, close=True):
+    """Bag of ``run``: every state and its command, except seqs in ``skip`` and after ``last_state``;
+    status RUNNING then ``end`` with step = the run's real step count."""
+    rows, plant = run
+    steps = len(rows) - 1
+    bag = BagWriter(path)
+    bag.add_topic(STATE_TOPIC, SuspensionState, CONTROL_QOS)
+    bag.add_topic(COMMAND_TOPIC, DamperCommand, CONTROL_QOS)
+    bag.add_topic(STATUS_TOPIC, SimStatus, STATUS_QOS)
+    t_ns = 1_700_000_000_000_000_000
+    bag.write(STATUS_TOPIC, SimStatus(state=SimStatus.STATE_RUNNING, run_id=0), t_ns)
+    controller = controller_from_preset("passive", DT_S)
+    for k, row in enumerate(rows):
+        if k in skip or (last_state is not None and k > last_state):
+            continue
+        state = SuspensionState()
+        fill_state(state, row, plant)
+        bag.write(STATE_TOPIC, state, t_ns + k * 1_000_000)
+        bag.write(COMMAND_TOPIC, DamperCommand(seq=k, current_a=float(controller(state)), controller="passive"),
+                  t_ns + k * 1_000_000 + 1000)
+    bag.write(STATUS_TOPIC, SimStatus(state=end, run_id=end_run_id, step=steps, message="SIGTERM"
+                                      if end == SimStatus.STATE_ABORTED else ""), t_ns + len(rows) * 1_000_000)
+    if close:
+        bag.close()
+    else:
+        bag.flush()  # like a recorder killed mid-run: chunks on disk, no footer, no metadata.yaml
+    return path
+
+
+def test_seq_tracker_finds_every_gap_and_counts_repeats():
+    tracker = SeqTracker()
+    for seq in [0, 1, 2, 5, 6, 6, 9, 10, 3]:
+        tracker.add(seq)
+    assert tracker.gaps == [(3, 4), (7, 8)] and tracker.missing == 4 and tracker.repeated == 2
+    late = SeqTracker()
+    assert late.add(4) == (0, 3)  # a recorder that started late missed seq 0-3
+
+
+def test_a_complete_bag_passes_and_each_defect_is_named(tmp_path, run):
+    steps = len(run[0]) - 1
+    assert check_bag(write_bag(tmp_path / "ok", run)).complete
+    cases = {
+        "gap": (dict(skip={10, 11, 12}), f"{STATE_TOPIC}: 3 missing in 1 gap (seq 10-12)"),
+        "tail": (dict(last_state=steps - 5), f"reports {steps} steps ({steps + 1} states) but the bag's states "
+                                             f"end at seq {steps - 5}: 5 missing at the end"),
+        "aborted": (dict(end=SimStatus.STATE_ABORTED), f"the run did not finish: last status ABORTED at step "
+                                                       f"{steps}: SIGTERM"),
+        "mixed": (dict(end_run_id=1), "the bag mixes runs 0, 1"),
+        "cut": (dict(close=False), "no MCAP footer"),
+    }
+    for name, (kwargs, reason) in cases.items():
+        verdict = check_bag(write_bag(tmp_path / name, run, **kwargs))
+        assert not verdict.complete and any(reason in r for r in verdict.reasons), (name, verdict.reasons)
+    assert f"{COMMAND_TOPIC}: 3 missing" in check_bag(tmp_path / "gap").text()  # commands too
+    with pytest.raises(completeness.IncompleteBagError, match="10-12.*--allow-incomplete"):
+        require_complete(tmp_path / "gap")
+    assert require_complete(tmp_path / "gap", allow_incomplete=True).mark("feb") == "feb [INCOMPLETE RUN]"
+
+
+def test_metrics_refuse_an_incomplete_bag_unless_allowed_and_then_mark_it(tmp_path, run, capsys):
+    bag = write_bag(tmp_path / "gappy", run, skip={50})
+    assert cli.metrics_main([str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert "seq 50" in err and "--allow-incomplete" in err and len(err.strip().splitlines()) == 1
+    aborted = write_bag(tmp_path / "aborted", run, end=SimStatus.STATE_ABORTED)  # gap-free, so metrics can run
+    assert cli.metrics_main([str(aborted)]) == 2
+    assert "last status ABORTED" in capsys.readouterr().err
+    assert cli.metrics_main([str(aborted), "--allow-incomplete", "--out", str(tmp_path / "rep")]) == 0
+    out = capsys.readouterr().out
+    assert "aborted [INCOMPLETE RUN]" in out
+    page = (tmp_path / "rep" / "metrics.md").read_text()
+    assert "aborted [INCOMPLETE RUN]" in page and "Warning: bag" in page
+    assert cli.metrics_main([str(write_bag(tmp_path / "fine", run))]) == 0
+    assert "INCOMPLETE" not in capsys.readouterr().out
+
+
+def test_stress_report_refuses_and_marks(tmp_path, run, capsys):
+    bag = write_bag(tmp_path / "tail", run, last_state=100)
+    args = ["lower_a_arm", "--run", f"passive={bag}", "--out", str(tmp_path / "stress")]
+    assert stress_report.main(args) == 2
+    assert "missing at the end" in capsys.readouterr().err
+    assert stress_report.main(args + ["--allow-incomplete"]) == 0
+    text = (tmp_path / "stress" / "report.md").read_text()
+    assert "| passive [INCOMPLETE RUN] |" in text and "Warning: bag" in text
+
+
+def test_rerun_refuses_and_marks(tmp_path, run, capsys):
+    bag = write_bag(tmp_path / "aborted", run, end=SimStatus.STATE_ABORTED)
+    assert rerun.main([str(bag), "passive"]) == 2
+    assert "last status ABORTED" in capsys.readouterr().err
+    assert rerun.main([str(bag), "passive", "--allow-incomplete"]) == 0  # the recorded states do reproduce
+    out = capsys.readouterr().out
+    assert out.startswith("re-run [INCOMPLETE RUN]: bag") and "REPRODUCED" in out
+    assert rerun.main([str(write_bag(tmp_path / "fine", run)), "passive"]) == 0
+    assert "INCOMPLETE" not in capsys.readouterr().out
+
+
+def test_demo_refuses_a_run_whose_bag_is_incomplete(tmp_path, run, monkeypatch, capsys):
+    """The ROS loop is replaced by one that leaves a bag with a gap: the demo stops with exit 2."""
+    monkeypatch.setattr(demo, "run_through_ros", lambda scenario, preset, bag, timeout: write_bag(bag, run, skip={7}))
+    argv = ["--out", str(tmp_path), "--scenarios", "mr_test1_bump", "--controllers", "passive"]
+    assert demo.main(argv) == 2
+    assert "seq 7" in capsys.readouterr().err
+
+
+def test_restore_and_replay_refuse_non_mcap_files_and_touch_nothing_else(tmp_path, run):
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a bag\n")
+    for action in (lambda p: BagSource(p), lambda p: load_messages(p), lambda p: restore.restore_bag(p)):
+        with pytest.raises(completeness.ParameterError, match="is not an MCAP file"):
+            action(text)
+    assert restore.main([str(text)]) == 2
+    # a real but interrupted bag file lying in a folder that is not its bag directory
+    cut = write_bag(tmp_path / "cut", run, close=False)
+    loose = tmp_path / "loose"
+    loose.mkdir()
+    (cut / "cut_0.mcap").rename(loose / "copy.mcap")
+    (loose / "other.txt").write_text("keep me")
+    before = {p.name: p.read_bytes() for p in loose.iterdir()}
+    with pytest.raises(completeness.ParameterError, match="not the bag file of its directory"):
+        restore.restore_bag(loose / "copy.mcap")
+    assert {p.name: p.read_bytes() for p in loose.iterdir()} == before
+    # a metadata.yaml pointing outside its bag is refused, not followed
+    evil = write_bag(tmp_path / "evil", run)
+    meta = yaml.safe_load((evil / "metadata.yaml").read_text())
+    meta["rosbag2_bagfile_information"]["relative_file_paths"] = ["../fine/fine_0.mcap"]
+    (evil / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    with pytest.raises(completeness.ParameterError, match="only names inside the bag directory"):
+        BagSource(evil)
