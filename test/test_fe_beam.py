@@ -1,12 +1,14 @@
-"""Frame elements against beam theory: the SPEC's Timoshenko validation beam, cantilevers, slenderness."""
+"""Frame elements against beam theory: the SPEC's Timoshenko validation beam (statics; its frequencies
+are in test_fe_timoshenko_frequencies.py), cantilevers, slenderness."""
 import numpy as np
 import pytest
 
 from suspension_sim.fe import modal_analysis
 from suspension_sim.fe.beams import straight_beam
-from suspension_sim.fe.elements import mass_local, stiffness_local
+from suspension_sim.fe.elements import mass_local, shear_parameter, stiffness_local
 from suspension_sim.fe.sections import section_from_params
 from suspension_sim.params import ParameterError
+from test_fe_timoshenko_frequencies import ss_frequencies_hz
 
 # SPEC section 6 validation problem.
 L, B, H, E, RHO, KAPPA, NU, Q = 4.0, 0.2, 0.4, 9.8e9, 500.0, 0.8333, 0.3, 100.0
@@ -18,15 +20,6 @@ SEC = {"type": "rectangle", "b_m": B, "h_m": H, "kappa": KAPPA}
 
 def spec_static_midspan():
     return 5 * Q * L ** 4 / (384 * E * I) + Q * L ** 2 / (8 * KAPPA * G * A)
-
-
-def timoshenko_ss_frequency(n, L=L, E=E, G=G, A=A, I=I, rho=RHO, kappa=KAPPA):
-    """Lower root of the simply supported Timoshenko frequency equation (shear + rotary inertia)."""
-    k = n * np.pi / L
-    a = rho * A * rho * I / (kappa * G * A)
-    b = rho * I * k ** 2 + rho * A * E * I * k ** 2 / (kappa * G * A) + rho * A
-    c = E * I * k ** 4
-    return np.sqrt((b - np.sqrt(b * b - 4 * a * c)) / (2 * a)) / (2 * np.pi)
 
 
 def bending_frequencies(model, result):
@@ -45,13 +38,6 @@ def test_spec_beam_static_midspan(supports):
     assert w_mid == pytest.approx(spec_static_midspan(), rel=1e-6)
     # The shear term is a real part of the answer (about 2.4 %), not round-off.
     assert w_mid > 1.02 * 5 * Q * L ** 4 / (384 * E * I)
-
-
-def test_spec_beam_frequencies_match_timoshenko_theory():
-    m = straight_beam(L, 20, MAT, SEC, "timoshenko")
-    f = bending_frequencies(m, modal_analysis(m, 6))
-    assert f[0] == pytest.approx(timoshenko_ss_frequency(1), rel=2e-3)
-    assert f[1] == pytest.approx(timoshenko_ss_frequency(2), rel=5e-3)
 
 
 def test_cantilever_tip_deflection_eb_and_timoshenko():
@@ -74,6 +60,8 @@ def test_cantilever_frequencies_euler_bernoulli():
 
 
 def test_timoshenko_tends_to_euler_bernoulli_when_slender():
+    """First-mode ratio Timoshenko / Euler-Bernoulli (with rotary inertia rho I on w': the
+    Rayleigh beam), against theory at L/h = 2.5: sqrt(E I k^4 / (rho A + rho I k^2)), k = pi / L."""
     ratios = []
     for length in (1.0, 4.0, 16.0):
         f = {}
@@ -82,7 +70,10 @@ def test_timoshenko_tends_to_euler_bernoulli_when_slender():
             f[theory] = bending_frequencies(m, modal_analysis(m, 4))[0]
         ratios.append(f["timoshenko"] / f["euler_bernoulli"])
     assert ratios[0] < ratios[1] < ratios[2] < 1.0
-    assert ratios[0] < 0.85 and ratios[2] > 0.998
+    k = np.pi / 1.0
+    rayleigh_hz = np.sqrt(E * I * k ** 4 / (RHO * A + RHO * I * k ** 2)) / (2 * np.pi)
+    assert ratios[0] == pytest.approx(ss_frequencies_hz(1.0, 1)[0] / rayleigh_hz, rel=1e-3)
+    assert ratios[2] > 0.998
 
 
 def test_lumped_mass_converges_to_consistent():
@@ -100,11 +91,18 @@ def test_element_invariants():
         assert np.allclose(k, k.T)
         # Exactly three rigid-body modes (two translations, one rotation) with zero strain energy.
         assert np.sum(np.abs(np.linalg.eigvalsh(k)) < 1e-6 * np.abs(k).max()) == 3
-    for lumped in (False, True):
-        M = mass_local(RHO, sec, 0.5, lumped, True)
-        translation = np.array([0, 1, 0, 0, 1, 0.0])
-        assert translation @ M @ translation == pytest.approx(RHO * A * 0.5)
-        assert np.all(np.linalg.eigvalsh(M) > 0)
+    for length in (0.5, 0.1):                  # phi = 2.0 and 50
+        phi = shear_parameter(E, G, sec, length)
+        for lumped in (False, True):
+            M = mass_local(RHO, sec, length, phi, lumped, True)
+            translation = np.array([0, 1, 0, 0, 1, 0.0])
+            assert translation @ M @ translation == pytest.approx(RHO * A * length)
+            assert np.all(np.linalg.eigvalsh(M) > 0)
+        # A rigid rotation about node 1 (v = theta x, psi = theta) is in the element's
+        # shapes, so its consistent inertia is exact: rho A L^3 / 3 + rho I L.
+        rotation = np.array([0, 0, 1, 0, length, 1.0])
+        M = mass_local(RHO, sec, length, phi, False, True)
+        assert rotation @ M @ rotation == pytest.approx(RHO * (A * length ** 3 / 3 + I * length), rel=1e-12)
 
 
 def test_section_properties_and_errors():

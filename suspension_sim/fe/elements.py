@@ -3,6 +3,13 @@
 Local DOF order is ``[u1, v1, theta1, u2, v2, theta2]`` with local x from node i to
 node j. Euler-Bernoulli is the Timoshenko element with phi = 0, so one formula serves
 both theories.
+
+The Timoshenko element is the interdependent interpolation element (IIE; Friedman &
+Kosmatka 1993, "An improved two-node Timoshenko beam finite element"): deflection w
+(cubic) and section rotation psi (quadratic) are the exact static solutions of the
+shear-deformable beam for the nodal (v, theta), so theta is psi, not the slope w', and
+the stiffness is exact (static nodal results too). The consistent mass comes from the
+same shapes: translational inertia rho A on w and rotary inertia rho I on psi.
 """
 from __future__ import annotations
 
@@ -41,9 +48,14 @@ def shear_parameter(E_pa: float, G_pa: float, section: Section, length_m: float)
     return 12.0 * E_pa * section.inertia_m4 / (section.kappa * G_pa * section.area_m2 * length_m ** 2)
 
 
+def element_shear_parameter(E_pa: float, G_pa: float, section: Section, length_m: float, theory: str) -> float:
+    """phi of an element of ``theory``: 0 for Euler-Bernoulli (no shear strain)."""
+    return shear_parameter(E_pa, G_pa, section, length_m) if theory == "timoshenko" else 0.0
+
+
 def stiffness_local(E_pa: float, G_pa: float, section: Section, length_m: float, theory: str) -> np.ndarray:
     L = length_m
-    phi = shear_parameter(E_pa, G_pa, section, L) if theory == "timoshenko" else 0.0
+    phi = element_shear_parameter(E_pa, G_pa, section, L, theory)
     k = np.zeros((6, 6))
     ea = E_pa * section.area_m2 / L
     k[np.ix_(_AXIAL, _AXIAL)] = ea * np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -57,43 +69,62 @@ def stiffness_local(E_pa: float, G_pa: float, section: Section, length_m: float,
     return k
 
 
-def mass_local(rho_kgpm3: float, section: Section, length_m: float, lumped: bool, rotary_inertia: bool) -> np.ndarray:
-    """Consistent (cubic Hermite) or HRZ-lumped mass, optionally with rotary inertia rho I."""
+def mass_local(rho_kgpm3: float, section: Section, length_m: float, phi: float, lumped: bool,
+               rotary_inertia: bool) -> np.ndarray:
+    """Consistent mass of the element's shapes at shear parameter ``phi`` (phi = 0: cubic
+    Hermite), or HRZ-lumped; optionally with rotary inertia rho I on the section rotation."""
     L = length_m
     m = rho_kgpm3 * section.area_m2 * L
+    translational = _translational_mass(m, phi, L)
     if lumped:
-        # HRZ lumping: diagonal of the consistent matrix scaled to the element mass,
-        # which gives m L^2 / 78 of rotary mass per node (keeps M positive definite).
-        rot = m * L * L / 78.0 + (rho_kgpm3 * section.inertia_m4 * L / 2.0 if rotary_inertia else 0.0)
+        # HRZ lumping: diagonal of the consistent matrix scaled to the element mass
+        # (m L^2 / 78 of rotary mass per node at phi = 0, keeps M positive definite),
+        # plus half the element's rotary inertia rho I L on each node.
+        rot = m * translational[1, 1] / (2.0 * translational[0, 0])
+        rot += (rho_kgpm3 * section.inertia_m4 * L / 2.0) if rotary_inertia else 0.0
         return np.diag([m / 2, m / 2, rot, m / 2, m / 2, rot])
     M = np.zeros((6, 6))
     M[np.ix_(_AXIAL, _AXIAL)] = m / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
-    mb = m / 420.0 * np.array([
-        [156.0, 22 * L, 54.0, -13 * L],
-        [22 * L, 4 * L * L, 13 * L, -3 * L * L],
-        [54.0, 13 * L, 156.0, -22 * L],
-        [-13 * L, -3 * L * L, -22 * L, 4 * L * L],
-    ])
     if rotary_inertia:
-        mb = mb + _geometric_shape(L) * rho_kgpm3 * section.inertia_m4
-    M[np.ix_(_BENDING, _BENDING)] = mb
+        translational = translational + _rotary_shape(phi, L) * rho_kgpm3 * section.inertia_m4
+    M[np.ix_(_BENDING, _BENDING)] = translational
     return M
 
 
-def _geometric_shape(L: float) -> np.ndarray:
-    """int N'^T N' dx of the cubic Hermite shapes (shared by rotary inertia and K_G)."""
-    return 1.0 / (30.0 * L) * np.array([
-        [36.0, 3 * L, -36.0, 3 * L],
-        [3 * L, 4 * L * L, -3 * L, -L * L],
-        [-36.0, -3 * L, 36.0, -3 * L],
-        [3 * L, -L * L, -3 * L, 4 * L * L],
+def _translational_mass(m: float, phi: float, L: float) -> np.ndarray:
+    """rho A int N_w^T N_w dx of the deflection shapes (m = rho A L; Friedman & Kosmatka 1993)."""
+    a, c = 156.0 + 294.0 * phi + 140.0 * phi ** 2, 54.0 + 126.0 * phi + 70.0 * phi ** 2
+    b, d = (22.0 + 38.5 * phi + 17.5 * phi ** 2) * L, (13.0 + 31.5 * phi + 17.5 * phi ** 2) * L
+    e, f = (4.0 + 7.0 * phi + 3.5 * phi ** 2) * L * L, (3.0 + 7.0 * phi + 3.5 * phi ** 2) * L * L
+    return m / (420.0 * (1.0 + phi) ** 2) * np.array([
+        [a, b, c, -d],
+        [b, e, d, -f],
+        [c, d, a, -b],
+        [-d, -f, -b, e],
+    ])
+
+
+def _rotary_shape(phi: float, L: float) -> np.ndarray:
+    """int N_psi^T N_psi dx of the section-rotation shapes (times rho I: rotary inertia).
+
+    At phi = 0 psi is the Hermite slope, and this is int N'^T N' dx, the shape of the
+    geometric stiffness.
+    """
+    b = (3.0 - 15.0 * phi) * L
+    e, f = (4.0 + 5.0 * phi + 10.0 * phi ** 2) * L * L, (-1.0 - 5.0 * phi + 5.0 * phi ** 2) * L * L
+    return 1.0 / (30.0 * L * (1.0 + phi) ** 2) * np.array([
+        [36.0, b, -36.0, b],
+        [b, e, -b, f],
+        [-36.0, -b, 36.0, -b],
+        [b, f, -b, e],
     ])
 
 
 def geometric_local(axial_force_n: float, length_m: float) -> np.ndarray:
-    """Consistent geometric (stress-stiffening) matrix; tension positive stiffens."""
+    """Consistent geometric (stress-stiffening) matrix P int N'^T N' dx of the cubic
+    Hermite shapes, for both theories; tension positive stiffens."""
     kg = np.zeros((6, 6))
-    kg[np.ix_(_BENDING, _BENDING)] = axial_force_n * _geometric_shape(length_m)
+    kg[np.ix_(_BENDING, _BENDING)] = axial_force_n * _rotary_shape(0.0, length_m)
     return kg
 
 
@@ -141,9 +172,16 @@ class FrameElement:
         T = self.T
         return T.T @ self.stiffness_local(E_pa) @ T
 
+    @property
+    def shear_parameter(self) -> float:
+        """phi of the element (0 for Euler-Bernoulli); depends on E only through E/G = 2 (1 + nu)."""
+        return element_shear_parameter(self.material.E_pa, self.material.G_pa, self.section, self.length_m,
+                                       self.theory)
+
     def mass(self, lumped: bool = False, rotary_inertia: bool = True) -> np.ndarray:
         T = self.T
-        return T.T @ mass_local(self.material.rho_kgpm3, self.section, self.length_m, lumped, rotary_inertia) @ T
+        return T.T @ mass_local(self.material.rho_kgpm3, self.section, self.length_m, self.shear_parameter,
+                                lumped, rotary_inertia) @ T
 
     def geometric(self, axial_force_n: float) -> np.ndarray:
         T = self.T
