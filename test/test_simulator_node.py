@@ -142,7 +142,9 @@ def test_runtime_strategy_swap_through_parameter_service(graph):
 
 
 def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
-    """The controller's own executor stops (a hung ECU); a new controller then takes over."""
+    """The controller's own executor stops (a hung ECU); once it is gone from the graph (its
+    executor shut down: the process killed), a new controller takes over. While the hung
+    one is still on the graph, the run stays locked onto it (test/faults/test_shared_graph.py)."""
     executor, add, probe, states, statuses = graph
     timeout_s = 0.5   # generous: the two executors take turns on a loaded machine
     sim = add(simulator(duration_s=1.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.0))
@@ -158,6 +160,7 @@ def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
     assert spin_until(executor, lambda: sim.simulation.step_index > seq_engaged + 100, 30)
     controller_executor.remove_node(controller)
     controller.destroy_node()
+    controller_executor.shutdown()    # releases the node's handles: its publisher leaves the graph
     add(ControllerNode(strategy="passive", node_name="controller_restarted"))
     assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
     final = final_status(executor, statuses)

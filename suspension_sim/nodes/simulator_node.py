@@ -16,11 +16,29 @@ Modes (parameter ``mode``):
 * ``realtime``: a wall-clock loop at ``real_time_factor``; the latest command is held
   (zero-order hold); command age and deadline misses are reported in the status.
 * ``free``: as fast as possible, holding the latest command, never waiting.
+
+Integrity on a shared graph: in lockstep the run locks onto the publisher (DataWriter GID)
+of the first accepted command; commands from any other publisher are rejected and counted
+(``commands_rejected_foreign``), so a second node on the command topic cannot take over
+the damper, whatever seq and controller name it sends. The lock moves to another
+publisher only once the locked one has left the graph (a restarted controller). Other
+publishers on the state topic (a second simulator, a replay) are counted in
+``other_state_publishers`` and warned about; a simulator does not start a run on such a
+graph unless ``allow_shared_graph`` is set. Graph queries run on a slow wall-clock timer
+(GRAPH_CHECK_PERIOD_S), which also logs the rejected commands with their reasons; the
+step itself only compares the publisher GID of each command.
+
+Runs end loudly: FINISHED at the end of the scenario, FAULT (and the run stops) when the
+plant state goes non-finite, ABORTED when the node is shut down (SIGINT/SIGTERM) before the
+end; each is the latched status, with the reason in ``message``. Scenario parameters are
+checked by building the plant, road and files they name; a reset that cannot build its
+scenario answers ``success=false`` with the reason and the previous scenario stays.
 """
 from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -30,10 +48,12 @@ from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, Suspe
 
 from suspension_sim.params import ParameterError, ParamSpec
 from suspension_sim.ros.convert import field_reader, fill_state, stamp
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
-                                          RESET_SERVICE, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
+from suspension_sim.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
+from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, HISTORY_QOS, RESET_SERVICE,
+                                          SERVICE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
 from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
 from suspension_sim.ros.spin import run_node
+from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
 from suspension_sim.simulation import Simulation, make_simulation
 
@@ -59,15 +79,28 @@ NODE_PARAMETERS = [
               min=0.001, max=3600.0, unit="s"),
     ParamSpec("free_batch_steps", 50, "Free mode: steps per executor turn (commands are read between turns)",
               min=1, max=100000),
-    ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished"),
+    ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished (or faulted)"),
+    ParamSpec("allow_shared_graph", False, "Start a run although other nodes publish on the state topic (another "
+              "simulator, a replay): their states would mix with this run's"),
 ]
 
 #: Wall time the graph must stay matched before a run starts (discovery of the other side).
 STARTUP_SETTLE_S = 0.25
 #: shutdown_on_finish: longest wait for subscribers to acknowledge the last samples.
 SHUTDOWN_ACK_TIMEOUT_S = 5.0
+#: Shutdown (signal): longest wait for subscribers to acknowledge the ABORTED status.
+ABORT_ACK_TIMEOUT_S = 1.0
+#: Wall time between graph checks (other state publishers, the locked controller) and
+#: reports of rejected commands: the rate limit of those warnings.
+GRAPH_CHECK_PERIOD_S = 1.0
+#: Fail-safe active, foreign commands arriving: shortest wall time between checks whether
+#: the locked controller has left the graph (so a restarted controller takes over soon).
+RELOCK_CHECK_PERIOD_S = 0.1
+#: A simulator waiting to start says what it waits for this often.
+WAIT_LOG_PERIOD_S = 5.0
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
+ABORTED, FAULT = SimStatus.STATE_ABORTED, SimStatus.STATE_FAULT
 _READ_COMMAND = field_reader(DamperCommand, ("seq", "current_a", "controller"))
 
 
@@ -88,8 +121,9 @@ class SimulatorNode(Node):
         self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
         self._status_pub = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
         self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-        self._command_sub = self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, CONTROL_QOS)
-        self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        self._command_sub = self.create_subscription(DamperCommand, COMMAND_TOPIC,
+                                                     with_message_info(self._on_command), HISTORY_QOS)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset, qos_profile=SERVICE_QOS)
 
         self._state_msg = SuspensionState()
         self._clock_msg = Clock()
@@ -98,21 +132,28 @@ class SimulatorNode(Node):
         self._commands_accepted = 0
         self._controller_name = ""
         self._failsafe_active = False
+        self._controller_gid = None
         self._sim = make_simulation(Scenario.from_params(self._scenario_values))
         self._stress_msg = ComponentStress()
         self._stress_pub = None
         self._add_stress_publisher()
         self._run_state = IDLE
+        self._wall_start = time.monotonic()
         self._loop_timer = None
         self._status_timer = None
         self._ready_since = None
+        self._wait_log_at = time.monotonic() + WAIT_LOG_PERIOD_S
         self._start_timer = self.create_timer(0.05, self._try_start)
+        self._reset_rejections()
+        self._relock_checked_at = -math.inf
+        self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_graph)
         self._publish_status()
 
     # --- parameters ---------------------------------------------------------------------
     def _on_scenario_change(self, values: dict) -> None:
-        """Scenario parameters are checked now and take effect at the next reset."""
-        Scenario.from_params({**self._scenario_values, **values})
+        """Scenario parameters are checked now, by building what they describe, and take
+        effect at the next reset."""
+        build_simulation({**self._scenario_values, **values})
         self._scenario_values.update(values)
         self.get_logger().info(f"scenario parameters {sorted(values)} changed: they apply at the next reset")
 
@@ -135,12 +176,20 @@ class SimulatorNode(Node):
         match too, so the first state and the first command are not lost to discovery.
         """
         wanted = self._cfg["wait_for_subscribers"]
-        ready = wanted == 0 or (self._state_pub.get_subscription_count() >= wanted
-                                and self._command_sub.get_publisher_count() >= 1)
-        if not ready:
-            self._ready_since = None
-            return
+        subscribers, commanders = self._state_pub.get_subscription_count(), self._command_sub.get_publisher_count()
+        waiting_for = [] if wanted == 0 or (subscribers >= wanted and commanders >= 1) else [
+            f"{wanted} subscribers of {STATE_TOPIC} (have {subscribers}) and a publisher of {COMMAND_TOPIC} "
+            f"(have {commanders})"]
+        occupied = self._graph_occupied()
+        if occupied:
+            waiting_for.append(occupied)
         now = time.monotonic()
+        if waiting_for:
+            self._ready_since = None
+            if now >= self._wait_log_at:
+                self._wait_log_at = now + WAIT_LOG_PERIOD_S
+                self.get_logger().info(f"waiting to start: {'; '.join(waiting_for)}")
+            return
         if wanted and self._ready_since is None:
             self._ready_since = now
         if wanted and now - self._ready_since < STARTUP_SETTLE_S:
@@ -148,13 +197,32 @@ class SimulatorNode(Node):
         self._start_timer.cancel()
         self._start()
 
+    def _graph_occupied(self) -> str:
+        """Why this graph is not this simulator's alone ('' when it is, or when shared
+        graphs are allowed); updates other_state_publishers."""
+        others = max(0, self.count_publishers(STATE_TOPIC) - 1)
+        if others != self._status.other_state_publishers:
+            self._status.other_state_publishers = others
+            if others:
+                nodes = ", ".join(sorted(publisher_nodes(self, STATE_TOPIC).values()))
+                self._status.message = (f"{others} other publisher(s) on {STATE_TOPIC} (another simulator or a "
+                                        f"replay?); its publishers' nodes: {nodes}")
+                self.get_logger().warning(self._status.message)
+            self._publish_status()
+        if not others or self._cfg["allow_shared_graph"]:
+            return ""
+        return (f"the graph to itself: {others} other node(s) publish on {STATE_TOPIC} "
+                "(set allow_shared_graph:=true to run anyway)")
+
     def _start(self) -> None:
         self._sim.reset()
         self._current_range_a = self._sim.params.current_range_a
         self._plant_name = self._sim.params.name
         s = self._status
         s.step = 0
-        s.commands_rejected_invalid = s.commands_rejected_seq = 0
+        s.commands_rejected_invalid = s.commands_rejected_seq = s.commands_rejected_foreign = 0
+        self._controller_gid = None
+        self._reset_rejections()
         # per-command bookkeeping in plain attributes, copied into the status when it is published
         self._commands_accepted = 0
         self._controller_name = ""
@@ -209,19 +277,47 @@ class SimulatorNode(Node):
         self._status_timer = self._replace_timer(self._status_timer, self._cfg["status_period_s"],
                                                  self._publish_status)
 
-    def _finish(self) -> None:
-        self._run_state = FINISHED
+    def _end_run(self, state: int, message: str) -> None:
+        """Stop the loop and publish the final (latched) status."""
+        self._run_state = state
         for timer in (self._loop_timer, self._status_timer):
             if timer is not None:
                 self.destroy_timer(timer)
         self._loop_timer = self._status_timer = None
-        self.get_logger().info(
-            f"run {self._status.run_id} finished: {self._sim.step_index} steps, {self._sim.t_s:g} s simulated, "
-            f"RTF {self._rtf():.2f}, {self._status.command_timeouts} fail-safe engagements, "
-            f"{self._status.commands_rejected_invalid + self._status.commands_rejected_seq} commands rejected")
+        self._report_rejections()
+        s = self._status
+        s.message = message or s.message
+        summary = (f"{self._sim.step_index} steps, {self._sim.t_s:g} s simulated, RTF {self._rtf():.2f}, "
+                   f"{s.command_timeouts} fail-safe engagements, "
+                   f"{s.commands_rejected_invalid + s.commands_rejected_seq + s.commands_rejected_foreign} "
+                   "commands rejected")
+        if state == FINISHED:
+            self.get_logger().info(f"run {s.run_id} finished: {summary}")
+        else:
+            self.get_logger().error(f"run {s.run_id} {'aborted' if state == ABORTED else 'faulted'}: {message} "
+                                    f"({summary})")
         self._publish_status()
-        if self._cfg["shutdown_on_finish"]:
+        if state != ABORTED and self._cfg["shutdown_on_finish"]:
             self._shutdown_timer = self.create_timer(0.2, self._shutdown_when_delivered)
+
+    def _finish(self) -> None:
+        self._end_run(FINISHED, "")
+
+    def _fault(self) -> None:
+        bad = [f"{name} = {value!r}" for name, value in zip(OUT_FIELDS, self._sim.values.tolist())
+               if not math.isfinite(value)]
+        self._end_run(FAULT, f"plant state went non-finite at seq {self._sim.step_index} "
+                             f"(t = {self._sim.t_s:g} s): {', '.join(bad)}; the run is stopped")
+
+    def on_shutdown(self, reason: str = "shutdown") -> None:
+        """The node is going down (run_node calls this with the signal): a run that has not
+        ended is ABORTED, and the latched status reaches the subscribers before exit."""
+        if self._run_state in (IDLE, RUNNING):
+            where = (f"at seq {self._sim.step_index} of {self._sim.n_steps}" if self._run_state == RUNNING
+                     else "before the run started")
+            self._start_timer.cancel()
+            self._end_run(ABORTED, f"aborted by {reason} {where}")
+            self._status_pub.wait_for_all_acked(Duration(seconds=ABORT_ACK_TIMEOUT_S))
 
     def _shutdown_when_delivered(self) -> None:
         """Exit only once every subscriber has acknowledged the last states and the
@@ -238,12 +334,18 @@ class SimulatorNode(Node):
         self.context.try_shutdown()
 
     def _on_reset(self, request, response):
+        """Never raises: a scenario that cannot be built, or a graph that is not free,
+        answers success=false with the reason and the previous scenario stays."""
         try:
-            scenario = Scenario.from_params(self._scenario_values)
+            occupied = self._graph_occupied()
+            if occupied:
+                raise ParameterError(f"reset refused: this simulator needs {occupied}")
+            sim = build_simulation(self._scenario_values)
         except ParameterError as exc:
+            self.get_logger().error(str(exc))
             response.success, response.message = False, str(exc)
             return response
-        self._sim = make_simulation(scenario)
+        self._sim = sim
         self._add_stress_publisher()
         self._status.run_id += 1
         self._start_timer.cancel()
@@ -252,29 +354,101 @@ class SimulatorNode(Node):
         return response
 
     # --- commands -----------------------------------------------------------------------
-    def _on_command(self, msg: DamperCommand) -> None:
+    def _on_command(self, msg: DamperCommand, message_info: dict) -> None:
         seq, current_a, controller = _READ_COMMAND(msg)
         if self._run_state != RUNNING:
+            return
+        lockstep = self._cfg["mode"] == "lockstep"
+        gid = message_info["publisher_gid"]
+        if lockstep and gid != self._controller_gid and self._controller_gid is not None:
+            self._reject_foreign(gid)
             return
         lo, hi = self._current_range_a
         if not lo <= current_a <= hi:           # also false for NaN, and the range is finite
             self._status.commands_rejected_invalid += 1
-            self._status.message = f"rejected command seq {seq}: current {current_a!r} A outside [{lo}, {hi}] A"
+            self._last_invalid = (seq, current_a, controller)
             return
         k = self._sim.step_index
-        if self._cfg["mode"] == "lockstep":
+        if lockstep:
             if seq != k:
                 self._status.commands_rejected_seq += 1
-                self._status.message = f"rejected command seq {seq}: waiting for seq {k}"
+                self._last_bad_seq = (seq, k, controller)
                 return
+            if self._controller_gid is None:
+                self._lock_onto(gid, controller)
             self._accept(seq, controller)
             self._step(current_a)
         elif seq > k:
             self._status.commands_rejected_seq += 1
-            self._status.message = f"rejected command seq {seq}: newest state is seq {k}"
+            self._last_bad_seq = (seq, k, controller)
         elif seq >= self._latest_seq:
             self._accept(seq, controller)
             self._latest_current_a, self._latest_seq, self._latest_wall = current_a, seq, time.monotonic()
+
+    def _lock_onto(self, gid: dict, controller: str) -> None:
+        self._controller_gid = gid
+        self.get_logger().info(f"run {self._status.run_id} locked onto controller '{controller}', "
+                               f"{describe_publisher(self, COMMAND_TOPIC, gid_bytes(gid))}")
+
+    def _reject_foreign(self, gid: dict | None) -> None:
+        self._status.commands_rejected_foreign += 1
+        key = gid_bytes(gid)
+        self._foreign[key] = self._foreign.get(key, 0) + 1
+        if self._failsafe_active:
+            # the locked controller is silent: a restarted one may be knocking
+            now = time.monotonic()
+            if now - self._relock_checked_at >= RELOCK_CHECK_PERIOD_S:
+                self._relock_checked_at = now
+                self._release_lock_if_gone()
+
+    def _release_lock_if_gone(self) -> None:
+        """The locked controller has left the graph: the next valid command's publisher is locked onto."""
+        locked = gid_bytes(self._controller_gid)
+        if locked not in publisher_nodes(self, COMMAND_TOPIC):
+            self._controller_gid = None
+            self.get_logger().warning(f"the controller this run locked onto (publisher {gid_text(locked)}) has "
+                                      "left the graph: the next valid command's publisher takes over")
+
+    def _reset_rejections(self) -> None:
+        """Rejections since the last report: the last invalid and wrong-seq command, foreign counts by GID."""
+        self._last_invalid: tuple[int, float, str] | None = None
+        self._last_bad_seq: tuple[int, int, str] | None = None
+        self._foreign: dict[bytes, int] = {}
+        self._reported = (0, 0)
+
+    def _report_rejections(self) -> None:
+        """Log what was rejected since the last report, with the reasons (rate-limited by the caller)."""
+        s, log = self._status, self.get_logger()
+        invalid, bad_seq = s.commands_rejected_invalid - self._reported[0], s.commands_rejected_seq - self._reported[1]
+        self._reported = (s.commands_rejected_invalid, s.commands_rejected_seq)
+        if invalid and self._last_invalid is not None:
+            seq, current_a, controller = self._last_invalid
+            lo, hi = self._current_range_a
+            why = ("is not a finite current" if not math.isfinite(current_a)
+                   else f"outside the damper's {lo:g}-{hi:g} A of plant '{self._plant_name}'")
+            s.message = (f"rejected {invalid} command(s) with an invalid current, the last from controller "
+                         f"'{controller}' at seq {seq}: {current_a!r} A {why}")
+            log.warning(s.message)
+        if bad_seq and self._last_bad_seq is not None:
+            seq, k, controller = self._last_bad_seq
+            log.warning(f"rejected {bad_seq} command(s) with a wrong seq, the last from controller '{controller}': "
+                        f"seq {seq} while the newest state is seq {k}")
+        if self._foreign:
+            locked = describe_publisher(self, COMMAND_TOPIC, gid_bytes(self._controller_gid))
+            for gid, n in self._foreign.items():
+                s.message = (f"rejected {n} command(s) from {describe_publisher(self, COMMAND_TOPIC, gid)}: not the "
+                             f"controller this run locked onto ({locked})")
+                log.warning(s.message)
+            self._foreign = {}
+
+    def _check_graph(self) -> None:
+        """Slow timer: other state publishers, the locked controller still there, rejection reports."""
+        self._graph_occupied()
+        if self._run_state != RUNNING:
+            return
+        if self._controller_gid is not None and self._cfg["mode"] == "lockstep":
+            self._release_lock_if_gone()
+        self._report_rejections()
 
     def _accept(self, seq: int, controller: str) -> None:
         self._commands_accepted += 1
@@ -305,8 +479,9 @@ class SimulatorNode(Node):
         sim = self._sim
         sim.advance(current_a)
         self._waiting_since = time.monotonic()
-        self._publish_state()
-        if sim.finished:
+        if not self._publish_state():
+            self._fault()
+        elif sim.finished:
             self._finish()
 
     def _lockstep_watchdog(self) -> None:
@@ -349,8 +524,10 @@ class SimulatorNode(Node):
             self._step(self._held_current())
 
     # --- publishing ---------------------------------------------------------------------
-    def _publish_state(self) -> None:
-        fill_state(self._state_msg, self._sim.values, self._plant_name)
+    def _publish_state(self) -> bool:
+        """Publish the current sample (also a non-finite one: the recording shows the blow-up);
+        False when it is not finite."""
+        finite = fill_state(self._state_msg, self._sim.values, self._plant_name)
         self._state_pub.publish(self._state_msg)
         stresses = self._sim.stresses() if self._stress_pub is not None else None
         if stresses is not None:
@@ -362,6 +539,7 @@ class SimulatorNode(Node):
         if self._clock_wanted:
             self._clock_msg.clock = self._state_msg.header.stamp
             self._clock_pub.publish(self._clock_msg)
+        return finite
 
     def _rtf(self) -> float:
         wall = time.monotonic() - self._wall_start if self._run_state != IDLE else 0.0
@@ -395,6 +573,25 @@ class SimulatorNode(Node):
     @property
     def run_state(self) -> int:
         return self._run_state
+
+    @property
+    def status(self) -> SimStatus:
+        """The status as last published (tests read its counters)."""
+        return self._status
+
+
+def build_simulation(scenario_values: dict[str, Any]) -> Simulation:
+    """The simulation the scenario parameters describe (plant preset, road, the files they
+    name), or a ParameterError with the one-line reason whatever failed (a preset file that
+    does not parse, a missing road file, ...): nothing a parameter names may crash the node."""
+    try:
+        return make_simulation(Scenario.from_params(scenario_values))
+    except ParameterError:
+        raise
+    except Exception as exc:   # noqa: BLE001 (the reason goes back to the caller)
+        raise ParameterError(f"scenario (plant '{scenario_values.get('plant')}', road "
+                             f"'{scenario_values.get('road.type')}') cannot be built: "
+                             f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
 
 
 def main(args=None) -> int:

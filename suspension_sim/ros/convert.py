@@ -10,6 +10,7 @@ checks. It costs about a quarter of calling the setters one by one.
 """
 from __future__ import annotations
 
+import math
 from operator import attrgetter
 
 from builtin_interfaces.msg import Time
@@ -72,9 +73,12 @@ def stamp(t_s: float) -> Time:
     return out
 
 
-def fill_state(msg: SuspensionState, values, plant: str) -> None:
+def fill_state(msg: SuspensionState, values, plant: str) -> bool:
     """Copy a plant output vector (kernel.OUT_FIELDS order, as ``Simulation.values``) into
-    a SuspensionState message in place."""
+    a SuspensionState message in place. True when every value is finite: one sum over the
+    floats the message takes anyway (a NaN or an infinity anywhere makes it non-finite)."""
     v = values.tolist()
     set_stamp(msg.header.stamp, v[_T])
-    _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *v[_FLOATS]))
+    floats = v[_FLOATS]
+    _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *floats))
+    return math.isfinite(sum(floats))

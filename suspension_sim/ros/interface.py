@@ -5,12 +5,15 @@ Reliable because lockstep mode must not lose a single state or command (a lost s
 would stall or desynchronise the loop); volatile because a late-joining controller must
 act on fresh states, never on a replayed history; a small depth bounds latency when a
 consumer falls behind in free/realtime mode. Publishers of states and commands, and
-readers that must see every sample (recorder, tests), use HISTORY_QOS instead: the same
+readers that must see every sample (recorder, tests, the simulator's command reader: a
+burst of bad commands from a foreign node must not push the valid one out of its queue,
+which would be a false fail-safe), use HISTORY_QOS instead: the same
 policies with a deep history, because a reliable writer only re-sends what is still in
 its history; a recorder that lags for a moment while the simulator free-runs then
 catches up instead of losing samples. The status topic is TRANSIENT_LOCAL with
 depth 1, so a recorder or script that joins late still sees the latest state (e.g.
-FINISHED) at once.
+FINISHED) at once. The reset service keeps SERVICE_DEPTH requests, so every one of a
+burst of reset calls is answered (the default depth of 10 drops the rest unanswered).
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -39,6 +42,9 @@ STATUS_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+
+SERVICE_DEPTH = 1000
+SERVICE_QOS = _loop_qos(SERVICE_DEPTH)
 
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

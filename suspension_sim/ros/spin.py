@@ -1,6 +1,7 @@
 """One ``main`` for every node executable: init, EventsExecutor, clean shutdown."""
 from __future__ import annotations
 
+import inspect
 import signal
 import sys
 from pathlib import Path
@@ -15,6 +16,9 @@ from rclpy.task import Future
 
 from suspension_sim.params import ParameterError
 
+#: Exit status of a program interrupted before it was up (Ctrl-C while starting): 128 + SIGINT.
+EXIT_INTERRUPTED = 128 + signal.SIGINT
+
 
 def make_executor():
     """EventsExecutor: several times faster than SingleThreadedExecutor for tight loops."""
@@ -26,13 +30,17 @@ def make_executor():
 def run_node(factory: Callable[[], Node], args=None) -> int:
     """Create the node, spin it until shutdown or SIGINT/SIGTERM, then clean up.
 
-    A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there);
-    it runs on every exit path so nothing recorded is lost. A parameter the node refuses
-    at start-up ends the program with the reason and exit status 2, not a traceback.
+    A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there), or
+    ``on_shutdown(reason)`` to learn why ('SIGINT', 'SIGTERM' or 'context shutdown'); it
+    runs on every exit path so nothing recorded is lost. A parameter the node refuses at
+    start-up ends the program with the reason and exit status 2, not a traceback; Ctrl-C
+    while the node is still being created ends it quietly with status 130. A signal once
+    the node runs is its ordinary stop: status 0.
     """
-    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    reason = "context shutdown"
     try:
+        rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
         try:
             node = factory()
         except (ParameterError, ParameterException) as exc:   # ours, and rclpy's range/type checks
@@ -44,9 +52,9 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         # destroyed while the context is still valid, so no callback runs on dead handles.
         stop = Future()
 
-        def request_stop(*_):
+        def request_stop(signum=None, _frame=None):
             if not stop.done():
-                stop.set_result(True)
+                stop.set_result(signal.Signals(signum).name if signum is not None else "context shutdown")
 
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, request_stop)
@@ -58,10 +66,15 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
                 executor.spin_until_future_complete(stop, timeout_sec=1.0)
         except ExternalShutdownException:
             pass
+        reason = stop.result() if stop.done() else reason
+    except KeyboardInterrupt:      # Ctrl-C before the handlers above were installed
+        return EXIT_INTERRUPTED
     finally:
         if node is not None:
             hook = getattr(node, "on_shutdown", None)
-            if hook is not None:
+            if hook is not None and inspect.signature(hook).parameters:
+                hook(reason)
+            elif hook is not None:
                 hook()
             node.destroy_node()
         rclpy.try_shutdown()
