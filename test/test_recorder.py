@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -57,16 +58,23 @@ class FakeSimulator:
         self.clock.publish(clock)
 
 
-def record_in_process(tmp_path, n, *, extra=(), before=None, finish=True, timeout_s=10.0):
-    """Run a recorder and a fake simulator in one executor; returns (bag path, recorder)."""
+@contextmanager
+def recorder_with_fake_simulator(tmp_path, extra=(), grace_s=0.2):
+    """A recorder writing ``tmp_path/run`` and a fake simulator matched to it, in one executor:
+    yields (bag path, recorder, simulator, executor)."""
     out = tmp_path / "run"
     with ros_context() as ctx:
         rec = recorder_node.RecorderNode(context=ctx, parameter_overrides=[
-            Parameter("output", value=str(out)), Parameter("finish_grace_s", value=0.2), *extra])
+            Parameter("output", value=str(out)), Parameter("finish_grace_s", value=grace_s), *extra])
         sim = FakeSimulator(ctx)
         executor = make_executor(ctx, rec, sim.node)
-        topics = rec.get_parameter("topics").value
-        assert spin_until(executor, lambda: sim.matched(topics), 10.0)
+        assert spin_until(executor, lambda: sim.matched(rec.get_parameter("topics").value), 10.0)
+        yield out, rec, sim, executor
+
+
+def record_in_process(tmp_path, n, *, extra=(), before=None, finish=True, timeout_s=10.0):
+    """Run a recorder and a fake simulator in one executor; returns (bag path, recorder)."""
+    with recorder_with_fake_simulator(tmp_path, extra) as (out, rec, sim, executor):
         if before is not None:
             before(sim, executor)
         sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, scenario="test"))

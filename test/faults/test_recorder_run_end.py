@@ -1,6 +1,6 @@
 """Fault class: runs end loudly and recordings never lie, recorder side.
 
-In-process recorder + fake simulator (test_recorder.FakeSimulator): the recorder closes
+In-process recorder + fake simulator (test_recorder.recorder_with_fake_simulator): the recorder closes
 a complete bag on ABORTED and FAULT, when the simulator leaves the graph, and on a new
 run (one bag, one run); gaps in seq are logged and written into metadata.yaml.
 """
@@ -14,28 +14,20 @@ from rclpy.parameter import Parameter
 from rosbags.rosbag2 import Reader as RosbagsReader
 from suspension_msgs.msg import SimStatus
 
-from ros_fixtures import make_executor, ros_context, spin_until
+from ros_fixtures import spin_until
 from suspension_sim.bag.completeness import END_KEY, GAPS_KEY, MISSING_KEY, RUN_ID_KEY, check_bag
 from suspension_sim.bag.reader import BagSource, read_bag
-from suspension_sim.nodes import recorder_node
 from suspension_sim.ros.interface import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
-from test_recorder import FakeSimulator
+from test_recorder import recorder_with_fake_simulator
 
 pytestmark = pytest.mark.ros
 HANG_S = 20.0  # only bounds a hang
 
 
 def record(tmp_path, script, *extra):
-    """Recorder and fake simulator in one executor; ``script(sim, spin)`` plays the run.
-    Returns (bag path, custom_data of its metadata.yaml, the recorder)."""
-    out = tmp_path / "run"
-    with ros_context() as ctx:
-        rec = recorder_node.RecorderNode(context=ctx, parameter_overrides=[
-            Parameter("output", value=str(out)), Parameter("finish_grace_s", value=0.1), *extra])
-        sim = FakeSimulator(ctx)
-        executor = make_executor(ctx, rec, sim.node)
-        assert spin_until(executor, lambda: sim.matched(rec.get_parameter("topics").value), HANG_S)
-
+    """Recorder and fake simulator in one executor; ``script(sim, spin, recorder)`` plays the
+    run. Returns (bag path, custom_data of its metadata.yaml, the recorder)."""
+    with recorder_with_fake_simulator(tmp_path, extra, grace_s=0.1) as (out, rec, sim, executor):
         def spin(condition=lambda: False, timeout_s=0.2):
             return spin_until(executor, condition, timeout_s)
 
