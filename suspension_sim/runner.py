@@ -9,9 +9,10 @@ import numpy as np
 
 from .params import ParameterError, check_positive
 from .plant import kernel
+from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
 from .scenario import Scenario
-from .simulation import BOOL_FIELDS, STATE_FIELDS, Simulation, StateSample, make_simulation
+from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample, make_simulation
 
 Controller = Callable[[StateSample], float]
 
@@ -94,9 +95,9 @@ class Trajectory:
 
 
 def run_offline(scenario: Scenario, controller: Controller, duration_s: float | None = None,
-                params: QuarterCarParams | None = None) -> Trajectory:
+                params: QuarterCarParams | FECornerParams | None = None) -> Trajectory:
     """Loop k: sample k -> controller -> advance; records samples 0..n (n periods)."""
-    sim = make_simulation(scenario) if params is None else Simulation(scenario, params)
+    sim = make_simulation(scenario, params)
     if duration_s is None:
         n = sim.n_steps
     else:

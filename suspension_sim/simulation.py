@@ -163,9 +163,7 @@ class Simulation:
         t = road_time_grid(first, n, self._dt, self._n_sub)
         x = self.speed.distance_m(t)
         self._rows = self.road.height_m(x)
-        # the samples first ... first + n are at the periods' first stage times and the last end
-        t_k, x_k = np.append(t[:, 0], t[-1, -1]), np.append(x[:, 0], x[-1, -1])
-        self._stamps = np.column_stack((np.arange(first, first + n + 1), t_k, x_k, self.speed.speed_mps(t_k)))
+        self._stamps = sample_stamps(first, t, x, self.speed)
         self._block_start = first
         return k - first
 
@@ -175,9 +173,19 @@ class Simulation:
                         self._table_e, self._table_t, self._out)
 
 
-def make_simulation(scenario: Scenario):
-    """The plant the scenario's preset describes: the FE corner (:class:`FESimulation`,
-    preset with an FE ``model``) or the quarter car (:class:`Simulation`)."""
+def sample_stamps(first: int, t_grid: np.ndarray, x_grid: np.ndarray, speed) -> np.ndarray:
+    """(seq, t_s, x_m, speed_mps) of the samples first ... first + n of a block of n periods,
+    from its stage times and distances (:func:`road_time_grid`): the samples lie at the
+    periods' first stages and at the block's last end."""
+    t_k, x_k = np.append(t_grid[:, 0], t_grid[-1, -1]), np.append(x_grid[:, 0], x_grid[-1, -1])
+    return np.column_stack((np.arange(first, first + len(t_k)), t_k, x_k, speed.speed_mps(t_k)))
+
+
+def make_simulation(scenario: Scenario, params=None):
+    """The plant the scenario's preset describes (or ``params``, already built): the FE
+    corner (:class:`FESimulation`, preset with an FE ``model``) or the quarter car
+    (:class:`Simulation`)."""
     from .fe_simulation import FESimulation, load_plant_preset   # it builds on this module
-    params = load_plant_preset(scenario.plant)
+    if params is None:
+        params = load_plant_preset(scenario.plant)
     return Simulation(scenario, params) if isinstance(params, QuarterCarParams) else FESimulation(scenario, params)

@@ -1,0 +1,51 @@
+"""``suspension_study``: run a study file (controllers x plants x road populations)."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..params import ParameterError, config_names
+from .design import load_study
+from .execution import IN_PROCESS, LOCAL, run_study
+
+EPILOG = f"""shipped studies (config/studies): {', '.join(config_names('studies'))}
+
+Re-running the same command resumes: runs already in --out are skipped. --scheduler
+takes '{LOCAL}' (an embedded Dask LocalCluster, one worker per core unless --workers),
+'{IN_PROCESS}' (no Dask) or the address of a running Dask scheduler, e.g.
+tcp://10.0.0.5:8786 (started with `dask scheduler` and `dask worker ADDRESS`)."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="suspension_study", description=__doc__, epilog=EPILOG,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("study", help="study name (config/studies) or path to a study YAML")
+    ap.add_argument("--out", type=Path, required=True, help="output folder (results, report, chunks)")
+    ap.add_argument("--scheduler", default=LOCAL, help=f"{LOCAL} (default), {IN_PROCESS} or tcp://HOST:PORT")
+    ap.add_argument("--workers", type=int, default=None, help="workers of the embedded LocalCluster "
+                    "(default: one per core)")
+    ap.add_argument("--optimize", action="store_true",
+                    help="first tune the controller of the study's 'optimize' section (differential evolution)")
+    ap.add_argument("--no-report", action="store_true", help="write the results only")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    t0 = time.monotonic()
+    try:
+        study = load_study(args.study)
+        table = run_study(study, args.out, args.scheduler, args.workers, optimize=args.optimize,
+                          report=not args.no_report, progress=not args.quiet)
+    except ParameterError as exc:
+        print(f"suspension_study: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\nsuspension_study: interrupted; finished runs are kept in {args.out}/chunks; run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    print(f"[study] {len(table)} runs in {time.monotonic() - t0:.1f} s -> {args.out / 'results.parquet'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

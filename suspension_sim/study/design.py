@@ -1,0 +1,379 @@
+"""A study file -> the list of runs it names: controllers x plants x roads.
+
+A study is a ROS params file (``config/studies/*.yaml``, node section ``study``) naming
+its factors; :func:`load_study` validates it completely (every preset is loaded, every
+plant variant and road built once) so a bad file fails before any run starts, with one
+line naming the key.
+
+Designs: ``factorial`` crosses every level of every factor. ``lhs`` and ``sobol`` draw
+``samples`` space-filling points (``scipy.stats.qmc``) for each sampled group, that is the
+``ranges`` of one controller preset, and the plants' ``scale_ranges``; the groups are then
+crossed with each other and with the listed levels. Identical runs (same definition,
+whatever their label) are kept once, under the first label.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from scipy.stats import qmc
+
+from ..analysis.scenario_matrix import bump_family
+from ..fe_simulation import plant_from_params
+from ..params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
+                      load_params_file, resolve_config_file, unflatten, validate_all)
+from ..road.factory import ROAD_PARAMETERS
+from ..scenario import Scenario, load_scenario
+
+DESIGNS = ("factorial", "lhs", "sobol")
+KPH = 1.0 / 3.6
+#: Keys a study file may have at each level; anything else is a typo and is refused.
+STUDY_KEYS = ("name", "description", "design", "samples", "sample_seed", "controllers", "plants", "roads",
+              "stress", "optimize")
+CONTROLLER_KEYS = ("presets", "grids", "ranges", "passive_currents_a")
+PLANT_KEYS = ("presets", "scale", "scale_ranges")
+ROAD_KEYS = ("scenarios", "iso8608", "bump_family")
+ISO_KEYS = ("classes", "speeds_kph", "seeds", "first_seed", "duration_s", "template")
+BUMP_KEYS = ("bumps", "speeds_kph", "start_m", "settle_s")
+STRESS_KEYS = ("component", "mode")
+#: Scenario the ISO 8608 population takes its synthesis settings and timing from.
+DEFAULT_ISO_TEMPLATE = "mr_test2_iso_d"
+ISO_CLASSES = next(s for s in ROAD_PARAMETERS if s.name == "iso_class").choices
+
+
+@dataclass(frozen=True)
+class ControllerSetting:
+    """One controller configuration: a law with all its parameters, or a constant current."""
+    label: str
+    strategy: str                       # a law of suspension_ctrl, or "constant" (the passive family)
+    params: tuple = ()                  # (name, value) pairs, sorted: every law parameter, validated
+    control_period_s: float = 0.001
+    current_a: float = math.nan         # the constant current of the passive family
+    preset: str = ""                    # the controller preset it came from
+    factors: tuple = ()                 # (name, value) of the grid / range parameters varied
+
+    @property
+    def is_constant(self) -> bool:
+        return self.strategy == "constant"
+
+    def definition(self) -> dict:
+        if self.is_constant:
+            return {"constant_current_a": self.current_a}
+        return {"strategy": self.strategy, "control_period_s": self.control_period_s, "params": dict(self.params)}
+
+
+@dataclass(frozen=True)
+class PlantVariant:
+    """A plant preset with scale factors applied to some of its parameters."""
+    label: str
+    preset: str
+    params: tuple                       # flat (dotted name, value) pairs of the scaled preset
+    scales: tuple = ()                  # (dotted name, factor)
+
+    def build(self):
+        return plant_from_params(unflatten(dict(self.params)), self.label)
+
+    def definition(self) -> dict:
+        return {"params": dict(self.params)}
+
+
+@dataclass(frozen=True)
+class RoadCase:
+    """One road run: a scenario (its plant field is replaced by the plant factor)."""
+    scenario: Scenario
+    group: str                          # the population it belongs to, e.g. "ISO C", "mr_test1_bump"
+
+    def definition(self) -> dict:
+        return {k: v for k, v in self.scenario.to_params().items() if k not in ("name", "plant")}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study: its place in the study order, a key that identifies its definition."""
+    index: int
+    key: str
+    controller: ControllerSetting
+    plant: PlantVariant
+    road: RoadCase
+
+    @property
+    def scenario(self) -> Scenario:
+        return replace(self.road.scenario, plant=self.plant.label)
+
+
+@dataclass(frozen=True)
+class StressSpec:
+    component: str = "lower_a_arm"
+    mode: str = "quasi_static"
+
+
+@dataclass
+class Study:
+    name: str
+    path: Path | None
+    design: str
+    controllers: list[ControllerSetting]
+    plants: list[PlantVariant]
+    roads: list[RoadCase]
+    stress: StressSpec
+    optimize: dict | None = None
+    description: str = ""
+    runs: list[RunSpec] = field(default_factory=list)
+
+    def __post_init__(self):
+        if not self.runs:
+            self.runs = expand(self.controllers, self.plants, self.roads, self.stress)
+
+    def with_controllers(self, extra: Sequence[ControllerSetting]) -> "Study":
+        """The same study with more controller settings (e.g. a tuned one)."""
+        return Study(self.name, self.path, self.design, [*self.controllers, *extra], self.plants, self.roads,
+                     self.stress, self.optimize, self.description)
+
+
+def run_key(controller: ControllerSetting, plant: PlantVariant, road: RoadCase, stress: StressSpec) -> str:
+    """A short hash of everything that determines a run's numbers (not of its labels)."""
+    text = json.dumps({"controller": controller.definition(), "plant": plant.definition(),
+                       "road": road.definition(), "stress": [stress.component, stress.mode]},
+                      sort_keys=True, default=repr)
+    return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+
+
+def expand(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant], roads: Sequence[RoadCase],
+           stress: StressSpec) -> list[RunSpec]:
+    """Every controller x plant x road, in that nesting order; duplicates kept once."""
+    runs, seen = [], set()
+    for plant, road, ctrl in itertools.product(plants, roads, controllers):
+        key = run_key(ctrl, plant, road, stress)
+        if key not in seen:
+            seen.add(key)
+            runs.append(RunSpec(len(runs), key, ctrl, plant, road))
+    return runs
+
+
+# --- loading -----------------------------------------------------------------------------
+def _section(d: Mapping[str, Any], key: str, where: str, allowed: Sequence[str], required: bool = False) -> dict:
+    if key not in d:
+        if required:
+            raise ParameterError(f"{where}: required section '{key}' is missing")
+        return {}
+    value = d[key]
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"{where}.{key} = {value!r} must be a mapping with keys {', '.join(allowed)}")
+    unknown = sorted(set(value) - set(allowed))
+    if unknown:
+        raise ParameterError(f"{where}.{key}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+    return dict(value)
+
+
+def _list(value: Any, name: str, kind: type = str, allow_empty: bool = False) -> list:
+    if not isinstance(value, (list, tuple)):
+        value = [value]
+    if not value and not allow_empty:
+        raise ParameterError(f"{name} is empty; at least one value is required")
+    if kind is object:
+        return list(value)
+    out = []
+    for v in value:
+        if kind is float:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(f"{name}: {v!r} is not a number; a list of numbers is required")
+            out.append(float(v))
+        elif not isinstance(v, kind) or isinstance(v, bool):
+            raise ParameterError(f"{name}: {v!r} is not a {kind.__name__}; a list of {kind.__name__}s is required")
+        else:
+            out.append(v)
+    return out
+
+
+def _frozen(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def _design_points(n_dims: int, design: str, samples: int, seed: int) -> np.ndarray:
+    """``samples`` points in the unit cube of ``n_dims`` dimensions."""
+    sampler = (qmc.LatinHypercube(d=n_dims, rng=seed) if design == "lhs"
+               else qmc.Sobol(d=n_dims, scramble=True, rng=seed))
+    return sampler.random(samples)
+
+
+def _ranges(spec: Mapping[str, Any], name: str) -> dict[str, tuple[float, float]]:
+    out = {}
+    for key, bounds in flatten(spec).items():
+        lo_hi = _list(bounds, f"{name}.{key}", float)
+        if len(lo_hi) != 2 or not lo_hi[0] < lo_hi[1]:
+            raise ParameterError(f"{name}.{key} = {bounds!r} must be [min, max] with min < max")
+        out[key] = (lo_hi[0], lo_hi[1])
+    return out
+
+
+def _sampled(ranges: Mapping[str, tuple[float, float]], design: str, samples: int, seed: int) -> list[dict]:
+    """The design's points scaled to ``ranges``: one {name: value} per point."""
+    if not ranges:
+        return []
+    names = sorted(ranges)
+    unit = _design_points(len(names), design, samples, seed)
+    lo, hi = np.array([ranges[n][0] for n in names]), np.array([ranges[n][1] for n in names])
+    return [dict(zip(names, row.tolist())) for row in qmc.scale(unit, lo, hi)]
+
+
+def load_controllers(spec: Mapping[str, Any], design: str, samples: int, seed: int,
+                     where: str = "controllers") -> list[ControllerSetting]:
+    """Controller settings: each preset at its values, its grid points, its sampled points;
+    then the passive family."""
+    from suspension_ctrl.registry import law_specs, load_preset, make_controller
+
+    grids, ranges = spec.get("grids", {}), spec.get("ranges", {})
+    for key, value in (("grids", grids), ("ranges", ranges)):
+        if not isinstance(value, Mapping):
+            raise ParameterError(f"{where}.{key} = {value!r} must be a mapping of preset name to parameters")
+    presets = _list(spec.get("presets", []), f"{where}.presets", allow_empty=True)
+    for key, value in (("grids", grids), ("ranges", ranges)):
+        stray = sorted(set(value) - set(map(str, presets)))
+        if stray:
+            raise ParameterError(f"{where}.{key}: preset(s) {', '.join(stray)} are not in {where}.presets "
+                                 f"({', '.join(map(str, presets)) or 'empty'})")
+    if ranges and design == "factorial":
+        raise ParameterError(f"{where}.ranges needs design lhs or sobol (design is factorial); "
+                             "use grids for a factorial design")
+    out = []
+    for n, preset in enumerate(presets):
+        strategy, period_s, base = load_preset(preset)
+        name = Path(str(preset)).stem
+        grid = {k: _list(v, f"{where}.grids.{preset}.{k}", allow_empty=False, kind=object)
+                for k, v in flatten(grids.get(preset, {})).items()}
+        points = [{}]
+        if grid:
+            points += [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())]
+        sampled = _ranges(ranges.get(preset, {}), f"{where}.ranges.{preset}")
+        clash = sorted(set(sampled) & set(grid))
+        if clash:
+            raise ParameterError(f"{where}: {', '.join(clash)} of preset {preset} is in both grids and ranges; "
+                                 "give each parameter one of them")
+        points += _sampled(sampled, design, samples, seed + 1 + n)
+        for values in points:
+            params = {**base, **values}
+            make_controller(strategy, params, period_s)   # every value and the cross-checks of the law
+            specs = law_specs(strategy)
+            own = validate_all(specs, {s.name: params[s.name] for s in specs if s.name in params})
+            label = name if not values else f"{name} ({', '.join(f'{k}={_fmt(v)}' for k, v in values.items())})"
+            out.append(ControllerSetting(label, strategy, tuple(sorted((k, _frozen(v)) for k, v in own.items())),
+                                         period_s, preset=str(preset), factors=tuple(values.items())))
+    if "passive_currents_a" in spec:
+        for current_a in _list(spec["passive_currents_a"], f"{where}.passive_currents_a", float):
+            check_range(f"{where}.passive_currents_a", current_a, 0.0, 1e3, "A")
+            out.append(ControllerSetting(f"passive {current_a:g} A", "constant", current_a=current_a))
+    if not out:
+        raise ParameterError(f"{where}: no controller setting; give presets and/or passive_currents_a")
+    return out
+
+
+def load_plants(spec: Mapping[str, Any], design: str, samples: int, seed: int,
+                where: str = "plants") -> list[PlantVariant]:
+    """Plant variants: every preset at every combination of scale factors (and sampled ones)."""
+    presets = _list(spec.get("presets", ["sedan_mr"]), f"{where}.presets")
+    scale = {k: _list(v, f"{where}.scale.{k}", float) for k, v in flatten(spec.get("scale", {})).items()}
+    ranges = _ranges(spec.get("scale_ranges", {}), f"{where}.scale_ranges")
+    if ranges and design == "factorial":
+        raise ParameterError(f"{where}.scale_ranges needs design lhs or sobol (design is factorial)")
+    clash = sorted(set(scale) & set(ranges))
+    if clash:
+        raise ParameterError(f"{where}: {', '.join(clash)} is in both scale and scale_ranges; give one")
+    combos = [dict(zip(scale, c)) for c in itertools.product(*scale.values())] if scale else [{}]
+    sampled = _sampled(ranges, design, samples, seed) or [{}]
+    out = []
+    for preset in presets:
+        path = resolve_config_file("presets", preset, "plant preset")
+        base = flatten(load_params_file(path))
+        name = str(base.get("name", path.stem))
+        for factors in ({**c, **s} for c in combos for s in sampled):
+            params = dict(base)
+            for key, factor in factors.items():
+                value = params.get(key)
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    numeric = sorted(k for k, v in base.items() if isinstance(v, float))
+                    raise ParameterError(f"{where}.scale: '{key}' is not a numeric parameter of plant preset "
+                                         f"{name}; numeric ones: {', '.join(numeric)}")
+                params[key] = value * check_positive(f"{where}.scale.{key}", factor)
+            label = name if not factors else f"{name} ({', '.join(f'{k} x{f:.4g}' for k, f in factors.items())})"
+            variant = PlantVariant(label, str(preset), tuple(sorted(params.items())), tuple(factors.items()))
+            variant.build()     # a scale that makes the plant unphysical fails here, named
+            out.append(variant)
+    return out
+
+
+def _iso_population(spec: Mapping[str, Any], where: str) -> list[RoadCase]:
+    template = load_scenario(spec.get("template", DEFAULT_ISO_TEMPLATE))
+    classes = _list(spec.get("classes", ["C"]), f"{where}.classes")
+    for c in classes:
+        check_choice(f"{where}.classes", c, ISO_CLASSES)
+    speeds = [check_positive(f"{where}.speeds_kph", v, "km/h")
+              for v in _list(spec.get("speeds_kph", [60.0]), f"{where}.speeds_kph", float)]
+    seeds = check_int(f"{where}.seeds", spec.get("seeds", 1), 1, 10000)
+    first = check_int(f"{where}.first_seed", spec.get("first_seed", 1), 0, 2 ** 31 - 1 - seeds)
+    duration_s = check_positive(f"{where}.duration_s", spec.get("duration_s", template.duration_s), "s")
+    out = []
+    for iso_class, kph, seed in itertools.product(classes, speeds, range(first, first + seeds)):
+        sc = replace(template, name=f"iso_{iso_class}_{kph:g}kph_s{seed}", speed_mps=kph * KPH,
+                     duration_s=duration_s, seed=seed, road={**template.road, "iso_class": iso_class})
+        out.append(RoadCase(sc, f"ISO {iso_class}"))
+    return out
+
+
+def _bump_population(spec: Mapping[str, Any], where: str) -> list[RoadCase]:
+    family = bump_family({"plant": "sedan_mr", "name_prefix": "bump", **spec}, where)
+    return [RoadCase(sc, f"bump {sc.road['standard_bump']}") for sc in family.values()]
+
+
+def load_roads(spec: Mapping[str, Any], where: str = "roads") -> list[RoadCase]:
+    out = [RoadCase(sc, sc.name) for sc in map(load_scenario, _list(spec.get("scenarios", []),
+                                                                    f"{where}.scenarios", allow_empty=True))]
+    if "iso8608" in spec:
+        out += _iso_population(_section(spec, "iso8608", where, ISO_KEYS), f"{where}.iso8608")
+    if "bump_family" in spec:
+        out += _bump_population(_section(spec, "bump_family", where, BUMP_KEYS), f"{where}.bump_family")
+    if not out:
+        raise ParameterError(f"{where}: no road; give scenarios, iso8608 and/or bump_family")
+    timing = {(r.scenario.control_period_s, r.scenario.substeps) for r in out}
+    if len(timing) > 1:
+        raise ParameterError(f"{where}: the roads' (control_period_s, substeps) differ: {sorted(timing)}; "
+                             "a study runs every road at one control period")
+    return out
+
+
+def load_study(path: str | Path) -> Study:
+    """A study file by path or by name (``config/studies/<name>.yaml``)."""
+    path = resolve_config_file("studies", path, "study")
+    d = load_params_file(path, node="study")
+    where = path.name
+    unknown = sorted(set(d) - set(STUDY_KEYS))
+    if unknown:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(STUDY_KEYS)}")
+    design = check_choice(f"{where}: design", d.get("design", "factorial"), DESIGNS)
+    samples = check_int(f"{where}: samples", d.get("samples", 8 if design != "factorial" else 1), 1, 100000)
+    seed = check_int(f"{where}: sample_seed", d.get("sample_seed", 0), 0, 2 ** 31 - 1)
+    controllers = load_controllers(_section(d, "controllers", where, CONTROLLER_KEYS, True), design, samples, seed,
+                                   f"{where}: controllers")
+    plants = load_plants(_section(d, "plants", where, PLANT_KEYS), design, samples, seed, f"{where}: plants")
+    roads = load_roads(_section(d, "roads", where, ROAD_KEYS, True), f"{where}: roads")
+    stress_d = _section(d, "stress", where, STRESS_KEYS)
+    stress = StressSpec(str(stress_d.get("component", StressSpec.component)),
+                        check_choice(f"{where}: stress.mode", stress_d.get("mode", StressSpec.mode),
+                                     ("quasi_static", "transient")))
+    from ..stress.component import load_component
+    load_component(stress.component)         # fails here, named, if the component is unknown
+    optimize = None
+    if "optimize" in d:
+        from .tuning import parse_optimize
+        optimize = parse_optimize(d["optimize"], controllers, f"{where}: optimize")
+    return Study(str(d.get("name", path.stem)), path, design, controllers, plants, roads, stress, optimize,
+                 str(d.get("description", "")))

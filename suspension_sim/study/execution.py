@@ -1,0 +1,178 @@
+"""Where a study's runs execute: this process, an embedded Dask LocalCluster, or any Dask
+cluster by address. The only difference between them is the executor; chunks, rows and
+files are the same, so moving a study to a cluster changes an address and nothing else.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Sequence
+
+import pandas as pd
+from tqdm import tqdm
+
+from ..params import ParameterError, check_int
+from .design import RunSpec, Study
+from .runs import batch_groups, batchable, run_chunk
+from .store import ResultStore
+
+#: ``--scheduler`` values that are not an address.
+LOCAL, IN_PROCESS = "local", "inprocess"
+#: Simulated seconds of stepped runs per task: about a second of work, so the scheduler's
+#: per-task cost (~1 ms) is negligible, yet a killed worker loses little.
+STEPPED_CHUNK_SIM_S = 100.0
+#: Tasks per worker at least, so the last tasks do not leave workers idle.
+TASKS_PER_WORKER = 4
+
+
+class InProcessExecutor:
+    """Runs every task here, one after the other (reference, debugging, tests)."""
+    address = IN_PROCESS
+    n_workers = 1
+
+    def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
+        return map(fn, items)
+
+    def map(self, fn: Callable, items: Iterable) -> list:
+        return list(map(fn, items))
+
+
+class DaskExecutor:
+    """Tasks on a Dask cluster through a ``distributed.Client``."""
+
+    def __init__(self, client, address: str):
+        self.client = client
+        self.address = address
+
+    @property
+    def n_workers(self) -> int:
+        return max(1, len(self.client.scheduler_info()["workers"]))
+
+    def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
+        from distributed import as_completed
+
+        futures = [self.client.submit(fn, item, pure=False, retries=2) for item in items]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+                future.release()
+        finally:
+            self.client.cancel(futures)
+
+    def map(self, fn: Callable, items: Iterable) -> list:
+        return self.client.gather(self.client.map(fn, list(items), pure=False, retries=2))
+
+
+@contextmanager
+def open_executor(scheduler: str = LOCAL, workers: int | None = None):
+    """The executor for ``--scheduler``: ``local`` (an embedded LocalCluster of ``workers``
+    processes, default one per core), ``inprocess``, or a scheduler address
+    (``tcp://host:8786``) of a running cluster."""
+    if workers is not None:
+        workers = check_int("--workers", workers, 1, 4096)
+    if scheduler == IN_PROCESS:
+        yield InProcessExecutor()
+        return
+    from distributed import Client, LocalCluster
+
+    if scheduler == LOCAL:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+        try:
+            yield DaskExecutor(client, f"LocalCluster ({len(cluster.workers)} workers)")
+        finally:
+            client.close()
+            cluster.close()
+        return
+    if workers is not None:
+        raise ParameterError(f"--workers {workers} applies to the embedded LocalCluster; the cluster at "
+                             f"{scheduler} has the workers that were started for it")
+    if "://" not in scheduler:
+        raise ParameterError(f"--scheduler = {scheduler!r} is not allowed; allowed: {LOCAL}, {IN_PROCESS} or an "
+                             "address such as tcp://127.0.0.1:8786")
+    try:
+        client = Client(scheduler, timeout="15s")
+    except (OSError, TimeoutError) as exc:
+        raise ParameterError(f"--scheduler {scheduler}: no Dask scheduler answers there ({exc})") from None
+    try:
+        yield DaskExecutor(client, scheduler)
+    finally:
+        client.close()
+
+
+def plan_chunks(runs: Sequence[RunSpec], n_workers: int) -> list[list[RunSpec]]:
+    """Tasks: the batched groups of constant-current runs, and the other runs in chunks of
+    about :data:`STEPPED_CHUNK_SIM_S` simulated seconds, at least TASKS_PER_WORKER per worker."""
+    constant = [run for run in runs if batchable(run)]
+    stepped = [run for run in runs if not batchable(run)]
+    chunks = batch_groups(constant)
+    if stepped:
+        mean_s = math.fsum(r.scenario.duration_s for r in stepped) / len(stepped)
+        size = max(1, min(math.ceil(len(stepped) / (TASKS_PER_WORKER * n_workers)),
+                          math.floor(STEPPED_CHUNK_SIM_S / mean_s)))
+        chunks += [stepped[i:i + size] for i in range(0, len(stepped), size)]
+    return chunks
+
+
+def execute_study(study: Study, out_dir: str | Path, executor, progress: bool = False,
+                  log: Callable[[str], Any] = print) -> pd.DataFrame:
+    """Run every run of ``study`` not yet in ``out_dir``; rows stream to disk; returns the
+    consolidated results."""
+    store = ResultStore(out_dir)
+    if study.path is not None and study.path.resolve() != (store.dir / "study.yaml").resolve():
+        shutil.copyfile(study.path, store.dir / "study.yaml")     # what produced these rows
+    done = store.finished_keys()
+    todo = [run for run in study.runs if run.key not in done]
+    skipped = len(study.runs) - len(todo)
+    if skipped:
+        log(f"[study] {skipped} of {len(study.runs)} runs already in {store.dir}; running the other {len(todo)}")
+    chunks = plan_chunks(todo, executor.n_workers)
+    task = _ChunkTask(study.stress)
+    with tqdm(total=len(study.runs), initial=skipped, unit="run", desc=study.name, disable=not progress) as bar:
+        for rows in executor.map_unordered(task, chunks):
+            store.write_chunk(rows)
+            bar.update(len(rows))
+    return store.consolidate(study)
+
+
+class _ChunkTask:
+    """``run_chunk`` with the study's stress settings: a picklable callable of one chunk."""
+
+    def __init__(self, stress):
+        self.stress = stress
+
+    def __call__(self, runs: Sequence[RunSpec]) -> list[dict]:
+        return run_chunk(runs, self.stress)
+
+
+def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers: int | None = None,
+              optimize: bool = False, report: bool = True, progress: bool = False,
+              log: Callable[[str], Any] = print) -> pd.DataFrame:
+    """Tune (with ``optimize`` and an ``optimize`` section), run and report a study.
+
+    Returns the results table (one row per run, study order), also written to
+    ``out_dir/results.parquet`` and ``.csv``; the report goes to ``out_dir/report.md``
+    and ``.html``.
+    """
+    out = Path(out_dir)
+    if optimize and study.optimize is None:
+        raise ParameterError(f"--optimize: study {study.name} has no 'optimize' section (preset, ranges, weights)")
+    with open_executor(scheduler, workers) as executor:
+        log(f"[study] {study.name}: {len(study.runs)} runs on {executor.address}")
+        if optimize:
+            from .tuning import tune
+
+            ResultStore(out)   # creates the folder, or says why it cannot
+            tuned = tune(study.optimize, study.plants[0], study.roads, executor, out, log)
+            study = study.with_controllers([tuned])
+        table = execute_study(study, out, executor, progress, log)
+    if report:
+        from .report import write_report
+
+        log(f"[study] report: {write_report(study, table, out)}")
+    return table

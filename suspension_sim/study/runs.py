@@ -1,0 +1,156 @@
+"""Executing study runs: a chunk of :class:`RunSpec` -> one result row per run.
+
+This is what a Dask task (or the in-process executor) calls; it needs nothing but the
+runs themselves. Constant-current runs of a quarter-car plant go through the batched
+SIMD plant (:func:`simulate_batch`), every other run through the stepped loop of
+:func:`run_offline`; both give the same numbers for the same run, bit for bit, so a row
+never depends on how the runs were chunked.
+"""
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from ..analysis.metrics import compute_metrics
+from ..analysis.scenario_matrix import plant_reference
+from ..plant import kernel
+from ..plant.batch import MAX_GROUP_RUNS, simulate_batch
+from ..plant.quarter_car import QuarterCarParams, road_time_grid
+from ..runner import Trajectory, run_offline
+from ..simulation import Simulation, sample_stamps
+from .design import RunSpec, StressSpec
+
+#: Result columns after the factors: the stress and fatigue summary of the study's component.
+STRESS_COLUMNS = ("peak_von_mises_pa", "safety_factor_yield", "dynamic_load_factor", "fatigue_damage_per_km")
+_STAMP_COLUMNS = [kernel.OUT[f] for f in kernel.STAMP_FIELDS]
+_plants: dict[str, Any] = {}
+
+
+def plant_of(run: RunSpec):
+    """The run's plant, built once per process (an FE corner takes a moment to assemble)."""
+    key = json.dumps(run.plant.definition(), sort_keys=True, default=repr)
+    if key not in _plants:
+        _plants[key] = run.plant.build()
+    return _plants[key]
+
+
+@lru_cache(maxsize=None)
+def _component(name: str):
+    from ..stress.component import load_component
+
+    return load_component(name)
+
+
+def batchable(run: RunSpec) -> bool:
+    """A constant current on a quarter car: the batched plant can run it."""
+    return run.controller.is_constant and isinstance(plant_of(run), QuarterCarParams)
+
+
+def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
+    """Trajectories of constant-current runs of one quarter-car plant and one timing, as
+    lanes of the batched plant. Lanes on the same road share its heights."""
+    params = plant_of(runs[0])
+    sc = runs[0].scenario
+    n, dt, substeps = sc.n_steps, sc.control_period_s, sc.substeps
+    sims: dict[str, Simulation] = {}      # road definition -> a simulation at rest on it
+    for run in runs:
+        sims.setdefault(json.dumps(run.road.definition(), sort_keys=True), Simulation(run.scenario, params))
+    lane_sims = [sims[json.dumps(run.road.definition(), sort_keys=True)] for run in runs]
+    cache: dict[str, Any] = {}
+
+    def heights(i: int, t: np.ndarray) -> np.ndarray:
+        sim = lane_sims[i]
+        key = (id(sim), float(t[0, 0]), t.shape)
+        if cache.get("key") != key:      # lanes of one road are adjacent: one evaluation each
+            cache["key"], cache["z"] = key, sim.road.height_m(sim.speed.distance_m(t))
+        return cache["z"]
+
+    out = simulate_batch(params, heights, [run.controller.current_a for run in runs], dt, substeps, n,
+                         fields=kernel.OUT_FIELDS, workers=1)
+    t_grid = road_time_grid(0, n, dt, substeps)
+    trajectories = []
+    for lane, (run, sim) in enumerate(zip(runs, lane_sims)):
+        record = np.empty((n + 1, kernel.N_OUT))
+        record[0] = sim.values                      # the sample at rest, before the first period
+        for j, name in enumerate(kernel.OUT_FIELDS):
+            record[1:, j] = out[name][lane]
+        record[:, _STAMP_COLUMNS] = sample_stamps(0, t_grid, sim.speed.distance_m(t_grid), sim.speed)
+        trajectories.append(Trajectory.from_values(record, params.name, run.scenario.name))
+    return trajectories
+
+
+def run_stepped(run: RunSpec) -> Trajectory:
+    """A run through the stepped loop (a control law, or any run of an FE plant)."""
+    from suspension_ctrl.registry import make_controller
+
+    c = run.controller
+    if c.is_constant:
+        current_a = c.current_a
+        controller = lambda sample: current_a      # noqa: E731
+    else:
+        controller = make_controller(c.strategy, dict(c.params), c.control_period_s)
+    return run_offline(run.scenario, controller, params=plant_of(run))
+
+
+def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, Any]:
+    """The run's factors, every metric of :func:`compute_metrics` and the stress summary."""
+    from ..stress.postprocess import analyse
+
+    params = plant_of(run)
+    static_load_n, stroke_m = plant_reference(params)
+    sc = run.scenario
+    c = run.controller
+    row: dict[str, Any] = {
+        "run_key": run.key, "run_index": run.index,
+        "controller": c.label, "strategy": c.strategy, "controller_preset": c.preset, "current_a": c.current_a,
+        "plant": run.plant.label, "plant_preset": run.plant.preset,
+        "road": sc.name, "road_group": run.road.group,
+        "road_type": sc.road.get("type", "flat"), "road_class": sc.road.get("iso_class") if
+        sc.road.get("type") == "iso8608" else None, "bump": sc.road.get("standard_bump") if
+        sc.road.get("type") == "standard_bump" else None, "speed_kph": sc.speed_mps * 3.6,
+        "road_seed": sc.seed, "duration_s_planned": sc.duration_s,
+    }
+    row.update({f"ctrl.{k}": _scalar(v) for k, v in c.factors})
+    row.update({f"scale.{k}": v for k, v in run.plant.scales})
+    row.update(compute_metrics(traj.columns, static_load_n=static_load_n, stroke_m=stroke_m))
+    critical = analyse(_component(stress.component), traj.columns, stress.mode).critical
+    row["stress_component"] = stress.component
+    row.update({name: float(getattr(critical, name.replace("fatigue_damage", "damage")))
+                for name in STRESS_COLUMNS})
+    return row
+
+
+def _scalar(value: Any) -> Any:
+    """A factor value as one table cell (a list, e.g. FEB's band edges, as text)."""
+    return ", ".join(map(str, value)) if isinstance(value, (list, tuple)) else value
+
+
+def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any]]:
+    """Result rows of a chunk of runs, in the chunk's order."""
+    trajectories: dict[int, Trajectory] = {}
+    constant = [run for run in runs if batchable(run)]
+    for group in batch_groups(constant):
+        trajectories.update(zip((run.index for run in group), run_constant_group(group)))
+    for run in runs:
+        if run.index not in trajectories:
+            trajectories[run.index] = run_stepped(run)
+    return [result_row(run, trajectories.pop(run.index), stress) for run in runs]
+
+
+def batch_groups(runs: Iterable[RunSpec]) -> list[list[RunSpec]]:
+    """Runs that can share one batched call: same plant and timing, at most MAX_GROUP_RUNS."""
+    groups: dict[tuple, list[RunSpec]] = {}
+    for run in runs:
+        sc = run.scenario
+        key = (json.dumps(run.plant.definition(), sort_keys=True, default=repr), sc.control_period_s,
+               sc.substeps, sc.n_steps)
+        groups.setdefault(key, []).append(run)
+    return [g[i:i + MAX_GROUP_RUNS] for g in groups.values() for i in range(0, len(g), MAX_GROUP_RUNS)]
+
+
+def simulated_seconds(runs: Iterable[RunSpec]) -> float:
+    return math.fsum(run.scenario.duration_s for run in runs)

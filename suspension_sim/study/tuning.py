@@ -1,0 +1,166 @@
+"""Tuning a controller over a road population with differential evolution.
+
+The cost of a parameter vector is the weighted sum of population means of metrics, each
+divided by the same mean of the preset at its own values (so a cost of sum(weights) is
+"as good as the preset"), plus a penalty where the mean stroke usage exceeds its limit.
+Each objective evaluation (every road of the population on the study's first plant) is
+one task, mapped over the study's executor: the same Dask client as the runs.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import yaml
+
+from ..analysis.metrics import METRIC_INFO, compute_metrics
+from ..analysis.scenario_matrix import plant_reference
+from ..params import ParameterError, check_choice, check_int, check_positive, flatten, unflatten
+from .design import ControllerSetting, PlantVariant, RoadCase, RunSpec, _ranges, load_roads
+from .runs import plant_of, run_stepped
+
+OPTIMIZE_KEYS = ("preset", "ranges", "weights", "stroke_usage_max", "maxiter", "popsize", "seed", "roads")
+#: Penalty per unit of relative stroke-usage excess: large against costs of order 1.
+STROKE_PENALTY = 10.0
+
+
+@dataclass
+class TuningSpec:
+    base: ControllerSetting            # the preset's setting the search starts from
+    ranges: dict[str, tuple[float, float]]
+    weights: dict[str, float]
+    stroke_usage_max: float
+    maxiter: int
+    popsize: int
+    seed: int
+    roads: list[RoadCase] | None       # None: the study's roads
+
+    def digest(self) -> str:
+        text = json.dumps({"base": self.base.definition(), "ranges": self.ranges, "weights": self.weights,
+                           "stroke": self.stroke_usage_max, "de": [self.maxiter, self.popsize, self.seed],
+                           "roads": None if self.roads is None else [r.definition() for r in self.roads]},
+                          sort_keys=True, default=repr)
+        return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+
+
+def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str) -> TuningSpec:
+    if not isinstance(d, Mapping):
+        raise ParameterError(f"{where} = {d!r} must be a mapping with keys {', '.join(OPTIMIZE_KEYS)}")
+    unknown = sorted(set(d) - set(OPTIMIZE_KEYS))
+    if unknown:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(OPTIMIZE_KEYS)}")
+    presets = {c.preset: c for c in controllers if c.preset and not c.factors}
+    preset = check_choice(f"{where}.preset", str(d.get("preset", "")), presets)
+    base = presets[preset]
+    ranges = _ranges(d.get("ranges", {}), f"{where}.ranges")
+    if not ranges:
+        raise ParameterError(f"{where}.ranges is empty; give [min, max] for at least one parameter")
+    own = dict(base.params)
+    for name in ranges:
+        if name not in own or isinstance(own[name], (bool, str, tuple)):
+            numeric = sorted(k for k, v in own.items() if isinstance(v, (int, float)) and not isinstance(v, bool))
+            raise ParameterError(f"{where}.ranges: '{name}' is not a numeric parameter of preset {preset}; "
+                                 f"numeric ones: {', '.join(numeric)}")
+    weights = {}
+    for name, w in flatten(d.get("weights", {"a_w_rms_mps2": 1.0, "tire_load_rms_ratio": 1.0})).items():
+        weights[check_choice(f"{where}.weights", name, METRIC_INFO)] = check_positive(f"{where}.weights.{name}", w)
+    roads = load_roads(d["roads"], f"{where}.roads") if "roads" in d else None
+    return TuningSpec(base, ranges, weights, check_positive(f"{where}.stroke_usage_max", d.get("stroke_usage_max", 1.0)),
+                      check_int(f"{where}.maxiter", d.get("maxiter", 10), 1, 10000),
+                      check_int(f"{where}.popsize", d.get("popsize", 8), 2, 1000),
+                      check_int(f"{where}.seed", d.get("seed", 0), 0, 2 ** 31 - 1), roads)
+
+
+def setting_with(base: ControllerSetting, values: Mapping[str, float], label: str) -> ControllerSetting:
+    """``base`` with some law parameters replaced (validated by building the law)."""
+    from suspension_ctrl.registry import make_controller
+
+    params = {**dict(base.params), **values}
+    make_controller(base.strategy, params, base.control_period_s)
+    return replace(base, label=label, params=tuple(sorted(params.items())), factors=tuple(values.items()))
+
+
+class Objective:
+    """Population means of the metrics of one setting: the task one evaluation runs."""
+
+    def __init__(self, spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase]):
+        self.spec, self.plant, self.roads = spec, plant, list(roads)
+        self.names = sorted(spec.ranges)
+
+    def means(self, setting: ControllerSetting) -> dict[str, float]:
+        rows = []
+        for road in self.roads:
+            run = RunSpec(0, "", setting, self.plant, road)
+            static_load_n, stroke_m = plant_reference(plant_of(run))
+            rows.append(compute_metrics(run_stepped(run).columns, static_load_n=static_load_n, stroke_m=stroke_m))
+        return {m: float(np.mean([r[m] for r in rows])) for m in (*self.spec.weights, "stroke_usage")}
+
+    def __call__(self, x: np.ndarray) -> dict[str, float]:
+        return self.means(setting_with(self.spec.base, dict(zip(self.names, map(float, x))), "candidate"))
+
+    def cost(self, means: Mapping[str, float], reference: Mapping[str, float]) -> float:
+        value = math.fsum(w * means[m] / reference[m] for m, w in self.spec.weights.items())
+        limit = self.spec.stroke_usage_max
+        return value + STROKE_PENALTY * max(0.0, means["stroke_usage"] - limit) / limit
+
+
+def tune(spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase], executor, out_dir: Path,
+         log=print) -> ControllerSetting:
+    """Run (or reuse, when the same search already ran into ``out_dir``) the search; writes
+    ``tuned_<preset>.yaml`` and ``tuning.json``; returns the tuned setting."""
+    from scipy.optimize import differential_evolution
+
+    roads = spec.roads if spec.roads is not None else list(roads)
+    objective = Objective(spec, plant, roads)
+    record_path = out_dir / "tuning.json"
+    label = f"{spec.base.preset} (tuned)"
+    if record_path.is_file():
+        record = json.loads(record_path.read_text())
+        if record.get("digest") == spec.digest():
+            log(f"[study] tuning of {spec.base.preset} already done ({record_path}); reusing it")
+            return setting_with(spec.base, record["best"], label)
+    reference = executor.map(objective.means, [spec.base])[0]
+    names = objective.names
+    base = dict(spec.base.params)
+    # The preset's values (clipped to the ranges) seed the population: the result is never worse.
+    x0 = [min(max(float(base[n]), spec.ranges[n][0]), spec.ranges[n][1]) for n in names]
+    result = differential_evolution(Cost(objective, reference), [spec.ranges[n] for n in names],
+                                    maxiter=spec.maxiter, popsize=spec.popsize, rng=spec.seed, polish=False,
+                                    updating="deferred", workers=executor.map, tol=1e-6, x0=x0)
+    best = dict(zip(names, map(float, result.x)))
+    record = {"digest": spec.digest(), "preset": spec.base.preset, "best": best, "cost": float(result.fun),
+              "reference_cost": objective.cost(reference, reference), "reference_means": reference,
+              "evaluations": int(result.nfev), "weights": spec.weights, "stroke_usage_max": spec.stroke_usage_max,
+              "roads": len(roads), "plant": plant.label}
+    record_path.write_text(json.dumps(record, indent=2) + "\n")
+    tuned = setting_with(spec.base, best, label)
+    write_preset(tuned, out_dir / f"tuned_{spec.base.preset}.yaml", record)
+    log(f"[study] tuned {spec.base.preset}: {', '.join(f'{k} = {v:.6g}' for k, v in best.items())}; cost "
+        f"{result.fun:.4f} (preset {record['reference_cost']:.4f}) after {result.nfev} evaluations")
+    return tuned
+
+
+class Cost:
+    """The cost of one parameter vector (a task: DE maps it over the executor)."""
+
+    def __init__(self, objective: Objective, reference: Mapping[str, float]):
+        self.objective, self.reference = objective, dict(reference)
+
+    def __call__(self, x: np.ndarray) -> float:
+        return self.objective.cost(self.objective(x), self.reference)
+
+
+def write_preset(setting: ControllerSetting, path: Path, record: Mapping[str, Any]) -> Path:
+    """A controller preset file (config/controllers form) of ``setting``."""
+    body = {"strategy": setting.strategy, "control_period_s": setting.control_period_s,
+            **unflatten({k: list(v) if isinstance(v, tuple) else v for k, v in setting.params})}
+    header = (f"# Tuned by suspension_study --optimize: {setting.preset} over {record['roads']} roads on "
+              f"{record['plant']}\n# cost {record['cost']:.6g} (the preset: {record['reference_cost']:.6g}), "
+              f"weights {record['weights']}, stroke usage <= {record['stroke_usage_max']}\n")
+    path.write_text(header + yaml.safe_dump({"controller": {"ros__parameters": body}}, sort_keys=False))
+    return path
