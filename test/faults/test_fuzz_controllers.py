@@ -1,0 +1,100 @@
+"""Property-based fuzz test of every controller law (issue 17, Tests): arbitrary valid
+parameter values drawn from the law's ParamSpecs (and the sensor ranges), arbitrary floats
+(NaN, inf, huge, subnormal, -0.0) in every Measurements field. Properties, per step: no
+exception; the current is finite and within [i_min_a, i_max_a]; the mode is a DamperCommand
+mode and agrees with the current; fail-safe exactly on the samples that are non-finite or
+outside the drawn plausible ranges in a signal the law reads (or a dt_s outside the control
+periods), and then the drawn fail-safe current; invalid_input_count counts those samples.
+"""
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from suspension_ctrl.measurements import (CONTROL_PERIOD_RANGE_S, MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD,
+                                          MODE_SOFT, Measurements)
+from suspension_ctrl.registry import STRATEGIES, law_specs, make_controller
+from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
+from suspension_sim.params import ParamSpec
+
+DT = 0.001
+FIELDS = ("dt_s",) + tuple(f for f in Measurements.__dataclass_fields__ if f != "dt_s")
+SPECIAL = (0.0, -0.0, 5e-324, -5e-324, 2.2e-308, 1e-300, 1e300, -1e300, 1.7976931348623157e308, math.nan,
+           math.inf, -math.inf)
+#: Any float, mostly ordinary motion so that the laws' filters run through real states too.
+VALUES = st.one_of(st.floats(-3.0, 3.0), st.floats(), st.sampled_from(SPECIAL), st.floats(-200.0, 200.0))
+DT_VALUES = st.one_of(st.just(DT), st.just(DT), st.floats(), st.sampled_from(SPECIAL))
+
+
+def spec_values(spec: ParamSpec):
+    """Any value the spec itself accepts."""
+    if spec.choices is not None:
+        return st.sampled_from(spec.choices)
+    if isinstance(spec.default, bool):
+        return st.booleans()
+    if isinstance(spec.default, int):
+        return st.integers(int(spec.min), int(spec.max))
+    return st.floats(spec.min, spec.max)
+
+
+@st.composite
+def valid_params(draw, strategy):
+    """Every parameter of the law and the sensor ranges, each from its spec, the ones bound
+    to each other drawn so that the set is valid (a refusal is then a failure)."""
+    specs = {s.name: s for s in law_specs(strategy) + RANGE_SPECS}
+    values = {name: draw(spec_values(s)) for name, s in specs.items() if not isinstance(s.default, list)}
+    i_min = draw(st.floats(0.0, 10.0, exclude_max=True))
+    i_max = draw(st.floats(i_min, 10.0, exclude_min=True))
+    values.update({"i_min_a": i_min, "i_max_a": i_max, "failsafe_current_a": draw(st.floats(i_min, i_max))})
+    if strategy == "passive":
+        values["passive.current_a"] = draw(st.floats(i_min, i_max))
+    if strategy == "feb":
+        edges = sorted(set(draw(st.lists(st.floats(0.0, 1e3), min_size=2, max_size=8))))
+        edges = edges[:len(edges) // 2 * 2] or [0.0, 1.0]
+        if draw(st.booleans()):
+            edges[-1] = math.inf
+        low = draw(st.floats(specs["feb.bandpass_low_hz"].min, specs["feb.bandpass_low_hz"].max))
+        high = draw(st.floats(max(low, specs["feb.bandpass_high_hz"].min), 0.5 / DT, exclude_min=True,
+                              exclude_max=True))
+        values.update({"feb.soft_bands_hz": edges, "feb.bandpass_low_hz": low, "feb.bandpass_high_hz": high})
+    for name in [n for n in values if n.startswith("sensor_range.") and n.endswith(".min")]:
+        limit = specs[name].max
+        values[name] = -draw(st.floats(0.0, limit))
+        values[name[:-3] + "max"] = draw(st.floats(0.0, limit, exclude_min=values[name] == 0.0))
+    return values
+
+
+def invalid(sample: dict, params: dict, uses) -> bool:
+    """The truth the guard must follow, from the drawn values: any signal read non-finite or
+    outside its range, or a dt_s outside the control periods."""
+    lo, hi = CONTROL_PERIOD_RANGE_S
+    if not (math.isfinite(sample["dt_s"]) and lo <= sample["dt_s"] <= hi):
+        return True
+    return any(not math.isfinite(sample[f]) or not params[f"sensor_range.{f}.min"] <= sample[f]
+               <= params[f"sensor_range.{f}.max"] for f in uses)
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_every_law_survives_any_input(strategy):
+    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+    @given(params=valid_params(strategy),
+           samples=st.lists(st.fixed_dictionaries({f: DT_VALUES if f == "dt_s" else VALUES for f in FIELDS}),
+                            min_size=1, max_size=60))
+    def check(params, samples):
+        controller = make_controller(strategy, params, DT)
+        uses = controller.law.uses
+        expected_count = 0
+        for sample in samples:
+            out = controller.step(Measurements(**sample))
+            bad = invalid(sample, params, uses)
+            expected_count += bad
+            assert controller.invalid_input_count == expected_count
+            assert math.isfinite(out.current_a) and params["i_min_a"] <= out.current_a <= params["i_max_a"]
+            assert out.mode in (MODE_SOFT, MODE_HARD, MODE_CONTINUOUS, MODE_FAILSAFE)
+            assert (out.mode == MODE_FAILSAFE) == bad
+            expected_current = {MODE_FAILSAFE: params["failsafe_current_a"], MODE_SOFT: params["i_min_a"],
+                                MODE_HARD: params["i_max_a"]}.get(out.mode, out.current_a)
+            assert out.current_a == expected_current
+            assert out.mode != MODE_CONTINUOUS or strategy == "passive"
+
+    check()
