@@ -84,4 +84,6 @@ def list_scenarios() -> list[str]:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """config/scenarios/<name>.yaml, or any params file with a ``simulator`` section."""
     path = resolve_config_file("scenarios", name_or_path, "scenario")
-    return Scenario.from_params(load_params_file(path, node="simulator"))
+    values = load_params_file(path, node="simulator")
+    with values.errors():  # every fault of the scenario names its file
+        return Scenario.from_params(values)

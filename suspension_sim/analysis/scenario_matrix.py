@@ -14,7 +14,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from ..params import (ParameterError, check_choice, check_positive, config_path, load_params_file, require)
+from ..params import (ParameterError, check_choice, check_finite, check_int, check_name_list, check_positive,
+                      config_path, load_params_file, require)
 from ..plant.presets import load_preset as load_plant
 from ..road.bumps import standard_bumps
 from ..runner import Trajectory, run_offline
@@ -42,35 +43,49 @@ class RunResult:
 def bump_family(spec: Mapping[str, Any], where: str = "bump_family") -> dict[str, Scenario]:
     """Every bump of ``spec['bumps']`` at every speed of ``spec['speeds_kph']``; each run lasts
     until ``settle_s`` after the wheel has left the bump."""
+    if not isinstance(spec, Mapping):
+        raise ParameterError(f"{where} = {spec!r} is not allowed; a mapping with name_prefix, plant, bumps and "
+                             "speeds_kph is required")
     table = standard_bumps()
     prefix = str(require(spec, "name_prefix", where))
-    start = float(spec.get("start_m", 1.0))
+    start = check_finite(f"{where}.start_m", spec.get("start_m", 1.0))
     settle = check_positive(f"{where}.settle_s", spec.get("settle_s", 2.0), "s")
+    speeds = require(spec, "speeds_kph", where)
+    if not isinstance(speeds, list):
+        raise ParameterError(f"{where}.speeds_kph = {speeds!r} is not allowed; a list of speeds in km/h is required")
     out = {}
-    for bump in require(spec, "bumps", where):
+    for bump in check_name_list(f"{where}.bumps", require(spec, "bumps", where)):
         chord = table[check_choice(f"{where}.bumps", bump, table)]["chord_m"]
-        for kph in require(spec, "speeds_kph", where):
+        for kph in speeds:
             v = check_positive(f"{where}.speeds_kph", kph, "km/h") * KPH
             name = f"{prefix}_{str(bump).rsplit('_', 1)[-1]}_{kph:g}kph"
             out[name] = Scenario(name, str(require(spec, "plant", where)),
                                  {"type": "standard_bump", "standard_bump": bump, "start_m": start},
-                                 v, (start + chord) / v + settle, float(spec.get("control_period_s", 0.001)),
-                                 int(spec.get("substeps", 10)))
+                                 v, (start + chord) / v + settle,
+                                 check_finite(f"{where}.control_period_s", spec.get("control_period_s", 0.001)),
+                                 check_int(f"{where}.substeps", spec.get("substeps", 10), 1))
     return out
 
 
 def load_matrix(path: str | Path = DEFAULT_MATRIX_FILE, scenarios: Sequence[str] | None = None,
                 controllers: Sequence[str] | None = None) -> tuple[dict[str, Scenario], list[str]]:
     """(scenarios by name, controller preset names). Given ``scenarios`` (names or YAML paths)
-    replace the file's scenarios and bump family; given ``controllers`` replace its list."""
+    replace the file's scenarios and bump family; given ``controllers`` replace its list.
+    Every fault of the matrix file names the file (and the line of the entry)."""
     d = load_params_file(path)
     if scenarios is None:
-        found = {s.name: s for s in map(load_scenario, d.get("scenarios", []))}
+        with d.errors("scenarios"):
+            found = {s.name: s for s in map(load_scenario, check_name_list("scenarios", d.get("scenarios", [])))}
         if "bump_family" in d:
-            found.update(bump_family(d["bump_family"]))
+            with d.errors("bump_family"):
+                found.update(bump_family(d["bump_family"]))
     else:
         found = {s.name: s for s in map(load_scenario, scenarios)}
-    ctrl = list(controllers) if controllers is not None else [str(c) for c in require(d, "controllers", str(path))]
+    if controllers is not None:
+        ctrl = list(controllers)
+    else:
+        with d.errors("controllers"):
+            ctrl = check_name_list("controllers", require(d, "controllers", "matrix"))
     if not found or not ctrl:
         raise ParameterError(f"matrix {path}: {len(found)} scenarios x {len(ctrl)} controllers; "
                              "at least one of each is required")

@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from suspension_sim.params import ParameterError
+from suspension_sim.params import ParameterError, read_yaml_file
 
 METADATA_FILE = "metadata.yaml"
 RESTORE_COMMAND = "suspension_bag_restore"  # console script of suspension_sim.bag.restore
@@ -110,8 +110,8 @@ def read_metadata(bag_dir: str | Path) -> dict[str, Any]:
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
         raise ParameterError(f"bag {bag_dir} has no {METADATA_FILE}; if it was interrupted run: {RESTORE_COMMAND} {bag_dir}")
-    doc = yaml.safe_load(path.read_text()) or {}
-    info = doc.get("rosbag2_bagfile_information")
+    doc = read_yaml_file(path, f"a rosbag2 {METADATA_FILE} is required; {RESTORE_COMMAND} {bag_dir} rewrites it")[0]
+    info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
     if not isinstance(info, dict):
         raise ParameterError(f"{path} has no 'rosbag2_bagfile_information' mapping; not a rosbag2 bag")
     return info

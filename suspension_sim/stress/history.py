@@ -5,13 +5,16 @@ bag directory or .mcap goes through suspension_sim.bag.reader, imported only the
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
-from ..params import ParameterError
+from ..params import CSV_SEPARATORS, ParameterError, read_text_file
 
 STATE_TOPIC = "/suspension/state"
+CSV_FORM = ("a CSV with a header row of SuspensionState field names (t_s, chassis_force_n, ...) and "
+            "comma-separated rows is required")
 
 
 def load_history(path: str | Path) -> dict[str, np.ndarray]:
@@ -25,7 +28,17 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as z:
             data = {k: np.asarray(z[k]) for k in z.files}
     elif path.suffix == ".csv":
-        table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8")
+        text = read_text_file(path, CSV_FORM)
+        first = text.lstrip().split("\n", 1)[0]
+        sep = next((name for c, name in CSV_SEPARATORS.items() if c in first and "," not in first), None)
+        if not first or sep:
+            raise ParameterError(f"history {path}:1: {f'{sep} separator found' if sep else 'empty file'}; {CSV_FORM}")
+        try:  # text columns (plant) read as NaN; only numeric ones are used
+            table = np.genfromtxt(io.StringIO(text), delimiter=",", names=True, dtype=float)
+        except ValueError as exc:  # rows of another width: numpy names the line
+            raise ParameterError(f"history {path}: {' '.join(str(exc).split())}; {CSV_FORM}") from None
+        if table.dtype.names is None:
+            raise ParameterError(f"history {path} has no header row; {CSV_FORM}")
         data = {k: np.atleast_1d(table[k]) for k in table.dtype.names}
     else:
         raise ParameterError(f"history {path}: suffix '{path.suffix}' is unknown; allowed: .npz, .csv, .mcap, bag directory")
