@@ -7,9 +7,11 @@ from types import SimpleNamespace
 
 import pytest
 
-from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT
-from suspension_ctrl.registry import (STRATEGIES, all_law_specs, check_params, controller_from_preset, law_specs,
-                                      make_controller)
+from suspension_ctrl.measurements import (MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, Measurements,
+                                          signal_fields)
+from suspension_ctrl.registry import (STRATEGIES, all_law_specs, check_params, controller_from_preset,
+                                      controller_specs, law_specs, load_preset, make_controller)
+from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
 from suspension_sim.params import ParameterError, config_path
 
 DT = 0.001
@@ -110,6 +112,44 @@ def test_failsafe_on_invalid_input(strategy, bad):
     assert c.invalid_input_count == 1
 
 
+@pytest.mark.parametrize("strategy", [s for s in STRATEGIES if s != "passive"])
+def test_plausible_range_is_closed_and_per_field(strategy):
+    """A value on a bound is valid, the next float beyond it is not; only the fields the law reads count."""
+    c = make_controller(strategy, {"sensor_range": {"a_s_mps2": {"min": -2.0, "max": 3.0},
+                                                    "v_def_mps": {"min": -0.5, "max": 0.25}}}, DT)
+    assert c.ranges["a_s_mps2"] == (-2.0, 3.0)
+    for a_s, valid in ((3.0, True), (-2.0, True), (math.nextafter(3.0, 4.0), False),
+                       (math.nextafter(-2.0, -3.0), False), (1e300, False)):
+        assert (c.step_state(state(a_s_mps2=a_s, v_def_mps=0.1)).mode != MODE_FAILSAFE) == valid, a_s
+    reads_v_def = "v_def_mps" in c.law.uses
+    assert (c.step_state(state(a_s_mps2=0.1, v_def_mps=0.26)).mode == MODE_FAILSAFE) == reads_v_def
+    # the wheel accelerometer is read by no law: its range never makes a step fail safe
+    assert c.step_state(state(a_s_mps2=0.1, v_def_mps=0.1, a_u_mps2=1e9)).mode != MODE_FAILSAFE
+    assert c.invalid_input_count == 3 + reads_v_def
+    assert "a_s_mps2 = 1e+300 outside [-2.0, 3.0]" in c.implausible(
+        Measurements.from_state(state(a_s_mps2=1e300), DT))
+
+
+def test_sensor_range_specs_cover_every_signal_and_match_the_presets():
+    """Each signal a law may read has a min and a max with a description and a unit; the
+    defaults are symmetric and lie in their own spec range; every preset that sets a range
+    sets the documented default (docs/controllers.md lists the defaults)."""
+    names = [s.name for s in controller_specs()]
+    assert len(names) == len(set(names))
+    by_name = {s.name: s for s in RANGE_SPECS}
+    assert set(by_name) == {f"sensor_range.{f}.{end}" for f in signal_fields(True) for end in ("min", "max")}
+    for spec in RANGE_SPECS:
+        assert spec.description and spec.unit and spec.min <= spec.default <= spec.max
+    for f in signal_fields(True):
+        assert by_name[f"sensor_range.{f}.min"].default == -by_name[f"sensor_range.{f}.max"].default < 0.0
+    assert by_name["sensor_range.a_s_mps2.max"].default == pytest.approx(16 * 9.80665, abs=0.01)
+    for name in sorted(p.stem for p in config_path("controllers").glob("*.yaml")):
+        _, _, params = load_preset(name)
+        for key, value in params.items():
+            if key.startswith("sensor_range."):
+                assert value == by_name[key].default, (name, key)
+
+
 def test_missing_field_is_invalid():
     c = make_controller("add", None, DT)
     assert c.step_state(SimpleNamespace(z_def_m=0.0, v_def_mps=0.1)).mode == MODE_FAILSAFE
@@ -151,6 +191,12 @@ def test_offline_callable_adapter():
     ({"integrator_cutoff_hz": 0.0}, "integrator_cutoff_hz"),
     ({"use_true_velocity": "yes"}, "use_true_velocity"),
     ({"mix1.alhpa_radps": 10.0}, "mix1.alhpa_radps"),
+    ({"sensor_range.a_s_mps2.min": 10.0}, "sensor_range.a_s_mps2.min"),
+    ({"sensor_range.v_def_mps.max": -1.0}, "sensor_range.v_def_mps.max"),
+    ({"sensor_range.z_def_m.min": 0.0, "sensor_range.z_def_m.max": 0.0}, "sensor_range.z_def_m.min"),
+    ({"sensor_range.z_s_m.max": 1e6}, "sensor_range.z_s_m.max"),
+    ({"sensor_range.a_u_mps2.min": math.nan}, "sensor_range.a_u_mps2.min"),
+    ({"sensor_range.a_s_mps2.maximum": 1.0}, "sensor_range.a_s_mps2.maximum"),
 ])
 def test_invalid_parameters_are_named(params, name):
     with pytest.raises(ParameterError, match=name.replace(".", r"\.")):

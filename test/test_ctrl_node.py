@@ -161,6 +161,43 @@ def test_nan_measurement_gives_failsafe_logged_once_and_counted(rig, started, mo
     assert len(warnings) == 1 and "fail-safe" in warnings[0]
 
 
+def test_sensor_ranges_are_declared_with_descriptors(rig, started):
+    node = started("skyhook")
+    for field in ("a_s_mps2", "v_def_mps", "z_def_m", "a_u_mps2", "v_s_mps", "v_u_mps", "z_s_m"):
+        for end in ("min", "max"):
+            name = f"sensor_range.{field}.{end}"
+            descriptor = node.describe_parameter(name)
+            (bounds,) = descriptor.floating_point_range
+            value = node.get_parameter(name).value
+            assert "plausible" in descriptor.description and bounds.from_value <= value <= bounds.to_value
+            assert (value < 0.0) == (end == "min")
+    assert node.get_parameter("sensor_range.a_s_mps2.max").value == 156.9
+
+
+def test_out_of_range_measurement_is_failsafe_and_ranges_change_validated_while_running(rig, started,
+                                                                                        monkeypatch):
+    node = started("skyhook", failsafe_current_a=0.8)
+    warnings = []
+    monkeypatch.setattr(node.get_logger(), "warning", lambda msg, *a, **kw: warnings.append(msg))
+    cmd = rig.step(a_s_mps2=1e3, v_def_mps=0.1)          # the outlier
+    assert (cmd.mode, cmd.current_a, cmd.invalid_input_count) == (MODE_FAILSAFE, 0.8, 1)
+    assert len(warnings) == 1 and "a_s_mps2 = 1000.0 outside [-156.9, 156.9]" in warnings[0]
+    assert rig.step(a_s_mps2=2.0, v_def_mps=0.1).mode != MODE_FAILSAFE
+    # refused with the reason, old value kept: min must stay below max (0.0 = max), and hold 0
+    assert rig.set(**{"sensor_range.a_s_mps2.max": 0.0}).successful
+    for value in (0.0, 200.0):
+        result = rig.set(**{"sensor_range.a_s_mps2.min": value})
+        assert not result.successful and f"sensor_range.a_s_mps2.min = {value}" in result.reason
+        assert node.get_parameter("sensor_range.a_s_mps2.min").value == -156.9
+    result = rig.set(**{"sensor_range.a_s_mps2.max": 1e5})
+    assert not result.successful and node.get_parameter("sensor_range.a_s_mps2.max").value == 0.0
+    # an accepted range takes effect at the next state; the count goes on
+    assert rig.set(**{"sensor_range.a_s_mps2.max": 1.5}).successful
+    assert rig.step(a_s_mps2=1.5, v_def_mps=0.1).mode != MODE_FAILSAFE
+    cmd = rig.step(a_s_mps2=2.0, v_def_mps=0.1)
+    assert (cmd.mode, cmd.invalid_input_count) == (MODE_FAILSAFE, 2)
+
+
 def test_state_period_other_than_control_period_is_warned_once(rig, started, monkeypatch):
     node = started("add")
     warnings = []
