@@ -32,6 +32,8 @@ from ..registry import NODE_SPECS, check_params, controller_specs, make_controll
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
+#: Wall time between counts of the state topic's publishers (a graph query: never per state).
+GRAPH_CHECK_PERIOD_S = 2.0
 #: The message fields of each step, read and filled in one call each (see suspension_sim.ros.convert).
 _READ_HEAD = field_reader(SuspensionState, ("seq", "t_s", "header"))
 #: Measurements' signals of a state, by whether the law reads the true motion.
@@ -65,6 +67,8 @@ class ControllerNode(Node):
         self._period_warned = False
         self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
         self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, self._on_state, CONTROL_QOS)
+        self._state_publishers = 1
+        self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_state_publishers)
         self.get_logger().info(f"controller '{self._controller.strategy}' at {self._dt_s} s control period")
 
     @staticmethod
@@ -89,6 +93,14 @@ class ControllerNode(Node):
             self.get_logger().info(f"strategy switched: {old.strategy} -> {new.strategy} (from the next state)")
         else:
             self.get_logger().info(f"parameters changed: {', '.join(f'{k}={v}' for k, v in changed.items())}")
+
+    def _check_state_publishers(self) -> None:
+        """Warn when the states come from more than one publisher (a second simulator, a replay)."""
+        n = self.count_publishers(STATE_TOPIC)
+        if n > 1 and n != self._state_publishers:
+            self.get_logger().warning(f"{n} publishers on {STATE_TOPIC} (a second simulator or a replay?): this "
+                                      "controller answers the states of all of them, mixed")
+        self._state_publishers = n
 
     def _set_period(self, dt_s: float) -> None:
         self._dt_s = dt_s

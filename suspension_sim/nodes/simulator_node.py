@@ -387,8 +387,14 @@ class SimulatorNode(Node):
 
     def _lock_onto(self, gid: dict, controller: str) -> None:
         self._controller_gid = gid
-        self.get_logger().info(f"run {self._status.run_id} locked onto controller '{controller}', "
-                               f"{describe_publisher(self, COMMAND_TOPIC, gid_bytes(gid))}")
+        log = self.get_logger()
+        log.info(f"run {self._status.run_id} locked onto controller '{controller}', "
+                 f"{describe_publisher(self, COMMAND_TOPIC, gid_bytes(gid))}")
+        publishers = publisher_nodes(self, COMMAND_TOPIC)
+        if len(publishers) > 1:
+            nodes = ", ".join(sorted(publishers.values()))
+            log.warning(f"{len(publishers)} publishers on {COMMAND_TOPIC} (nodes {nodes}): the others' commands "
+                        "are rejected in this run")
 
     def _reject_foreign(self, gid: dict | None) -> None:
         self._status.commands_rejected_foreign += 1
