@@ -79,7 +79,8 @@ def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> 
 
 
 def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or isinstance(value, float) and not value.is_integer()):  # NaN and inf are no integers either
         raise ParameterError(f"{name} = {_describe(value)} is not an integer")
     n = int(value)
     if n < lo or (hi is not None and n > hi):
@@ -257,7 +258,7 @@ def _parameter_lines(path: Path, params: Mapping, node: yaml.Node, prefix: str =
     lines = {}
     entries = _entries(node)
     for key, value in params.items():
-        key_node, value_node = entries.get(key, (None, None))
+        key_node, value_node = entries.get(key if isinstance(key, str) else str(key), (None, None))
         if not isinstance(key, str) or not key:
             line = _line(key_node) or _line(node)
             raise ParameterError(f"{path}:{line}: parameter name {key!r} is not allowed; names are non-empty strings "

@@ -13,9 +13,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from suspension_ctrl.measurements import (CONTROL_PERIOD_RANGE_S, MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD,
                                           MODE_SOFT, Measurements)
-from suspension_ctrl.registry import STRATEGIES, law_specs, make_controller
+from suspension_ctrl.registry import STRATEGIES, check_params, controller_specs, law_specs, make_controller
 from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
-from suspension_sim.params import ParamSpec
+from suspension_sim.params import ParameterError, ParamSpec
 
 DT = 0.001
 FIELDS = ("dt_s",) + tuple(f for f in Measurements.__dataclass_fields__ if f != "dt_s")
@@ -98,3 +98,27 @@ def test_every_law_survives_any_input(strategy):
             assert out.mode != MODE_CONTINUOUS or strategy == "passive"
 
     check()
+
+
+ANY_VALUE = st.one_of(st.floats(), st.sampled_from(SPECIAL), st.integers(-2 ** 70, 2 ** 70), st.booleans(),
+                      st.text(max_size=8), st.none(), st.lists(st.one_of(st.floats(), st.integers()), max_size=6),
+                      st.lists(st.text(max_size=3), max_size=2))
+
+
+@settings(max_examples=400, deadline=None, database=None)
+@given(data=st.data())
+def test_any_parameter_value_is_accepted_or_refused_by_name(data):
+    """Whatever value a user gives any controller parameter (a params file, ``-p``, a set
+    while running), it is either accepted, and then every law builds and steps with it, or
+    refused with a ParameterError naming the parameter; nothing else escapes."""
+    spec = data.draw(st.sampled_from(controller_specs()), label="parameter")
+    value = data.draw(st.one_of(ANY_VALUE, spec_values(spec) if not isinstance(spec.default, list) else ANY_VALUE),
+                      label="value")
+    try:
+        check_params({spec.name: value}, DT)
+    except ParameterError as exc:
+        assert spec.name in str(exc)
+        return
+    for strategy in STRATEGIES:
+        out = make_controller(strategy, {spec.name: value}, DT).step(Measurements(DT, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0))
+        assert math.isfinite(out.current_a)
