@@ -4,13 +4,15 @@ import math
 import time
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 rclpy = pytest.importorskip("rclpy")
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
 
-from suspension_ctrl.measurements import MODE_FAILSAFE, MODE_HARD, MODE_SOFT  # noqa: E402
+from suspension_ctrl.measurements import (MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT,  # noqa: E402
+                                          signal_fields)
 from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
 from suspension_ctrl.registry import STRATEGIES, make_controller  # noqa: E402
 from suspension_sim.params import ParameterError  # noqa: E402
@@ -196,6 +198,33 @@ def test_out_of_range_measurement_is_failsafe_and_ranges_change_validated_while_
     assert rig.step(a_s_mps2=1.5, v_def_mps=0.1).mode != MODE_FAILSAFE
     cmd = rig.step(a_s_mps2=2.0, v_def_mps=0.1)
     assert (cmd.mode, cmd.invalid_input_count) == (MODE_FAILSAFE, 2)
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_any_message_field_values_give_a_valid_command(rig, started, strategy):
+    """Fuzz through the node: arbitrary floats (NaN, inf, huge, subnormal) in every signal
+    field of the states -> every state answered, the current finite and in [i_min_a,
+    i_max_a], a valid mode, fail-safe and counted exactly when a field the law reads is
+    non-finite or outside the node's sensor_range parameters."""
+    node = started(strategy, use_true_velocity=strategy in ("skyhook", "groundhook"))
+    uses = node._controller.law.uses
+    bounds = {f: (node.get_parameter(f"sensor_range.{f}.min").value, node.get_parameter(f"sensor_range.{f}.max").value)
+              for f in uses}
+    expected = []
+    values = st.one_of(st.floats(-3.0, 3.0), st.floats(), st.sampled_from([5e-324, 1e300, math.inf, math.nan]))
+
+    @settings(max_examples=25, deadline=None, database=None)
+    @given(st.lists(st.fixed_dictionaries({f: values for f in signal_fields(True)}), min_size=1, max_size=8))
+    def check(states):
+        for fields in states:
+            cmd = rig.step(**fields)
+            expected.append(any(not (math.isfinite(fields[f]) and bounds[f][0] <= fields[f] <= bounds[f][1])
+                                for f in uses))
+            assert math.isfinite(cmd.current_a) and 0.0 <= cmd.current_a <= 2.5
+            assert cmd.mode in (MODE_SOFT, MODE_HARD, MODE_CONTINUOUS, MODE_FAILSAFE)
+            assert (cmd.mode == MODE_FAILSAFE) == expected[-1] and cmd.invalid_input_count == sum(expected)
+
+    check()
 
 
 def test_state_period_other_than_control_period_is_warned_once(rig, started, monkeypatch):
