@@ -301,22 +301,23 @@ def load_params_file(path: str | Path, node: str | None = None) -> ParamsFile:
         section = doc[key]
         key_node, section_node = top.get(key, (None, None))
         if not isinstance(section, dict) or "ros__parameters" not in section:
-            raise ParameterError(f"{path}:{_line(key_node)}: section '{key}' has no 'ros__parameters' mapping; "
+            raise ParameterError(f"{path}:{_line(key_node)}: section {key!r} has no 'ros__parameters' mapping; "
                                  f"{PARAMS_FILE_FORM}")
         params = section["ros__parameters"]
         params_node = _entries(section_node).get("ros__parameters", (None, None))[1]
         if params is None:
             continue
         if not isinstance(params, dict):
-            raise ParameterError(f"{path}:{_line(params_node)}: 'ros__parameters' of '{key}' is a {_kind(params)}; "
+            raise ParameterError(f"{path}:{_line(params_node)}: 'ros__parameters' of {key!r} is a {_kind(params)}; "
                                  f"a mapping of parameter names to values is required")
         lines.update(_parameter_lines(path, params, params_node))
         merged.update(params)
     if not merged:
         names = [str(k) for k in doc]
         hint = difflib.get_close_matches(node, names, n=1) if node else []
-        raise ParameterError(f"{path}: no ros__parameters for {node or 'any node'} (sections: {', '.join(names)})"
-                             + (f"; section '{hint[0]}' is close: did you mean '{node}'?" if hint else ""))
+        raise ParameterError(f"{path}: no ros__parameters for {node or 'any node'} (sections: "
+                             f"{', '.join(map(repr, names))})"
+                             + (f"; section {hint[0]!r} is close: did you mean '{node}'?" if hint else ""))
     return ParamsFile(merged, path, lines)
 
 
@@ -433,7 +434,7 @@ def unknown_names_message(unknown: Iterable[str], known: Iterable[str], what: st
     parts = []
     for name in sorted(map(str, unknown)):
         close = close_names(name, known)
-        parts.append(f"'{name}'" + (f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""))
+        parts.append(repr(name) + (f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""))
     return f"unknown {what}{'s' if len(parts) > 1 else ''} {', '.join(parts)}; known: {', '.join(known)}"
 
 

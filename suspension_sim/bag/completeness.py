@@ -189,7 +189,7 @@ def _run_reasons(statuses: list[bytes], states: list[SeqTracker], recorder_end: 
     last = decoded[-1]
     if last.state != _FINISHED:
         name = _STATUS_NAMES.get(last.state, str(last.state))
-        note = f": {last.message}" if last.message else ""
+        note = f": {' '.join(last.message.split())}" if last.message.strip() else ""
         closed = f" (recorder: {recorder_end})" if recorder_end else ""
         reasons.append(f"the run did not finish: last status {name} at step {last.step}{note}{closed}")
     elif states:
