@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..params import ParameterError, config_names
 from .design import load_study
-from .execution import IN_PROCESS, LOCAL, run_study
+from .execution import IN_PROCESS, LOCAL, STEPPED_CHUNK_SIM_S, run_study
 
 EPILOG = f"""shipped studies (config/studies): {', '.join(config_names('studies'))}
 
@@ -26,6 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scheduler", default=LOCAL, help=f"{LOCAL} (default), {IN_PROCESS} or tcp://HOST:PORT")
     ap.add_argument("--workers", type=int, default=None, help="workers of the embedded LocalCluster "
                     "(default: one per core)")
+    ap.add_argument("--chunk-seconds", type=float, default=STEPPED_CHUNK_SIM_S,
+                    help="simulated seconds of closed-loop runs per task (default %(default)g, about a second of "
+                         "work; raise it on a large cluster so the scheduler and this process keep up)")
     ap.add_argument("--optimize", action="store_true",
                     help="first tune the controller of the study's 'optimize' section (differential evolution)")
     ap.add_argument("--no-report", action="store_true", help="write the results only")
@@ -35,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         study = load_study(args.study)
         table = run_study(study, args.out, args.scheduler, args.workers, optimize=args.optimize,
-                          report=not args.no_report, progress=not args.quiet)
+                          report=not args.no_report, progress=not args.quiet, chunk_sim_s=args.chunk_seconds)
     except ParameterError as exc:
         print(f"suspension_study: error: {exc}", file=sys.stderr)
         return 2

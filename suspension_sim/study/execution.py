@@ -15,7 +15,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 import pandas as pd
 from tqdm import tqdm
 
-from ..params import ParameterError, check_int
+from ..params import ParameterError, check_int, check_positive
 from .design import RunSpec, Study
 from .runs import batch_groups, batchable, run_chunk
 from .store import ResultStore
@@ -81,7 +81,7 @@ def open_executor(scheduler: str = LOCAL, workers: int | None = None):
 
     if scheduler == LOCAL:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.ERROR)
         client = Client(cluster)
         try:
             yield DaskExecutor(client, f"LocalCluster ({len(cluster.workers)} workers)")
@@ -105,22 +105,23 @@ def open_executor(scheduler: str = LOCAL, workers: int | None = None):
         client.close()
 
 
-def plan_chunks(runs: Sequence[RunSpec], n_workers: int) -> list[list[RunSpec]]:
+def plan_chunks(runs: Sequence[RunSpec], n_workers: int,
+                chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> list[list[RunSpec]]:
     """Tasks: the batched groups of constant-current runs, and the other runs in chunks of
-    about :data:`STEPPED_CHUNK_SIM_S` simulated seconds, at least TASKS_PER_WORKER per worker."""
+    at most ``chunk_sim_s`` simulated seconds, at least TASKS_PER_WORKER per worker."""
     constant = [run for run in runs if batchable(run)]
     stepped = [run for run in runs if not batchable(run)]
     chunks = batch_groups(constant)
     if stepped:
         mean_s = math.fsum(r.scenario.duration_s for r in stepped) / len(stepped)
         size = max(1, min(math.ceil(len(stepped) / (TASKS_PER_WORKER * n_workers)),
-                          math.floor(STEPPED_CHUNK_SIM_S / mean_s)))
+                          math.floor(chunk_sim_s / mean_s)))
         chunks += [stepped[i:i + size] for i in range(0, len(stepped), size)]
     return chunks
 
 
 def execute_study(study: Study, out_dir: str | Path, executor, progress: bool = False,
-                  log: Callable[[str], Any] = print) -> pd.DataFrame:
+                  log: Callable[[str], Any] = print, chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> pd.DataFrame:
     """Run every run of ``study`` not yet in ``out_dir``; rows stream to disk; returns the
     consolidated results."""
     store = ResultStore(out_dir)
@@ -131,7 +132,7 @@ def execute_study(study: Study, out_dir: str | Path, executor, progress: bool = 
     skipped = len(study.runs) - len(todo)
     if skipped:
         log(f"[study] {skipped} of {len(study.runs)} runs already in {store.dir}; running the other {len(todo)}")
-    chunks = plan_chunks(todo, executor.n_workers)
+    chunks = plan_chunks(todo, executor.n_workers, check_positive("--chunk-seconds", chunk_sim_s, "s"))
     task = _ChunkTask(study.stress)
     with tqdm(total=len(study.runs), initial=skipped, unit="run", desc=study.name, disable=not progress) as bar:
         for rows in executor.map_unordered(task, chunks):
@@ -152,7 +153,7 @@ class _ChunkTask:
 
 def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers: int | None = None,
               optimize: bool = False, report: bool = True, progress: bool = False,
-              log: Callable[[str], Any] = print) -> pd.DataFrame:
+              log: Callable[[str], Any] = print, chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> pd.DataFrame:
     """Tune (with ``optimize`` and an ``optimize`` section), run and report a study.
 
     Returns the results table (one row per run, study order), also written to
@@ -163,14 +164,15 @@ def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers
     if optimize and study.optimize is None:
         raise ParameterError(f"--optimize: study {study.name} has no 'optimize' section (preset, ranges, weights)")
     with open_executor(scheduler, workers) as executor:
-        log(f"[study] {study.name}: {len(study.runs)} runs on {executor.address}")
+        log(f"[study] {study.name}: {len(study.runs)} runs{' and a tuning' if optimize else ''} on "
+            f"{executor.address}")
         if optimize:
             from .tuning import tune
 
             ResultStore(out)   # creates the folder, or says why it cannot
             tuned = tune(study.optimize, study.plants[0], study.roads, executor, out, log)
             study = study.with_controllers([tuned])
-        table = execute_study(study, out, executor, progress, log)
+        table = execute_study(study, out, executor, progress, log, chunk_sim_s)
     if report:
         from .report import write_report
 

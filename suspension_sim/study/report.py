@@ -27,6 +27,10 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower()
 
 
+def _roads(n: int) -> str:
+    return f"{n} road" if n == 1 else f"{n} roads"
+
+
 def _styles(settings: list[str]) -> dict[str, tuple]:
     markers = "osD^vP*X<>hp"
     colors = plt.get_cmap("tab20").colors
@@ -102,8 +106,9 @@ def focus_statements(standing: pd.DataFrame) -> list[str]:
             verdict = ("lies **beyond** the passive trade-off curve" if r["beyond_passive_curve"]
                        else "does **not** lie beyond the passive trade-off curve (a passive setting is at least "
                             "as good in both comfort and road holding)")
-            lines.append(f"- **{law}** (preset values) on **{r['road_group']}** ({r['plant']}, {r['runs']} "
-                         f"roads): {verdict}; Wk RMS {r[COMFORT]:.3f} m/s^2, tire load ratio {r[HOLDING]:.3f}.")
+            stroke = "beyond" if r["beyond_passive_curve_stroke"] else "not beyond"
+            lines.append(f"- **{law}** (preset values) on **{r['road_group']}** ({r['plant']}, {_roads(r['runs'])}): {verdict}; Wk RMS {r[COMFORT]:.3f} m/s^2, tire load ratio {r[HOLDING]:.3f}; "
+                         f"comfort vs stroke usage ({r[STROKE]:.3f}): {stroke} the passive curve.")
     return lines
 
 
@@ -115,7 +120,7 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     rep = Report(f"Study {study.name}: controllers against the passive family")
     rep.heading("What ran")
     plants = ", ".join(dict.fromkeys(table["plant"]))
-    groups = ", ".join(f"{g} ({n} roads)" for g, n in table.groupby("road_group", sort=False)["road"].nunique().items())
+    groups = ", ".join(f"{g} ({_roads(n)})" for g, n in table.groupby("road_group", sort=False)["road"].nunique().items())
     rep.paragraph(f"{len(table)} runs ({study.design} design): {table['controller'].nunique()} controller settings "
                   f"x {table['plant'].nunique()} plant variant(s) ({plants}) x roads: {groups}. "
                   f"{study.description} Stress: component '{study.stress.component}', {study.stress.mode}. "
@@ -124,23 +129,28 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     rep.paragraph("Both objectives are lower-is-better. The passive family (constant currents) is drawn as a curve "
                   "in current order. *Beyond the passive curve*: no point of that curve is at least as good in both "
                   "comfort and road holding. *Dominates every passive setting*: at least as good as each passive "
-                  "setting in both, better in one. *Pareto*: on the front of all settings of the group.")
+                  "setting in both, better in one. *Pareto*: on the front of all settings of the group. Where a "
+                  "firmer passive damper costs both comfort and road holding (the sedan_mr case: its 0 A is "
+                  "already at about 0.75 of critical), the passive trade-off is comfort against stroke usage, so "
+                  "the last column asks the same question in that plane.")
     rep.heading("FEB and Mix-1 at their preset values")
     statements = focus_statements(standing)
     rep.paragraph("\n".join(statements) if statements else "(neither feb nor mix1 is among this study's presets)")
     for (plant, group), g in standing.groupby(["plant", "road_group"], sort=False):
         rep.heading(f"{group} — {plant}")
-        rep.image(plot_tradeoff(g, f"{group} ({plant}): {g['runs'].iloc[0]} roads per setting",
+        rep.image(plot_tradeoff(g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
                                 figures / f"tradeoff_{_slug(plant)}_{_slug(group)}.png"),
                   f"{group}: comfort vs road holding (left, Pareto front dashed) and vs stroke usage (right)")
         active = g[g["strategy"] != "constant"]
+        yes = {True: "yes", False: "no"}
         rows = [[r["controller"], r[COMFORT], r[HOLDING], r[STROKE], r["fatigue_damage_per_km"],
-                 "yes" if r["beyond_passive_curve"] else "no", "yes" if r["dominates_every_passive"] else "no",
-                 "yes" if r["pareto"] else "no"] for _, r in active.iterrows()]
+                 yes[r["beyond_passive_curve"]], yes[r["dominates_every_passive"]], yes[r["pareto"]],
+                 yes[r["beyond_passive_curve_stroke"]]] for _, r in active.iterrows()]
         rows += [[r["controller"], r[COMFORT], r[HOLDING], r[STROKE], r["fatigue_damage_per_km"], "-", "-",
-                  "yes" if r["pareto"] else "no"] for _, r in g[g["strategy"] == "constant"].iterrows()]
+                  yes[r["pareto"]], "-"] for _, r in g[g["strategy"] == "constant"].iterrows()]
         rep.table(["setting", "Wk RMS [m/s^2]", "tire load ratio", "stroke usage", "damage/km",
-                   "beyond passive curve", "dominates every passive", "Pareto"], rows)
+                   "beyond passive curve", "dominates every passive", "Pareto",
+                   "beyond passive curve (comfort vs stroke)"], rows)
         beyond = list(active.loc[active["beyond_passive_curve"], "controller"])
         rep.paragraph(f"Beyond the passive curve: {', '.join(beyond) if beyond else 'none'}. "
                       f"Not beyond: {', '.join(c for c in active['controller'] if c not in beyond) or 'none'}. "

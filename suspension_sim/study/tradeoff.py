@@ -62,20 +62,23 @@ def weakly_dominated_by_polyline(px: float, py: float, cx: np.ndarray, cy: np.nd
 
 def classify(means: pd.DataFrame) -> pd.DataFrame:
     """Per (plant, road group): each setting's standing against the passive family and on
-    the Pareto front of all settings. Adds ``beyond_passive_curve``,
-    ``dominates_every_passive`` and ``pareto`` (NaN-free booleans; passive rows False)."""
+    the Pareto front of all settings. Adds ``beyond_passive_curve`` (comfort vs road
+    holding), ``beyond_passive_curve_stroke`` (comfort vs stroke usage, the trade-off a
+    firmer damper buys when it costs both comfort and road holding),
+    ``dominates_every_passive`` and ``pareto`` (comfort vs road holding); passive rows False."""
     out = []
     for _, g in means.groupby(["plant", "road_group"], sort=False):
         g = g.copy()
         passive = g[g["strategy"] == "constant"].sort_values("current_a")
-        cx, cy = passive[COMFORT].to_numpy(), passive[HOLDING].to_numpy()
-        active = g["strategy"] != "constant"
-        beyond, dominates = [], []
-        for is_active, px, py in zip(active, g[COMFORT], g[HOLDING]):
-            beyond.append(bool(is_active and len(cx) and not weakly_dominated_by_polyline(px, py, cx, cy)))
-            dominates.append(bool(is_active and len(cx) and np.all((px <= cx) & (py <= cy) & ((px < cx) | (py < cy)))))
-        g["beyond_passive_curve"] = beyond
-        g["dominates_every_passive"] = dominates
+        active = (g["strategy"] != "constant").to_numpy() & (len(passive) > 0)
+        cx = passive[COMFORT].to_numpy()
+        for column, y in (("beyond_passive_curve", HOLDING), ("beyond_passive_curve_stroke", STROKE)):
+            cy = passive[y].to_numpy()
+            g[column] = [bool(a and not weakly_dominated_by_polyline(px, py, cx, cy))
+                         for a, px, py in zip(active, g[COMFORT], g[y])]
+        hx, hy = cx, passive[HOLDING].to_numpy()
+        g["dominates_every_passive"] = [bool(a and np.all((px <= hx) & (py <= hy) & ((px < hx) | (py < hy))))
+                                        for a, px, py in zip(active, g[COMFORT], g[HOLDING])]
         g["pareto"] = pareto_mask(g[COMFORT].to_numpy(), g[HOLDING].to_numpy())
         out.append(g)
     return pd.concat(out, ignore_index=True)
