@@ -60,8 +60,9 @@ def test_bag_save_reads_back_through_metrics_cli(tmp_path, capsys):
     assert rc == 0
     saved = sorted((tmp_path / "runs").iterdir())
     assert len(saved) == 1
-    # A bag folder, or (message package not built here) an NPZ with a note saying so.
-    assert saved[0].is_dir() or "bag not written" in capsys.readouterr().out
+    # The message package is a hard dependency: a rosbag2 folder (metadata + one MCAP), never an NPZ.
+    assert saved[0].name == "mr_test1_bump__passive" and saved[0].is_dir()
+    assert sorted(p.suffix for p in saved[0].iterdir()) == [".mcap", ".yaml"]
     assert metrics_main([str(saved[0]), "--out", str(tmp_path / "m")]) == 0   # plant from the recorded field
     assert (tmp_path / "m" / "metrics.md").is_file()
     out = capsys.readouterr().out

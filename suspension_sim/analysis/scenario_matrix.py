@@ -99,19 +99,14 @@ def plant_reference(params) -> tuple[float, float]:
 
 
 def save_run(traj: Trajectory, stem: Path, fmt: str) -> tuple[Path, str]:
-    """Write a run as a bag or NPZ; returns (path, note). A bag that cannot be written here
-    (message package not built, no bag writer) falls back to NPZ and the note says why."""
+    """Write a run as a bag or NPZ; returns (path, note). The message package is a hard
+    dependency: a bag that cannot be written raises instead of turning into an NPZ."""
     check_choice("save_format", fmt, SAVE_FORMATS[1:])
     if fmt == "bag":
-        try:
-            return write_state_bag(traj, stem), ""
-        except (ImportError, ParameterError) as exc:
-            note = f"bag not written ({exc}); saved NPZ instead"
-    else:
-        note = ""
+        return write_state_bag(traj, stem), ""
     path = stem.with_suffix(".npz")
     traj.save_npz(path)
-    return path, note
+    return path, ""
 
 
 def write_state_bag(traj: Trajectory, path: Path) -> Path:
