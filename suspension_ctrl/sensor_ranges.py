@@ -7,8 +7,8 @@ law long after it (the body-velocity integrator forgets with its 0.1 Hz cut-off)
 fail-safe wrapper rejects it exactly like NaN. The ranges are parameters
 ``sensor_range.<field>.min`` / ``.max`` (SI units of the field), set per controller preset;
 the defaults and why they are credible are in docs/controllers.md and the presets. The
-simulated sensors do not saturate: a scenario that really goes beyond a range (a 16 g body
-acceleration) gets fail-safe steps, so widen the range there.
+simulated sensors do not saturate: a scenario that really goes beyond a range (more than
+16 g at the body) gets fail-safe steps, so widen the range there.
 """
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def sensor_ranges(values: Mapping[str, float]) -> dict[str, tuple[float, float]]
     """``{field: (lo, hi)}`` from validated SPECS values; each must hold 0 (every signal is
     measured from static equilibrium, so a range without 0 fails a car at rest) and lo < hi."""
     ranges = {}
-    for field, (*_, unit, _what) in _DEFAULTS.items():
+    for field, (_, _, unit, _) in _DEFAULTS.items():
         lo, hi = values[_name(field, "min")], values[_name(field, "max")]
         if not (lo <= 0.0 <= hi and lo < hi):
             raise ParameterError(f"{_name(field, 'min')} = {lo} {unit}, {_name(field, 'max')} = {hi} {unit} are not "

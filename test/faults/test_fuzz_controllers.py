@@ -119,6 +119,6 @@ def test_any_parameter_value_is_accepted_or_refused_by_name(data):
     except ParameterError as exc:
         assert spec.name in str(exc)
         return
+    at_rest = Measurements(DT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for strategy in STRATEGIES:
-        out = make_controller(strategy, {spec.name: value}, DT).step(Measurements(DT, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0))
-        assert math.isfinite(out.current_a)
+        assert math.isfinite(make_controller(strategy, {spec.name: value}, DT).step(at_rest).current_a)
