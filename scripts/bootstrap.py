@@ -9,9 +9,13 @@ hash is kept under ``.venv/.bootstrap/``):
 3. build the interface package ``msg_defs/`` (suspension_msgs) with CMake and install it
    into the venv prefix, so ``import suspension_msgs.msg`` works with nothing sourced;
 4. install this project (editable) so every node and tool is a console command;
-5. lay out what ``ros2 run semiactive_suspension <exe>`` needs in the venv prefix: the
-   ament index marker, ``share/semiactive_suspension/{package.xml,config,launch}`` and
-   one executable per console script under ``lib/semiactive_suspension/``.
+5. lay out the venv prefix as a ``colcon build --symlink-install`` would, for ``ros2 run``,
+   ``ros2 launch`` and ``ros2 pkg``: the ament index marker, ``share/semiactive_suspension/``
+   with real directories and one symlink per file (``package.xml``, ``config/**``,
+   ``launch/**``, as setup.py's data_files), and one executable per console script under
+   ``lib/semiactive_suspension/``. Directory symlinks are not used because ros2launch
+   finds launch files with ``os.walk``, which does not follow them. Files whose source
+   is gone are removed.
 
 A second run with nothing changed only re-checks step 5 and takes about a second.
 """
@@ -31,6 +35,8 @@ STAMPS = VENV / ".bootstrap"
 PACKAGE = "semiactive_suspension"
 MSG_PACKAGE = "suspension_msgs"
 PY_VERSION = (3, 11)
+#: Source folders installed under share/<package>/ (setup.py data_files: tree("config"), tree("launch")).
+SHARE_TREES = ("config", "launch")
 
 
 def log(text: str) -> None:
@@ -146,6 +152,11 @@ def write_if_changed(path: Path, text: str, mode: int | None = None) -> None:
         path.chmod(mode)
 
 
+def shown(path: Path) -> Path:
+    """``path`` relative to the project when it lies inside it (for the log)."""
+    return path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+
+
 def link(path: Path, target: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.is_symlink() and path.resolve() == target.resolve():
@@ -155,15 +166,42 @@ def link(path: Path, target: Path) -> None:
     elif path.is_dir():
         shutil.rmtree(path)
     path.symlink_to(target)
-    log(f"linked {path.relative_to(ROOT)} -> {target.relative_to(ROOT)}")
+    log(f"linked {shown(path)} -> {shown(target)}")
+
+
+def share_files(root: Path = ROOT) -> dict[Path, Path]:
+    """share/<package>/ entry (relative path) -> source file: package.xml and every file
+    under SHARE_TREES, the files setup.py's data_files install."""
+    files = {Path("package.xml"): root / "package.xml"}
+    for folder in SHARE_TREES:
+        for path in sorted((root / folder).rglob("*")):
+            if path.is_file():
+                files[path.relative_to(root)] = path
+    return files
+
+
+def lay_out_share(share: Path, files: dict[Path, Path]) -> None:
+    """Make ``share`` hold exactly ``files`` (relative path -> source) as per-file symlinks
+    in real directories. Directory symlinks (the old layout) are unlinked, never walked,
+    so nothing under the source tree is touched."""
+    if share.is_symlink():
+        share.unlink()
+    for top, dirs, names in os.walk(share, topdown=False):   # followlinks=False
+        here = Path(top)
+        for name in names + [d for d in dirs if (here / d).is_symlink()]:
+            entry = here / name
+            if entry.relative_to(share) not in files or not entry.is_symlink():
+                entry.unlink()
+                log(f"removed stale {shown(entry)}")
+        if here != share and not any(here.iterdir()):
+            here.rmdir()
+    for rel, source in files.items():
+        link(share / rel, source)
 
 
 def step_ros_layout() -> None:
-    share = VENV / "share" / PACKAGE
     write_if_changed(VENV / "share" / "ament_index" / "resource_index" / "packages" / PACKAGE, "")
-    link(share / "package.xml", ROOT / "package.xml")
-    for folder in ("config", "launch"):
-        link(share / folder, ROOT / folder)
+    lay_out_share(VENV / "share" / PACKAGE, share_files())
     lib = VENV / "lib" / PACKAGE
     scripts = console_scripts()
     for name, target in scripts.items():
