@@ -8,21 +8,20 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
+from suspension_msgs.msg import ComponentStress, SimStatus, SuspensionState
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.experimental import EventsExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from suspension_msgs.msg import ComponentStress, SimStatus, SuspensionState  # noqa: E402
-
-from ros_helpers import Collector, spin_until  # noqa: E402
-from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
-from suspension_ctrl.registry import make_controller  # noqa: E402
-from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
-from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STRESS_TOPIC  # noqa: E402
-from suspension_sim.runner import run_offline  # noqa: E402
-from suspension_sim.scenario import load_scenario  # noqa: E402
-from suspension_sim.simulation import STATE_FIELDS, make_simulation  # noqa: E402
-from suspension_sim.stress.recovery import stress_maps  # noqa: E402
+from ros_helpers import Collector, spin_until
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_ctrl.registry import make_controller
+from suspension_sim.nodes.simulator_node import SimulatorNode
+from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STRESS_TOPIC
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
+from suspension_sim.simulation import STATE_FIELDS, make_simulation
+from suspension_sim.stress.recovery import stress_maps
 
 SCENARIO = "wishbone_fe_bump"
 DURATION_S = 0.6          # bump from x = 2 m: starts at 0.36 s

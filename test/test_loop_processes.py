@@ -12,16 +12,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+from rclpy.experimental import EventsExecutor
+from suspension_msgs.msg import SimStatus, SuspensionState
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.experimental import EventsExecutor  # noqa: E402
-from suspension_msgs.msg import SimStatus, SuspensionState  # noqa: E402
-
-from ros_helpers import Collector, spin_until  # noqa: E402
-from suspension_ctrl.registry import make_controller  # noqa: E402
-from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC  # noqa: E402
-from suspension_sim.runner import run_offline  # noqa: E402
-from suspension_sim.scenario import load_scenario  # noqa: E402
+from ros_helpers import Collector, spin_until
+from suspension_ctrl.registry import make_controller
+from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
 
 BIN = Path(sys.prefix) / "bin"
 DURATION_S = 3.0

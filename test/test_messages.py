@@ -3,11 +3,10 @@ import math
 import time
 
 import pytest
+import rclpy
+from rclpy.serialization import deserialize_message, serialize_message
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-
-import suspension_msgs.msg as smsg  # noqa: E402
+import suspension_msgs.msg as smsg
 
 MESSAGE_TYPES = [smsg.SuspensionState, smsg.DamperCommand, smsg.SimStatus, smsg.ComponentStress]
 

@@ -13,6 +13,8 @@ from rclpy.task import Future
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from ros_fixtures import make_executor, ros_context, spin_until
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_ctrl.registry import controller_from_preset
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_sim.bag.rerun import compare, load_run, rerun
 from suspension_sim.bag.rerun import main as rerun_main
@@ -161,13 +163,12 @@ def test_rerun_reports_mismatching_seqs_and_max_difference(tmp_path):
 
 def test_rerun_with_the_suites_controllers(tmp_path, capsys):
     """The real laws (suspension_ctrl registry) are deterministic: re-runs reproduce them."""
-    registry = pytest.importorskip("suspension_ctrl.registry")
     for preset in ("skyhook", "mix1", "feb"):
-        bag = _closed_loop_bag(tmp_path / preset, registry.controller_from_preset(preset, 1e-3))
-        report = rerun(bag, registry.controller_from_preset(preset, 1e-3))
+        bag = _closed_loop_bag(tmp_path / preset, controller_from_preset(preset, 1e-3))
+        report = rerun(bag, controller_from_preset(preset, 1e-3))
         assert report.reproduced and report.max_abs_diff_a == 0.0, (preset, report.text())
     # a different law is caught
-    assert not rerun(tmp_path / "skyhook", registry.controller_from_preset("passive", 1e-3)).reproduced
+    assert not rerun(tmp_path / "skyhook", controller_from_preset("passive", 1e-3)).reproduced
     # the console tool: exit status 0 = reproduced, 1 = different
     assert rerun_main([str(tmp_path / "mix1"), "mix1", "--dt-s", "0.001"]) == 0
     assert rerun_main([str(tmp_path / "mix1"), "passive", "--dt-s", "0.001"]) == 1
@@ -177,12 +178,10 @@ def test_rerun_with_the_suites_controllers(tmp_path, capsys):
 @pytest.mark.ros
 def test_rerun_through_a_running_controller_node(tmp_path):
     """ROS mode: recorded states go to the suite's controller node, in lockstep."""
-    registry = pytest.importorskip("suspension_ctrl.registry")
-    controller_node = pytest.importorskip("suspension_ctrl.nodes.controller_node")
-    bag = _closed_loop_bag(tmp_path / "sky", registry.controller_from_preset("skyhook", 1e-3), n=150)
+    bag = _closed_loop_bag(tmp_path / "sky", controller_from_preset("skyhook", 1e-3), n=150)
     run = load_run(bag)
     with ros_context() as ctx:
-        controller = controller_node.ControllerNode("skyhook", context=ctx, parameter_overrides=[
+        controller = ControllerNode("skyhook", context=ctx, parameter_overrides=[
             Parameter("control_period_s", value=1e-3)])
         client = RerunClient(run, timeout_s=2.0, start_delay_s=0.3, context=ctx)
         executor = make_executor(ctx, controller, client)

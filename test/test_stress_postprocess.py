@@ -2,7 +2,10 @@
 import numpy as np
 import pytest
 
+from suspension_sim.bag import reader
 from suspension_sim.params import ParameterError
+from suspension_sim.runner import Trajectory
+from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
 from suspension_sim.stress import (analyse, get_material, load_component, load_history, load_materials,
                                    von_mises_beam, von_mises_principal)
 from suspension_sim.stress.equivalent import signed_von_mises
@@ -172,13 +175,11 @@ def test_bad_input_is_named(arm):
 
 
 def test_offline_runner_trajectory_files_and_objects(tmp_path, arm):
-    runner = pytest.importorskip("suspension_sim.runner")
-    from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
     t = np.arange(0.0, 0.2, 1e-3)
     cols = {f: np.zeros(t.size) for f in STATE_FIELDS}
     cols.update(seq=np.arange(t.size), t_s=t, plant=np.full(t.size, "wishbone"),
                 spring_force_n=500.0 * np.sin(20 * t), **{f: np.zeros(t.size, bool) for f in BOOL_FIELDS})
-    traj = runner.Trajectory(cols, "test")
+    traj = Trajectory(cols, "test")
     traj.save_npz(tmp_path / "traj.npz")
     traj.save_csv(tmp_path / "traj.csv")
     direct = analyse(arm, traj)
@@ -188,7 +189,6 @@ def test_offline_runner_trajectory_files_and_objects(tmp_path, arm):
 
 
 def test_bag_paths_go_through_the_bag_reader(tmp_path, monkeypatch):
-    reader = pytest.importorskip("suspension_sim.bag.reader")
     calls = []
 
     def fake_read_bag(path, topics=None):
