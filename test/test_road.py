@@ -104,12 +104,38 @@ def test_iso8608_psd_follows_the_class_line():
     assert road.gd_m3(0.1) == pytest.approx(1024e-6)
 
 
-def test_iso8608_rms_doubles_per_class_and_matches_the_integral():
-    x = np.arange(0.0, 600.0, 0.05)
-    rms = [np.std(ISO8608Road(c, seed=10 + i, n_components=500).height_m(x)) for i, c in enumerate("ABCDE")]
-    np.testing.assert_allclose(np.array(rms[1:]) / np.array(rms[:-1]), 2.0, rtol=0.2)
-    road = ISO8608Road("C", seed=1, n_components=500)
-    assert np.std(road.height_m(x)) == pytest.approx(road.rms_m(), rel=0.2)
+#: ISO 8608 geometric-mean Gd(n0 = 0.1 cycles/m) of classes A-H [m^3] (published values).
+ISO8608_GD_N0_M3 = dict(zip("ABCDEFGH", np.array([16, 64, 256, 1024, 4096, 16384, 65536, 262144]) * 1e-6))
+
+
+def test_iso8608_one_seed_doubles_the_height_exactly_per_class():
+    """Gd scales by 4 per class and the phases come from the seed alone: every height doubles
+    exactly (powers of two are exact in binary floating point), so does the RMS."""
+    x = np.arange(0.0, 300.0, 0.013)
+    heights = [ISO8608Road(c, seed=4).height_m(x) for c in "ABCDEFGH"]
+    for lower, upper in zip(heights[:-1], heights[1:]):
+        assert np.array_equal(upper, 2.0 * lower)
+        assert np.std(upper) == 2.0 * np.std(lower)
+
+
+@pytest.mark.parametrize("iso_class", list("ABCDEFGH"))
+def test_iso8608_rms_matches_the_integral_of_the_class_line(iso_class):
+    """Over L = 1000 m every component (n_i = 0.02 + (i + 1/2) 0.002 cycles/m) makes an odd
+    whole number of cycles, so on the grid nodes the cosines are orthogonal and the mean
+    square is sum a_i^2 / 2 = sum Gd(n_i) dn for any phases: the midpoint rule of the
+    integral of Gd over the band. Its error for the convex n^-2 line is bounded by the number
+    of components: 0 <= integral - sum <= dn^2/24 (dn f''(n_min) + f'(n_max) - f'(n_min))."""
+    n_min, dn, n_components = 0.02, 0.002, 1400
+    n_max = n_min + n_components * dn
+    road = ISO8608Road(iso_class, seed=9, n_min_cpm=n_min, n_max_cpm=n_max, n_components=n_components,
+                       grid_step_m=0.01)
+    mean_square = np.mean(road.height_m(np.arange(100_000) * 0.01) ** 2)
+    c = ISO8608_GD_N0_M3[iso_class] * 0.1 ** 2                   # Gd(n) = c n^-2
+    integral = c * (1.0 / n_min - 1.0 / n_max)
+    bound = dn ** 2 / 24.0 * (dn * 6.0 * c / n_min ** 4 - 2.0 * c / n_max ** 3 + 2.0 * c / n_min ** 3)
+    assert integral - bound - 1e-9 * integral <= mean_square <= integral * (1.0 + 1e-9)
+    assert bound / integral < 2e-3                                  # 1400 components: within 0.2 % of the variance
+    assert road.rms_m() == pytest.approx(math.sqrt(integral), rel=1e-12)
 
 
 def test_iso8608_is_seeded_and_independent_of_query_chunking():
