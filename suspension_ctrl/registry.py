@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from suspension_sim.params import (ParameterError, ParamSpec, check_choice, check_positive, flatten,
-                                   load_params_file, resolve_config_file, validate_all)
+from suspension_sim.params import (ParameterError, ParamsFile, ParamSpec, check_choice, check_positive, flatten,
+                                   load_params_file, resolve_config_file, unknown_names_message, validate_all)
 
 from .estimator_pool import EstimatorPool
 from .failsafe import Controller
@@ -67,24 +67,31 @@ def make_controller(strategy: str, params: Mapping[str, Any] | None = None, dt_s
     dt_s = check_positive("dt_s", dt_s, "s")
     flat = _flat_known(params or {})
     own = {s.name for s in law_cls.specs}
-    values = validate_all(law_cls.specs, {k: v for k, v in flat.items() if k in own})
+    values = validate_all(law_cls.specs, _subset(flat, own))
     ranges = _sensor_ranges(flat)
     pool = EstimatorPool(previous.pool if previous is not None else None)
     return Controller(law_cls(values, dt_s, pool), dt_s, pool, ranges,
                       previous.invalid_input_count if previous is not None else 0)
 
 
+def _subset(flat: Mapping[str, Any], names) -> Mapping[str, Any]:
+    """The entries of ``flat`` named in ``names``; a ParamsFile's stay one, so that errors name file:line."""
+    subset = {k: v for k, v in flat.items() if k in names}
+    return flat.with_values(subset) if isinstance(flat, ParamsFile) else subset
+
+
 def _sensor_ranges(flat: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
-    return sensor_ranges(validate_all(SENSOR_RANGE_SPECS, {k: v for k, v in flat.items() if k in _RANGE_NAMES}))
+    return sensor_ranges(validate_all(SENSOR_RANGE_SPECS, _subset(flat, _RANGE_NAMES)))
 
 
 def _flat_known(params: Mapping[str, Any]) -> dict[str, Any]:
     """Dotted names of ``params``; unknown names are an error (catches typos in presets)."""
     flat = flatten(params)
     known = {s.name for s in controller_specs()}
-    unknown = sorted(set(flat) - known)
+    unknown = sorted(set(flat) - known, key=str)
     if unknown:
-        raise ParameterError(f"unknown controller parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        where = flat.where(unknown[0]) if isinstance(flat, ParamsFile) else ""
+        raise ParameterError(where + unknown_names_message(unknown, known, "controller parameter"))
     return flat
 
 
@@ -111,12 +118,14 @@ def preset_path(name: str | Path) -> Path:
 def load_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
     """``(strategy, control_period_s, law params)`` of a preset (node section ``controller``)."""
     path = preset_path(name)
-    params = flatten(load_params_file(path, node="controller"))
-    node_values = validate_all(NODE_SPECS, {s.name: params.pop(s.name) for s in NODE_SPECS if s.name in params})
+    params = flatten(load_params_file(path, node="controller"))  # a ParamsFile: errors name file:line
+    node_values = validate_all(NODE_SPECS, params.with_values(
+        {s.name: params.pop(s.name) for s in NODE_SPECS if s.name in params}))
     return node_values["strategy"], node_values["control_period_s"], params
 
 
 def controller_from_preset(name: str | Path, dt_s: float | None = None) -> Controller:
     """A controller from a preset; ``dt_s`` overrides the preset's control_period_s."""
     strategy, period_s, params = load_preset(name)
-    return make_controller(strategy, params, period_s if dt_s is None else dt_s)
+    with params.errors():  # cross-parameter faults (current limits, bands, ranges) name the file too
+        return make_controller(strategy, params, period_s if dt_s is None else dt_s)

@@ -203,6 +203,22 @@ def test_invalid_parameters_are_named(params, name):
         check_params(params, DT)
 
 
+@pytest.mark.parametrize("body, message", [
+    ("i_min_a: 2.0\n    i_max_a: 1.0", ": i_min_a = 2.0 A, i_max_a = 1.0 A are not allowed"),
+    ("sensor_range:\n      a_s_mps2:\n        maks: 2.0",
+     ":6: unknown controller parameter 'sensor_range.a_s_mps2.maks' (did you mean 'sensor_range.a_s_mps2.max'"),
+    ("feb:\n      window_periods: .nan", ":5: feb.window_periods = nan is not an integer"),
+    ("control_period_s: -1", ":4: control_period_s = -1 s is out of range"),
+    ("sensor_range:\n      a_s_mps2:\n        min: 1.0", ": sensor_range.a_s_mps2.min = 1.0 m/s^2, "),
+])
+def test_preset_faults_name_the_file_and_line(tmp_path, body, message):
+    path = tmp_path / "preset.yaml"
+    path.write_text(f"controller:\n  ros__parameters:\n    strategy: feb\n    {body}\n")
+    with pytest.raises(ParameterError) as exc:
+        controller_from_preset(path)
+    assert str(exc.value).startswith(f"{path}{message}") and "\n" not in str(exc.value)
+
+
 def test_unknown_strategy_is_named():
     with pytest.raises(ParameterError, match="strategy = 'fuzzy'.*allowed: passive, mix1, feb"):
         make_controller("fuzzy", None, DT)

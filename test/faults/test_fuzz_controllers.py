@@ -9,11 +9,13 @@ periods), and then the drawn fail-safe current; invalid_input_count counts those
 import math
 
 import pytest
+import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from suspension_ctrl.measurements import (CONTROL_PERIOD_RANGE_S, MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD,
                                           MODE_SOFT, Measurements)
-from suspension_ctrl.registry import STRATEGIES, check_params, controller_specs, law_specs, make_controller
+from suspension_ctrl.registry import (STRATEGIES, check_params, controller_from_preset, controller_specs, law_specs,
+                                      make_controller)
 from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
 from suspension_sim.params import ParameterError, ParamSpec
 
@@ -122,3 +124,29 @@ def test_any_parameter_value_is_accepted_or_refused_by_name(data):
     at_rest = Measurements(DT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for strategy in STRATEGIES:
         assert math.isfinite(make_controller(strategy, {spec.name: value}, DT).step(at_rest).current_a)
+
+
+NAMES = [s.name for s in controller_specs()] + ["strategy", "control_period_s"]
+YAML_VALUES = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(-10 ** 6, 10 ** 6), st.floats(), st.text(max_size=5)),
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=4), inner, max_size=3)),
+    max_leaves=8)
+PRESETS = st.one_of(
+    st.fixed_dictionaries({"controller": st.fixed_dictionaries({"ros__parameters": st.dictionaries(
+        st.one_of(st.sampled_from(NAMES), st.text(max_size=6)), st.one_of(YAML_VALUES, st.floats()), max_size=5)})}),
+    YAML_VALUES)
+
+
+@settings(max_examples=300, deadline=None, database=None)
+@given(doc=PRESETS)
+def test_any_preset_file_builds_a_controller_or_fails_in_one_line_naming_it(tmp_path_factory, doc):
+    """A controller preset of any structure and values: a controller, or one ParameterError
+    line that starts with the file's name."""
+    path = tmp_path_factory.mktemp("preset") / "preset.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    try:
+        controller = controller_from_preset(path)
+    except ParameterError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+        return
+    assert math.isfinite(controller.step(Measurements(DT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)).current_a)
