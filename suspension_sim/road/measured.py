@@ -46,8 +46,8 @@ class MeasuredProfile(Road):
             row = int(np.argmax(high))
             raise ParameterError(
                 f"road.csv_path = {str(path)!r}: height {float(self.profile_m[row])!r} m at distance {float(self.distance_m[row])!r} m "
-                f"(data row {row + 1}) is beyond the physical bound |height| <= {MAX_HEIGHT_M} m of a road profile; "
-                "heights are in metres relative to the road's reference line (mm given as m? grade not removed?)")
+                f"(data row {row + 1}) is beyond the physical bound of a road profile: |height| <= {MAX_HEIGHT_M} m "
+                "is allowed, in metres relative to the road's reference line (mm given as m? grade not removed?)")
         self.start = check_finite("road.start_m", start_m)
 
     def height_m(self, x_m):

@@ -32,27 +32,38 @@ def one_line_error(action) -> str:
     return text
 
 
-PARAMS_FAULTS = {  # file body -> what the one line must say (file name is checked separately)
-    b"simulator:\n  ros__parameters:\n    duration_s: [1, 2\n": ":4:1: YAML syntax error: expected ',' or ']'",
-    b"simulator:\n  ros__parameters:\n\tplant: x\n": ":3:1: YAML syntax error: found character '\\t'",
-    b"simulator:\n  ros__parameters:\n    name: \"\xe9t\xe9\"\n": ":3: byte 0xe9 is not UTF-8 text",
-    b"x: \x00\n": ":1: character 0 is not allowed in YAML",
-    b"a: 1\n---\nb: 2\n": ":2:1: YAML syntax error: but found another document",
-    b"- simulator\n- ros__parameters\n": ":1: the top level is a list",
-    b"# nothing\n": ": the file is empty",
-    b"simulator:\n  parameters:\n    plant: x\n": ":1: section 'simulator' has no 'ros__parameters' mapping",
-    b"simulator:\n  ros__parameters:\n    - 1\n": ":3: 'ros__parameters' of 'simulator' is a list",
-    b"simulator:\n  ros__parameters:\n    plant: x\n    7: 2\n": ":4: parameter name 7 is not allowed",
-    b"simualtor:\n  ros__parameters:\n    plant: x\n": "section 'simualtor' is close: did you mean 'simulator'?",
-    b"simulator:\n  ros__parameters: {a: !!python/object/apply:os.system [ls]}\n": "could not determine a constructor",
-}
+LOADERS = {"params": lambda path: load_params_file(path, node="simulator"), "road": MeasuredProfile}
+FAULTS = [  # (loader, file body, what the one line must say besides the file name)
+    ("params", b"simulator:\n  ros__parameters:\n    duration_s: [1, 2\n", ":4:1: YAML syntax error: expected ',' or ']'"),
+    ("params", b"simulator:\n  ros__parameters:\n\tplant: x\n", ":3:1: YAML syntax error: found character '\\t'"),
+    ("params", b"simulator:\n  ros__parameters:\n    name: \"\xe9t\xe9\"\n", ":3: byte 0xe9 is not UTF-8 text"),
+    ("params", b"x: \x00\n", ":1: character 0 is not allowed in YAML"),
+    ("params", b"a: 1\n---\nb: 2\n", ":2:1: YAML syntax error: but found another document"),
+    ("params", b"- simulator\n- ros__parameters\n", ":1: the top level is a list"),
+    ("params", b"# nothing\n", ": the file is empty"),
+    ("params", b"simulator:\n  parameters:\n    plant: x\n", ":1: section 'simulator' has no 'ros__parameters' mapping"),
+    ("params", b"simulator:\n  ros__parameters:\n    - 1\n", ":3: 'ros__parameters' of 'simulator' is a list"),
+    ("params", b"simulator:\n  ros__parameters:\n    plant: x\n    7: 2\n", ":4: parameter name 7 is not allowed"),
+    ("params", b"simualtor:\n  ros__parameters:\n    plant: x\n", "section 'simualtor' is close: did you mean 'simulator'?"),
+    ("params", b"simulator:\n  ros__parameters: {a: !!python/object/apply:os.system [ls]}\n",
+     "could not determine a constructor"),
+    ("road", b"distance_m;height_m\n0;0\n1;0.01\n", ":1: semicolon separator found"),
+    ("road", b"0\t0\n1\t0.01\n", ":1: tab separator found"),
+    ("road", b"0,0\n1,abc\n", ":2: 'abc' is not a number"),
+    ("road", b"0,0\n\xff,1\n", ":2: byte 0xff is not UTF-8 text"),
+    ("road", b"0,0\n1\n", ":2: 1 field(s) in '1'; at least 2"),
+    ("road", b"0,0,1\n1,0\n", ":2: 2 fields where the rows above have 3"),
+    ("road", b"distance_m,height_m\n", "has 0 data row(s)"),
+    ("road", b"0,0\n1,25\n", "height 25.0 m at distance 1.0 m (data row 2) is beyond the physical bound of a road profile: |height| <= 0.5 m"),
+    ("road", b"0,0\n1,-0.6\n", "height -0.6 m"),
+]
 
 
-@pytest.mark.parametrize("body", PARAMS_FAULTS, ids=range(len(PARAMS_FAULTS)))
-def test_params_file_faults_are_one_line_with_file_and_line(tmp_path, body):
-    path = write(tmp_path, "scenario.yaml", body)
-    text = one_line_error(lambda: load_params_file(path, node="simulator"))
-    assert text.startswith(str(path)) and PARAMS_FAULTS[body] in text, text
+@pytest.mark.parametrize("loader, body, expected", FAULTS, ids=[f"{f[0]}{i}" for i, f in enumerate(FAULTS)])
+def test_input_file_faults_are_one_line_with_file_line_and_what_is_allowed(tmp_path, loader, body, expected):
+    path = write(tmp_path, "input.csv" if loader == "road" else "input.yaml", body)
+    text = one_line_error(lambda: LOADERS[loader](path))
+    assert str(path) in text and expected in text, text
     assert any(word in text for word in ("required", "allowed", "did you mean")), text  # says what is allowed
 
 
@@ -92,26 +103,6 @@ def test_matrix_file_faults_exit_2_in_one_line(tmp_path, capsys):
         assert cli.matrix_main(["--matrix", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and str(path) in err and expected in err, err
-
-
-CSV_FAULTS = {
-    b"distance_m;height_m\n0;0\n1;0.01\n": ":1: semicolon separator found",
-    b"0\t0\n1\t0.01\n": ":1: tab separator found",
-    b"0,0\n1,abc\n": ":2: 'abc' is not a number",
-    b"0,0\n\xff,1\n": ":2: byte 0xff is not UTF-8 text",
-    b"0,0\n1\n": ":2: 1 field(s) in '1'; at least 2",
-    b"0,0,1\n1,0\n": ":2: 2 fields where the rows above have 3",
-    b"distance_m,height_m\n": "has 0 data row(s)",
-    b"0,0\n1,25\n": "height 25.0 m at distance 1.0 m (data row 2) is beyond the physical bound |height| <= 0.5 m",
-    b"0,0\n1,-0.6\n": "height -0.6 m",
-}
-
-
-@pytest.mark.parametrize("body", CSV_FAULTS, ids=range(len(CSV_FAULTS)))
-def test_road_csv_faults_are_one_line(tmp_path, body):
-    path = write(tmp_path, "road.csv", body)
-    text = one_line_error(lambda: MeasuredProfile(path))
-    assert str(path) in text and CSV_FAULTS[body] in text, text
 
 
 def test_a_road_at_the_height_bound_is_accepted(tmp_path):
