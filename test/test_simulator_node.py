@@ -56,6 +56,7 @@ def graph():
     for node in nodes:
         executor.remove_node(node)
         node.destroy_node()
+    executor.shutdown()   # releases the nodes' handles: their endpoints leave the graph
 
 
 def simulator(duration_s=1.0, **params):

@@ -7,7 +7,7 @@ recorded ``DamperCommand.current_a`` that answered the same ``seq``. A determini
 controller given the same states must reproduce the commands exactly.
 
     suspension_rerun <bag> <preset or preset.yaml> [--tolerance-a 0] [--dt-s DT]
-    suspension_rerun <bag> --ros [--timeout-s 1]     # through the controller node running on the graph
+    suspension_rerun <bag> --ros [--timeout-s 1] [--connect-timeout-s 10]   # through the controller node on the graph
 """
 from __future__ import annotations
 
@@ -119,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ros", action="store_true",
                         help="send the states to the controller node running on the ROS graph instead")
     parser.add_argument("--timeout-s", type=float, default=1.0, help="--ros: wait per state for its command [s]")
+    parser.add_argument("--connect-timeout-s", type=float, default=10.0,
+                        help="--ros: give up when no controller subscribes to the states for this long [s]")
     parser.add_argument("--dt-s", type=float, default=None, help="control period [s] (default: the preset's)")
     parser.add_argument("--tolerance-a", type=float, default=0.0, help="allowed |difference| [A] (default 0: exact)")
     parser.add_argument("--state-topic", default=None)
@@ -135,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
 
             run = load_run(args.bag, state_topic=args.state_topic, command_topic=args.command_topic)
-            outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s)
+            outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s,
+                                                   connect_timeout_s=args.connect_timeout_s)
             report = compare(run, outputs, args.tolerance_a)
             if timed_out:
                 print(f"no answer within {args.timeout_s} s to {len(timed_out)} states{_preview(timed_out)}")
@@ -144,9 +147,12 @@ def main(argv: list[str] | None = None) -> int:
 
             report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
                            state_topic=args.state_topic, command_topic=args.command_topic)
-    except ParameterError as exc:
+    except (ParameterError, TimeoutError) as exc:
         print(f"suspension_rerun: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("suspension_rerun: interrupted", file=sys.stderr)
+        return 130
     print(report.text() if verdict.complete else f"{verdict.mark('re-run')}: {verdict.text()}\n{report.text()}")
     return 0 if report.reproduced else 1
 

@@ -24,6 +24,7 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
@@ -112,13 +113,18 @@ class RerunClient(Node):
     ``outputs_a`` collects ``{seq: current_a}``; a state not answered within
     ``timeout_s`` is listed in ``timed_out`` and the run goes on. ``done`` completes at
     the end. The first state goes out ``start_delay_s`` after a controller subscribed,
-    so the controller's side of the match is complete too.
+    so the controller's side of the match is complete too. With nothing subscribed to
+    the states for ``connect_timeout_s`` (no controller started, or it left), ``done``
+    fails with a TimeoutError that says so, instead of waiting forever.
     """
 
-    def __init__(self, run: RecordedRun, *, timeout_s: float = 1.0, start_delay_s: float = 0.5, **kwargs):
+    def __init__(self, run: RecordedRun, *, timeout_s: float = 1.0, start_delay_s: float = 0.5,
+                 connect_timeout_s: float = 10.0, **kwargs):
         super().__init__("rerun", **kwargs)
         self._timeout_s = check_positive("timeout_s", timeout_s, "s")
         self._start_delay_s = check_nonnegative("start_delay_s", start_delay_s, "s")
+        self._connect_timeout_s = check_positive("connect_timeout_s", connect_timeout_s, "s")
+        self._unmatched_since: float | None = None
         self._states = run.states
         self.outputs_a: dict[int, float] = {}
         self.timed_out: list[int] = []
@@ -140,8 +146,20 @@ class RerunClient(Node):
 
     def _tick(self) -> None:
         now = time.monotonic()
+        matched = self._publisher.get_subscription_count() > 0
+        if matched:
+            self._unmatched_since = None
+        elif self._unmatched_since is None:
+            self._unmatched_since = now
+        elif now - self._unmatched_since >= self._connect_timeout_s:
+            where = "before the first state" if self._sent_at is None else f"at seq {self._states[self._next].seq}"
+            self._timer.cancel()
+            self.done.set_exception(TimeoutError(
+                f"no controller: nothing subscribed to {STATE_TOPIC} for {self._connect_timeout_s:g} s {where}; "
+                "start a controller node (e.g. feb_controller) on the same ROS_DOMAIN_ID"))
+            return
         if self._sent_at is None:
-            if self._matched_at is None and self._publisher.get_subscription_count() > 0:
+            if self._matched_at is None and matched:
                 self._matched_at = now
             if self._matched_at is not None and now - self._matched_at >= self._start_delay_s:
                 self._send_next()
@@ -158,15 +176,20 @@ class RerunClient(Node):
         self._send_next()
 
 
-def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0) -> tuple[dict[int, float], list[int]]:
-    """Run ``run``'s states through the controller node on the ROS graph; ``(outputs, timed-out seqs)``."""
-    rclpy.init()
+def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0,
+                      connect_timeout_s: float = 10.0) -> tuple[dict[int, float], list[int]]:
+    """Run ``run``'s states through the controller node on the ROS graph; ``(outputs, timed-out seqs)``.
+    TimeoutError when no controller is on the graph (see RerunClient); Ctrl-C raises
+    KeyboardInterrupt (rclpy's signal handlers are not installed: the caller ends quietly)."""
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
-        client = RerunClient(run, timeout_s=timeout_s)
+        client = RerunClient(run, timeout_s=timeout_s, connect_timeout_s=connect_timeout_s)
         executor = make_executor()
         executor.add_node(client)
         while not client.done.done() and rclpy.ok():
             executor.spin_until_future_complete(client.done, timeout_sec=1.0)  # timed: see spin.py
+        if client.done.done():
+            client.done.result()      # raises the TimeoutError of a missing controller
         return client.outputs_a, client.timed_out
     finally:
         rclpy.try_shutdown()
