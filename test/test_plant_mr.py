@@ -2,10 +2,11 @@
 import json
 import math
 
+import numba
 import numpy as np
 import pytest
 
-from suspension_sim.plant import load_preset
+from suspension_sim.plant import kernel, load_preset
 from suspension_sim.plant.dampers import CurrentLag
 from suspension_sim.scenario import Scenario
 from suspension_sim.simulation import Simulation
@@ -75,13 +76,33 @@ def test_mr_force_in_simulation_is_vertical_law_at_the_state():
                                                      rel=1e-9, abs=1e-9)
 
 
-def test_kernel_tanh_is_libm_tanh_to_a_few_ulp():
-    # the kernel's own tanh (vectorisable, see kernel.tanh) against libm over the whole range
-    from suspension_sim.plant import kernel
-    x = np.concatenate([np.linspace(-25.0, 25.0, 200_001), np.geomspace(1e-300, 30.0, 20_001),
-                        -np.geomspace(1e-300, 30.0, 20_001)])
-    ours = np.array([kernel.tanh(v) for v in x[::7]])
-    ref = np.tanh(x[::7])
-    assert np.max(np.abs(ours - ref) / np.spacing(np.abs(ref))) <= 16
+@numba.njit
+def _worst_tanh_ulp(x):
+    """max over x of |kernel.tanh - libm tanh| in ulp of the libm value, and where."""
+    worst, at = 0.0, 0.0
+    for v in x:
+        ref = np.tanh(v)               # scalar np.tanh in numba is the libm call
+        err = abs(kernel.tanh(v) - ref) / np.spacing(abs(ref)) if ref != 0.0 else abs(kernel.tanh(v))
+        if err > worst:
+            worst, at = err, v
+    return worst, at
+
+
+#: The bound docs/plant.md and kernel.tanh state. The largest error, found in 10^9 random
+#: samples, is 12 ulp, just above powers of two (where the ulp of tanh(x) < x halves), at:
+TANH_MAX_ULP = 12
+TANH_WORST_X = (0.03125090632175183, 0.0625404155816119, 0.12505657647342774, 0.12564972170203473,
+                0.2510899090558317)
+
+
+def test_kernel_tanh_is_libm_tanh_within_the_documented_ulp():
+    # the kernel's own tanh (vectorisable, see kernel.tanh) against libm over the whole range,
+    # densest where the error peaks: just above 2^-k
+    rng = np.random.default_rng(12)
+    above_powers = [2.0 ** -k * (1.0 + 0.02 * rng.random(100_000)) for k in range(1, 28)]
+    x = np.concatenate([np.linspace(-25.0, 25.0, 2_000_001), np.geomspace(1e-300, 30.0, 100_001),
+                        -np.geomspace(1e-300, 30.0, 100_001), *above_powers, -above_powers[2], TANH_WORST_X])
+    worst, at = _worst_tanh_ulp(x)
+    assert 10.0 < worst <= TANH_MAX_ULP, (worst, at)     # the documented bound is the truth, not slack
     assert kernel.tanh(0.0) == 0.0 and math.copysign(1.0, kernel.tanh(-0.0)) == -1.0
     assert kernel.tanh(40.0) == 1.0 and kernel.tanh(-math.inf) == -1.0 and math.isnan(kernel.tanh(math.nan))

@@ -58,12 +58,24 @@ def test_shipped_scenarios():
 
 def test_bump_crossing_moves_the_body_and_settles():
     sim = Simulation(load_scenario("mr_test1_bump"))
-    z = []
+    rows = []
     while not sim.finished:
         sim.advance(1.0)
-        z.append(sim.sample().z_s_m)
-    z = np.array(z)
+        s = sim.sample()
+        rows.append((s.t_s, s.z_r_m, s.z_s_m, s.v_s_mps))
+    t, z_r, z, v = np.array(rows).T
     assert 0.02 < z.max() < 0.1 and np.all(np.isfinite(z))
+    # Settles: once the wheel is off the second bump (flat road) the damped body motion dies
+    # away towards the static equilibrium (z_s = 0): the peak of every 0.25 s window falls, and
+    # the last 0.5 s hold under 1 % of the crossing's peaks.
+    off = t > t[np.nonzero(z_r)[0][-1]]
+    assert t[-1] - t[off][0] > 1.5
+    windows = np.floor((t[off] - t[off][0]) / 0.25)
+    peaks = [np.abs(z[off][windows == w]).max() for w in np.unique(windows)]
+    assert np.all(np.diff(peaks) < 0.0), peaks
+    tail = t > t[-1] - 0.5
+    assert np.abs(z[tail]).max() < 0.01 * np.abs(z).max()
+    assert np.abs(v[tail]).max() < 0.01 * np.abs(v).max()
 
 
 def test_free_decay_comes_to_rest_exactly_without_subnormal_floats():

@@ -121,7 +121,7 @@ def tanh(x):
     m = expm1(y) for y = 2|x| / 2^7 <= 0.3125 by its Taylor series to degree 12
     (truncation < 2e-16 relative), then doubled seven times to m = expm1(2|x|) by
     expm1(2y) = expm1(y) (expm1(y) + 2), which has no cancellation; tanh(|x|) = m / (m + 2).
-    Within 10 ulp of libm (test_plant_mr). |x| is capped at 20, where tanh rounds to 1, and
+    Within 12 ulp of libm (test_plant_mr). |x| is capped at 20, where tanh rounds to 1, and
     below _TANH_LINEAR tanh(x) = x is exact and spares the polynomial subnormal powers of y.
     """
     ax = abs(x)
