@@ -174,6 +174,7 @@ def read_yaml_file(path: str | Path, form: str = PARAMS_FILE_FORM) -> tuple[Any,
     try:
         loader = yaml.SafeLoader(text)  # checks the characters at once
         node = loader.get_single_node()
+        _refuse_duplicate_keys(path, node)
         return (loader.construct_document(node) if node is not None else None), node
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
@@ -236,6 +237,22 @@ def _is_number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def _refuse_duplicate_keys(path: Path, node: yaml.Node | None) -> None:
+    """YAML loaders keep the last of two equal keys silently; a params file must not."""
+    if isinstance(node, yaml.SequenceNode):
+        for item in node.value:
+            _refuse_duplicate_keys(path, item)
+    elif isinstance(node, yaml.MappingNode):
+        first: dict[str, yaml.Node] = {}
+        for key, value in node.value:
+            if isinstance(key, yaml.ScalarNode) and key.value != "<<":  # '<<' merges an anchor
+                if key.value in first:
+                    raise ParameterError(f"{path}:{_line(key)}: {key.value!r} is given twice (first on line "
+                                         f"{_line(first[key.value])}); each name is allowed once per mapping")
+                first[key.value] = key
+            _refuse_duplicate_keys(path, value)
 
 
 def _entries(node: yaml.Node) -> dict[Any, tuple[yaml.Node, yaml.Node]]:

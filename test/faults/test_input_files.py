@@ -45,6 +45,8 @@ FAULTS = [  # (loader, file body, what the one line must say besides the file na
     ("params", b"simulator:\n  ros__parameters:\n    - 1\n", ":3: 'ros__parameters' of 'simulator' is a list"),
     ("params", b"simulator:\n  ros__parameters:\n    plant: x\n    7: 2\n", ":4: parameter name 7 is not allowed"),
     ("params", b"simualtor:\n  ros__parameters:\n    plant: x\n", "section 'simualtor' is close: did you mean 'simulator'?"),
+    ("params", b"simulator:\n  ros__parameters:\n    seed: 1\n    plant: x\n    seed: 2\n",
+     ":5: 'seed' is given twice (first on line 3)"),
     ("params", b"simulator:\n  ros__parameters: {a: !!python/object/apply:os.system [ls]}\n",
      "could not determine a constructor"),
     ("road", b"distance_m;height_m\n0;0\n1;0.01\n", ":1: semicolon separator found"),
