@@ -1,8 +1,10 @@
 """Presets, spring table, end stops, tire lift-off and rejection of bad parameters."""
 import dataclasses
+import math
 
 import numpy as np
 import pytest
+from scipy import linalg
 
 from suspension_sim.params import ParameterError, load_params_file
 from suspension_sim.plant import (ConstantRateSpring, QuarterCarParams, TableSpring, list_presets, load_preset)
@@ -25,6 +27,51 @@ def test_presets_carry_the_spec_numbers():
     wishbone = load_preset("wishbone")
     assert wishbone.spring.rate_n_per_m * wishbone.strut.motion_ratio ** 2 == pytest.approx(85000.0)
     assert load_preset(PRESET_DIR / "sweeper.yaml") == sweeper
+
+
+#: SPEC sec. 1 table (typed in here), sec. 3 (sweeper strut at 30 deg) and sec. 6 (wishbone:
+#: strut at mid lower arm, wheel rate k/4; masses from the FE corner): m_s, m_u [kg], strut rate,
+#: tire rate [N/m], strut angle [deg], motion ratio, stroke [m], current range [A] (None: passive).
+SPEC_PRESETS = {
+    "sedan_mr": (415.0, 80.0, 43200.0, 225000.0, 0.0, 1.0, 0.040, (0.0, 2.5)),
+    "sweeper": (50.0, 8.0, 8500.0, 120000.0, 30.0, 1.0, 0.050, None),
+    "wishbone": (400.0, 45.0, 340000.0, 235000.0, 0.0, 0.5, 0.060, (0.0, 2.5)),
+}
+
+
+def _undamped_frequencies_hz(m_s, m_u, wheel_rate, tire_rate):
+    m = np.diag([m_s, m_u])
+    k = np.array([[wheel_rate, -wheel_rate], [-wheel_rate, wheel_rate + tire_rate]])
+    return np.sqrt(linalg.eigh(k, m, eigvals_only=True)) / (2.0 * np.pi)
+
+
+@pytest.mark.parametrize("name", sorted(SPEC_PRESETS))
+def test_every_preset_is_its_file_and_the_spec(name):
+    m_s, m_u, k, k_t, angle_deg, ratio, stroke, current = SPEC_PRESETS[name]
+    raw = load_params_file(PRESET_DIR / f"{name}.yaml")
+    p = load_preset(name)
+    # the parameters are the file's, and the file's are the SPEC's
+    assert (p.sprung_mass_kg, p.unsprung_mass_kg) == (raw["sprung_mass_kg"], raw["unsprung_mass_kg"]) == (m_s, m_u)
+    assert p.spring.rate_n_per_m == raw["spring"]["rate_n_per_m"] == k
+    assert p.tire.rate_n_per_m == raw["tire"]["rate_n_per_m"] == k_t
+    assert (p.strut.angle_deg, p.strut.motion_ratio) == (raw["strut"]["angle_deg"], raw["strut"]["motion_ratio"]) \
+        == (angle_deg, ratio)
+    assert p.end_stops.stroke_ext_m == p.end_stops.stroke_comp_m == raw["end_stops"]["stroke_m"] == stroke
+    if current is not None:
+        assert p.current_range_a == current == (raw["damper"]["current_min_a"], raw["damper"]["current_max_a"])
+    # derived: static wheel load and, from the plant's own forces at small deflections, the wheel
+    # rate (k (r cos a0)^2 at equilibrium) and tire rate, hence the undamped natural frequencies
+    assert p.static_tire_load_n == pytest.approx((m_s + m_u) * 9.80665, rel=1e-12)
+    dz = 1e-5
+    up, down = (_at_state(name, [z, 0.0, 0.0, 0.0, 0.0]).spring_force_n for z in (dz, -dz))
+    wheel_rate = (down - up) / (2.0 * dz)
+    assert wheel_rate == pytest.approx(k * (ratio * math.cos(math.radians(angle_deg))) ** 2, rel=1e-6)
+    tire_rate = _at_state(name, [0.0, 0.0, -dz, 0.0, 0.0]).tire_force_n / dz
+    assert tire_rate == pytest.approx(k_t, rel=1e-9)
+    spec_hz = _undamped_frequencies_hz(m_s, m_u, k * (ratio * math.cos(math.radians(angle_deg))) ** 2, k_t)
+    np.testing.assert_allclose(_undamped_frequencies_hz(m_s, m_u, wheel_rate, tire_rate), spec_hz, rtol=1e-6)
+    if name == "sedan_mr":   # SPEC sec. 7: body resonance about 1-2 Hz, wheel hop about 8-12 Hz
+        assert 1.0 < spec_hz[0] < 2.0 and 8.0 < spec_hz[1] < 12.0
 
 
 def test_table_spring_interpolates_and_extrapolates_linearly():
