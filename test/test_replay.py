@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
@@ -202,6 +202,62 @@ def test_replay_ends_and_shuts_down_at_the_end_of_the_bag(bag):
         assert spin_until(executor, lambda: not ctx.ok(), 10.0)
         replay.on_shutdown()
     assert replay.published == 2 * N + 1  # every topic, every message
+
+
+@pytest.mark.ros
+def test_replay_node_starts_at_the_offset_and_loops(bag):
+    """start_offset_s = 0.5 s skips states 0-49; loop starts over at state 50 each time."""
+    received = []
+    with ros_context() as ctx:
+        listener = Node("listener", context=ctx)
+        listener.create_subscription(SuspensionState, STATE_TOPIC, lambda m: received.append(m.seq), LISTENER_QOS)
+        replay = ReplayNode(context=ctx, parameter_overrides=[
+            Parameter("bag", value=str(bag)), Parameter("rate", value=20.0), Parameter("topics", value=[STATE_TOPIC]),
+            Parameter("start_offset_s", value=0.5), Parameter("loop", value=True), Parameter("delay_s", value=0.3),
+            Parameter("exit_on_end", value=False)])
+        executor = make_executor(ctx, listener, replay)
+        assert spin_until(executor, lambda: len(received) >= 125, 30.0), received
+        replay.on_shutdown()
+    assert received[:125] == (list(range(50, N)) * 3)[:125]
+
+
+def _qos_of(profile):
+    return profile.reliability, profile.durability
+
+
+@pytest.mark.ros
+def test_replay_publishes_each_topic_with_its_recorded_qos(tmp_path):
+    """rosbag2's play rule: reliable only if every recorded publisher was, transient-local
+    (latched) only if every one was; no recorded profile: reliable + volatile."""
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    recorded = {"/latched": (SimStatus, STATUS_QOS), "/lossy": (SuspensionState, best_effort),
+                "/mixed": (DamperCommand, [CONTROL_QOS, best_effort]), "/unrecorded": (DamperCommand, None)}
+    expected = {"/latched": (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+                "/lossy": (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
+                "/mixed": (ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE),
+                "/unrecorded": (ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)}
+    path = tmp_path / "qos"
+    with BagWriter(path) as writer:
+        for k, (topic, (cls, qos)) in enumerate(recorded.items()):
+            writer.add_topic(topic, cls, qos)
+            writer.write(topic, cls(), T0_NS + k)
+    with ros_context() as ctx:
+        replay = ReplayNode(context=ctx, parameter_overrides=[
+            Parameter("bag", value=str(path)), Parameter("delay_s", value=0.0), Parameter("exit_on_end", value=False)])
+        probe = Node("probe", context=ctx)
+        executor = make_executor(ctx, replay, probe)
+
+        def offered():   # as the graph sees the replay's publishers
+            return {topic: [_qos_of(i.qos_profile) for i in probe.get_publishers_info_by_topic(topic)
+                            if i.node_name == "replay"] for topic in recorded}
+
+        assert spin_until(executor, lambda: replay.finished.is_set() and all(offered().values()), 20.0)
+        assert offered() == {topic: [want] for topic, want in expected.items()}
+        # latched: a subscriber that joins after playback still gets the recorded status
+        late = []
+        probe.create_subscription(SimStatus, "/latched", late.append, STATUS_QOS)
+        assert spin_until(executor, lambda: late, 10.0)
+        replay.on_shutdown()
 
 
 def test_replay_without_a_bag_is_a_clear_error(capsys):
