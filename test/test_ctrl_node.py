@@ -4,20 +4,18 @@ import math
 import time
 
 import pytest
+import rclpy
 from hypothesis import given, settings, strategies as st
+from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from suspension_msgs.msg import DamperCommand, SuspensionState
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
-from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
-
-from suspension_ctrl.measurements import (MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT,  # noqa: E402
-                                          signal_fields)
-from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
-from suspension_ctrl.registry import STRATEGIES, make_controller  # noqa: E402
-from suspension_sim.params import ParameterError  # noqa: E402
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC  # noqa: E402
-from rclpy.experimental import EventsExecutor  # noqa: E402
+from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, signal_fields
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_ctrl.registry import STRATEGIES, make_controller
+from suspension_sim.params import ParameterError
+from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
 
 pytestmark = pytest.mark.ros
 TIMEOUT_S = 5.0
