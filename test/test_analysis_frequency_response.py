@@ -1,4 +1,9 @@
 """Stepped-sine frequency-response tool against the analytic 2-DOF quarter-car transfer function."""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -92,3 +97,71 @@ def test_feb_follows_its_bands_in_closed_loop():
         closed = np.abs(feb.gains[response][0, 0])
         assert closed[0] == pytest.approx(np.abs(open_loop.gains[response][1, 0, 0]), rel=0.03), response
         assert closed[1] == pytest.approx(np.abs(open_loop.gains[response][0, 0, 1]), rel=0.03), response
+
+
+LINEAR_SEDAN_YAML = f"""/**:
+  ros__parameters:
+    name: linear_sedan
+    sprung_mass_kg: 415.0
+    unsprung_mass_kg: 80.0
+    spring: {{rate_n_per_m: 43200.0}}
+    damper: {{type: linear, damping_n_s_per_m: {C_S}}}
+    tire: {{rate_n_per_m: 225000.0, lift_off: false}}
+    end_stops: {{enabled: false, stroke_m: 0.04, rate_n_per_m: 1.0e6}}
+    strut: {{angle_deg: 0.0, length_m: 0.5, motion_ratio: 1.0}}
+"""
+SMALL_GRID_YAML = """/**:
+  ros__parameters:
+    f_min_hz: 0.8
+    f_max_hz: 16.0
+    n_frequencies: 4
+    amplitudes_m: [0.01]
+    currents_a: [0.0, 2.5]
+    settle_periods: 1.0
+    settle_time_s: 4.0
+    fit_periods: 1
+    min_fit_time_s: 0.5
+"""
+
+
+def two_dof_response(f_hz, m_s, m_u, k_s, k_t, c_s):
+    """Complex gains over z_r of (M s^2 + C s + K) x = (0, k_t) z_r, typed in from SPEC sec. 1."""
+    out = {name: [] for name in ("a_s_mps2", "z_s_m", "z_def_m", "z_t_m")}
+    for w in 2.0 * np.pi * np.asarray(f_hz):
+        a = np.array([[-w * w * m_s + 1j * w * c_s + k_s, -(1j * w * c_s + k_s)],
+                      [-(1j * w * c_s + k_s), -w * w * m_u + 1j * w * c_s + k_s + k_t]])
+        z_s, z_u = np.linalg.solve(a, [0.0, k_t])
+        for name, value in zip(out, (-w * w * z_s, z_s, z_s - z_u, z_u - 1.0)):
+            out[name].append(value)
+    return {name: np.array(v) for name, v in out.items()}
+
+
+def test_freq_response_tool_end_to_end_on_a_linear_plant(tmp_path):
+    """The installed tool, a small grid, a linear plant: the open-loop CSV (every current) and
+    the closed-loop CSV (a controller whose current the linear damper ignores) both give the
+    analytic transfer function, gain and phase; the report and its plots are written."""
+    (tmp_path / "linear.yaml").write_text(LINEAR_SEDAN_YAML)
+    (tmp_path / "grid.yaml").write_text(SMALL_GRID_YAML)
+    tool = Path(sys.executable).with_name("suspension_freq_response")
+    done = subprocess.run([str(tool), "--plant", str(tmp_path / "linear.yaml"), "--grid", str(tmp_path / "grid.yaml"),
+                           "--controllers", "skyhook", "--out", str(tmp_path / "out"), "--no-progress"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    freqs = np.geomspace(0.8, 16.0, 4)
+    exact = two_dof_response(freqs, 415.0, 80.0, 43.2e3, 225e3, C_S)
+    for name, key, labels in (("current", "current", ["0 A", "2.5 A"]), ("controller", "controller", ["skyhook"])):
+        rows = list(csv.DictReader((tmp_path / "out" / f"frequency_response_{name}.csv").open()))
+        assert [r[key] for r in rows] == [label for label in labels for _ in freqs]
+        for label in labels:
+            mine = [r for r in rows if r[key] == label]
+            np.testing.assert_allclose([float(r["frequency_hz"]) for r in mine], freqs, rtol=1e-5)
+            for response, h in exact.items():
+                gain = np.array([float(r[f"{response}_gain"]) for r in mine])
+                phase = np.array([float(r[f"{response}_phase_deg"]) for r in mine])
+                # the CSV keeps 6 significant digits; fit and RK4 (0.1 ms) errors are ~1e-5
+                np.testing.assert_allclose(gain, np.abs(h), rtol=1e-4, err_msg=(label, response))
+                wrapped = (phase - np.degrees(np.angle(h)) + 180.0) % 360.0 - 180.0
+                assert np.abs(wrapped).max() < 0.005, (label, response, wrapped)
+    assert {p.name for p in (tmp_path / "out" / "figures").iterdir()} == {"gain_current_10mm.png",
+                                                                         "gain_controller_10mm.png"}
+    assert (tmp_path / "out" / "frequency_response.md").is_file()
