@@ -4,12 +4,17 @@ For the 2-DOF quarter car the body-acceleration gain does not depend on the damp
 the wheel-hop frequency sqrt(k_t / m_u) (Hedrick and Butsuen's invariant point), so a soft
 and a hard damper must swap order exactly there.
 """
+import math
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from suspension_sim.analysis.feb_bands import better_bands, complement, derive_feb_bands
 from suspension_sim.analysis.transfer_function import quarter_car_response
-from suspension_sim.params import ParameterError
+from suspension_sim.params import ParameterError, config_path, load_params_file
 
 M_S, M_U, K_S, K_T = 415.0, 80.0, 43.2e3, 225e3
 
@@ -44,3 +49,17 @@ def test_interval_helpers():
     assert better_bands(f, np.array([2.0, 2.0, 2.0, 2.0]), np.array([1.0, 1.0, 4.0, 4.0])) == [(2.5, 4.0)]
     with pytest.raises(ParameterError, match="frequency_hz"):
         better_bands(f[::-1], f, f)
+
+
+@pytest.mark.slow
+def test_script_reproduces_the_shipped_feb_bands():
+    """scripts/derive_feb_bands.py on the default grid and sedan_mr prints the very soft bands
+    config/controllers/feb.yaml ships (its comment says they come from there)."""
+    script = Path(__file__).resolve().parent.parent / "scripts" / "derive_feb_bands.py"
+    done = subprocess.run([sys.executable, str(script), "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1]
+    assert last.startswith("feb.soft_bands_hz: ["), last
+    printed = [math.inf if v.strip() == ".inf" else float(v) for v in last.split("[")[1].rstrip("]").split(",")]
+    shipped = load_params_file(config_path("controllers", "feb.yaml"))["feb"]["soft_bands_hz"]
+    assert printed == [float(v) for v in shipped] and printed[-1] == math.inf
