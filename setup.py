@@ -34,6 +34,7 @@ NODES = {
     "sh_add_controller": "suspension_ctrl.nodes.controller_node:sh_add_main",
     "recorder": "suspension_sim.nodes.recorder_node:main",
     "replay": "suspension_sim.nodes.replay_node:main",
+    "live_view": "suspension_sim.nodes.live_view_node:main",
 }
 TOOLS = {
     "suspension_demo": "suspension_sim.demo:main",

@@ -1,0 +1,103 @@
+"""ROS 2 live view: the loop's topics -> the Foxglove app over the Foxglove WebSocket protocol.
+
+A foxglove-sdk WebSocket server advertises one channel per topic with message encoding
+``cdr`` and the type's ``ros2msg`` schema (the same text the recorder writes into bags,
+:func:`suspension_sim.bag.definition.definition_text`), and forwards each message's CDR
+bytes as received: subscriptions are raw, nothing is decoded in Python. Foxglove decodes
+with the schema, so the layout in ``config/foxglove/`` shows a live run and a recorded bag
+(same topics) alike. Message time = receive time on the system clock, as the recorder
+logs it.
+
+``decimation`` N forwards the per-step topics (state, command, stress) at steps whose
+``seq`` is a multiple of N, so the samples of one step stay together; the status always
+goes through. It may be changed while running (``ros2 param set /live_view decimation 10``).
+The subscriptions are best effort: a viewer never makes the simulator re-send, and a slow
+Foxglove client loses view samples (the SDK drops the oldest of its backlog), never loop data.
+"""
+from __future__ import annotations
+
+import foxglove
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from suspension_sim.bag import definition
+from suspension_sim.bag.completeness import COMMAND_TYPE, STATE_TYPE, STATUS_TYPE, header_seq
+from suspension_sim.params import ParameterError, ParamSpec
+from suspension_sim.ros.interface import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC, STATUS_QOS
+from suspension_sim.ros.parameters import declare_specs, validating_callback
+from suspension_sim.ros.spin import run_node
+
+NODE_NAME = "live_view"
+STRESS_TYPE = "suspension_msgs/msg/ComponentStress"
+#: Topic -> type; the per-step ones are decimated by seq.
+STEP_TOPICS = {STATE_TOPIC: STATE_TYPE, COMMAND_TOPIC: COMMAND_TYPE, STRESS_TOPIC: STRESS_TYPE}
+TOPICS = {**STEP_TOPICS, STATUS_TOPIC: STATUS_TYPE}
+# Deep enough to ride out an executor pause at 1 kHz without losing view samples.
+VIEW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+# The status: latched like its publisher offers it, so a late viewer shows the latest at once.
+STATUS_VIEW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=STATUS_QOS.reliability,
+                             durability=STATUS_QOS.durability)
+
+PARAMETERS = [
+    ParamSpec("host", "127.0.0.1", "Address the WebSocket server binds to (0.0.0.0: every interface)"),
+    ParamSpec("port", 8765, "WebSocket port (0: a free port, logged at start)", min=0, max=65535),
+]
+DECIMATION = ParamSpec("decimation", 1, "Forward the state, command and stress of every N-th step (seq % N == 0); "
+                       "the status always", min=1, max=1_000_000)
+
+
+class LiveViewNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        cfg = declare_specs(self, PARAMETERS, read_only=True)
+        self.decimation = declare_specs(self, [DECIMATION])[DECIMATION.name]
+        self.add_on_set_parameters_callback(validating_callback([DECIMATION], self._on_change))
+        self._foxglove = foxglove.Context()   # this node's channels and server only (Node owns _context)
+        try:
+            self.server = foxglove.start_server(name=f"semiactive_suspension {NODE_NAME}", host=cfg["host"],
+                                                port=cfg["port"], context=self._foxglove)
+        except RuntimeError as exc:          # FoxgloveError: bind failed, address unknown
+            super().destroy_node()           # nothing of ours to stop yet
+            raise ParameterError(f"host = {cfg['host']!r}, port = {cfg['port']}: cannot serve there ({exc})") from None
+        self.channels = {topic: self._channel(topic, msg_type) for topic, msg_type in TOPICS.items()}
+        self.subscriptions_by_topic = {
+            topic: self.create_subscription(definition.message_class(msg_type), topic, self._forwarder(topic),
+                                            VIEW_QOS if topic in STEP_TOPICS else STATUS_VIEW_QOS, raw=True)
+            for topic, msg_type in TOPICS.items()}
+        self.get_logger().info(f"serving {', '.join(TOPICS)} on ws://{cfg['host']}:{self.server.port} "
+                               f"(decimation {self.decimation}); open {self.server.app_url()}")
+
+    @property
+    def port(self) -> int:
+        """The port the server listens on (the bound one when ``port`` was 0)."""
+        return self.server.port
+
+    def _channel(self, topic: str, msg_type: str) -> foxglove.Channel:
+        schema = foxglove.Schema(name=msg_type, encoding="ros2msg", data=definition.definition_text(msg_type).encode())
+        return foxglove.Channel(topic, schema=schema, message_encoding="cdr", context=self._foxglove)
+
+    def _forwarder(self, topic: str):
+        log = self.channels[topic].log
+        if topic not in STEP_TOPICS:
+            return log
+
+        def forward(data: bytes) -> None:
+            if self.decimation == 1 or header_seq(data) % self.decimation == 0:
+                log(data)
+
+        return forward
+
+    def _on_change(self, values: dict) -> None:
+        self.decimation = values[DECIMATION.name]
+        self.get_logger().info(f"decimation {self.decimation}")
+
+    def destroy_node(self) -> None:
+        self.server.stop()
+        for channel in self.channels.values():
+            channel.close()
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    return run_node(LiveViewNode, args)
