@@ -174,8 +174,10 @@ def test_messages_arrive_as_the_published_cdr_and_decode_to_the_published_values
         for topic, messages in sent.items():
             for msg in messages:
                 pubs[topic].publish(msg)
-        assert client.wait(lambda: all(len(client.received.get(t, [])) == len(m) == len(WIRE[t])
-                                       for t, m in sent.items()), executor), {t: len(v) for t, v in client.received.items()}
+        def all_arrived():
+            return all(len(client.received.get(t, [])) == len(m) == len(WIRE[t]) for t, m in sent.items())
+
+        assert client.wait(all_arrived, executor), {t: len(v) for t, v in client.received.items()}
         after_ns = time.time_ns()
         for topic, messages in sent.items():
             got = client.received[topic]
