@@ -10,6 +10,7 @@ from typing import Callable
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.task import Future
@@ -33,18 +34,20 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
     A node may define ``on_shutdown()`` (e.g. the recorder finalises its bag there), or
     ``on_shutdown(reason)`` to learn why ('SIGINT', 'SIGTERM' or 'context shutdown'); it
     runs on every exit path so nothing recorded is lost. A parameter the node refuses at
-    start-up ends the program with the reason and exit status 2, not a traceback; Ctrl-C
+    start-up, or a middleware that refuses to create it (e.g. ROS_SECURITY_ENABLE=true with
+    a middleware built without DDS Security), ends the program with the reason in one line
+    and exit status 2, not a traceback; Ctrl-C
     while the node is still being created ends it quietly with status 130. A signal once
     the node runs is its ordinary stop: status 0.
     """
     node = None
     reason = "context shutdown"
     try:
-        rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
         try:
+            rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
             node = factory()
-        except (ParameterError, ParameterException) as exc:   # ours, and rclpy's range/type checks
-            print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr)
+        except (ParameterError, ParameterException, _rclpy.RCLError) as exc:  # ours, rclpy's checks, rcl/rmw's
+            print(f"{Path(sys.argv[0]).name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
         executor = make_executor()
         executor.add_node(node)

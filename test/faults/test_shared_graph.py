@@ -4,8 +4,15 @@ Truth: a run with an intruder on the command topic (right seq, right controller 
 bursts far deeper than the old queue of 10) is bit-identical to the offline run of the
 real controller, and every intruding command is counted; a controller that hangs but
 stays on the graph keeps the lock (its stand-in is rejected, the fail-safe goes on); a
-second simulator on the graph is seen by both and does not start unless allowed.
+second simulator on the graph is seen by both and does not start unless allowed. The
+installed middleware has no DDS Security (docs/ros_graph.md): a simulator asked to run
+in an SROS2 enclave refuses to start in one line instead of running unprotected.
 """
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 import rclpy
 from rclpy.experimental import EventsExecutor
@@ -118,3 +125,17 @@ def test_controller_warns_when_the_states_come_from_more_than_one_publisher(grap
         add(rclpy.create_node(name)).create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
     log = Log(capfd)   # (at least 2: a node a failed test left behind may still be on the graph)
     assert spin_until(executor, lambda: "publishers on /suspension/state (a second simulator" in log, HANG_S)
+
+
+def test_simulator_in_an_enclave_refuses_to_start_on_a_middleware_without_dds_security(tmp_path):
+    """Measured (docs/ros_graph.md): the PyPI Fast DDS is built without -DSECURITY=ON, so
+    ROS_SECURITY_ENABLE=true (strategy Enforce) must stop the node loudly, not run it open.
+    rcl only needs the enclave folder to exist; the middleware refuses before reading it."""
+    (tmp_path / "enclaves" / "suspension" / "simulator").mkdir(parents=True)
+    env = {**os.environ, "ROS_SECURITY_ENABLE": "true", "ROS_SECURITY_STRATEGY": "Enforce",
+           "ROS_SECURITY_KEYSTORE": str(tmp_path)}
+    done = subprocess.run([str(Path(sys.prefix) / "bin" / "simulator"), "--ros-args", "--enclave",
+                           "/suspension/simulator"], env=env, capture_output=True, text=True, timeout=HANG_S)
+    errors = [line for line in done.stderr.splitlines() if line.startswith("simulator: error:")]
+    assert done.returncode == 2 and len(errors) == 1, done.stderr
+    assert "-DSECURITY=ON" in errors[0] and "Traceback" not in done.stderr
