@@ -1,10 +1,18 @@
 """The venv prefix holds what `ros2 run semiactive_suspension <exe>` needs for every executable."""
 import os
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
+
+import pytest
+from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
+
+from ros_fixtures import make_executor, ros_context, spin_until
+from suspension_ctrl.registry import STRATEGIES
 
 
 PACKAGE = "semiactive_suspension"
@@ -86,3 +94,30 @@ def test_every_offline_tool_answers_help():
     for name in tools:
         res = subprocess.run([str(PREFIX / "bin" / name), "--help"], capture_output=True, text=True, timeout=120)
         assert res.returncode == 0 and "usage" in res.stdout.lower(), f"{name} --help: {res.stderr[-500:]}"
+
+
+@pytest.mark.ros
+def test_every_per_law_executable_starts_declares_its_law_and_stops_on_sigint():
+    """lib/semiactive_suspension/<law>_controller, as `ros2 run` starts it: the node's
+    strategy parameter (asked over ROS) is its law, and SIGINT ends it with status 0."""
+    procs = {law: subprocess.Popen([str(PREFIX / "lib" / PACKAGE / f"{law}_controller"), "--ros-args",
+                                    "-r", f"__node:=exe_{law}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                   text=True) for law in STRATEGIES}
+    try:
+        with ros_context() as ctx:
+            probe = Node("probe", context=ctx)
+            executor = make_executor(ctx, probe)
+            for law in STRATEGIES:
+                client = AsyncParameterClient(probe, f"exe_{law}")
+                assert spin_until(executor, lambda: client.services_are_ready(), 60.0), f"{law}_controller never came up"
+                future = client.get_parameters(["strategy"])
+                assert spin_until(executor, future.done, 30.0)
+                assert future.result().values[0].string_value == law
+    finally:
+        for proc in procs.values():
+            proc.send_signal(signal.SIGINT)
+        outputs = {law: proc.communicate(timeout=60)[0] for law, proc in procs.items()}
+    for law, proc in procs.items():
+        assert proc.returncode == 0, (law, outputs[law])
+        assert f"[exe_{law}]: controller '{law}' at 0.001 s control period" in outputs[law], outputs[law]
+        assert "Traceback" not in outputs[law], outputs[law]
