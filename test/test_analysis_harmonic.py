@@ -44,7 +44,7 @@ def test_transfer_function_limits_and_resonances():
     for f_n in f_modes:
         f = f_n * np.array([0.999, 1.0, 1.001])
         undamped = quarter_car_response(f, m_s, m_u, k_s, k_t, 0.0)["z_t_m"]
-        assert np.abs(undamped[1]) > 100 * np.abs(undamped[0]) or np.abs(undamped[1]) > 1e6
+        assert np.abs(undamped[1]) > 100 * max(np.abs(undamped[0]), np.abs(undamped[2]))   # inf counts
     # Relations between the outputs hold at every frequency.
     f = np.linspace(0.1, 20, 50)
     h = quarter_car_response(f, m_s, m_u, k_s, k_t, 1500.0)

@@ -1,4 +1,6 @@
 """Fatigue: ASTM E1049 rainflow example, Miner's rule, Basquin S-N curve and Goodman."""
+import math
+
 import numpy as np
 import pytest
 
@@ -22,9 +24,11 @@ def test_sn_curve_passes_through_its_anchor_points():
     assert curve.cycles_to_failure(0.9 * su) == pytest.approx(1e3)
     assert curve.cycles_to_failure(0.6 * 0.5 * su) == pytest.approx(1e6)
     assert curve.endurance_pa == pytest.approx(0.3 * su)
-    # Below the knee: Basquin continues, the cutoff rule gives infinite life.
+    # Below the knee: Basquin continues (the straight log-log line through both anchors),
+    # the cutoff rule gives infinite life.
     below = 0.25 * su
-    assert np.isfinite(curve.cycles_to_failure(below))
+    basquin_n = 1e3 * 10.0 ** (3.0 * math.log10(0.25 / 0.9) / math.log10(0.3 / 0.9))
+    assert curve.cycles_to_failure(below) == pytest.approx(basquin_n, rel=1e-9) and basquin_n > 2e6
     cut = SNCurve.from_ultimate(hsla, 0.9, 1e6, 0.6, "none", "cutoff")
     assert cut.cycles_to_failure(below) == np.inf
 

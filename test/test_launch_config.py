@@ -22,6 +22,13 @@ def launch_calls():
             ("Node", "DeclareLaunchArgument")]
 
 
+def module_constants():
+    """Module-level NAME = "constant" assignments of the launch file."""
+    tree = ast.parse(LAUNCH.read_text())
+    return {t.id: n.value.value for n in tree.body if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)
+            for t in n.targets if isinstance(t, ast.Name)}
+
+
 def keywords(call):
     return {k.arg: k.value for k in call.keywords}
 
@@ -37,7 +44,9 @@ def test_launch_file_starts_installed_executables_with_one_params_file():
     for node in nodes:
         exe = node["executable"]
         executables.add(exe.value if isinstance(exe, ast.Constant) else args["controller"]["default_value"].value)
-        assert isinstance(node["package"], ast.Name) or node["package"].value == "semiactive_suspension"
+        package = node["package"]
+        assert (module_constants()[package.id] if isinstance(package, ast.Name) else package.value) \
+            == "semiactive_suspension"
         assert node["name"].value in ("simulator", "controller", "recorder")
     assert executables == {"simulator", "controller", "recorder"} and executables <= scripts
     default = args["params_file"]["default_value"]
