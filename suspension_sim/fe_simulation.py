@@ -30,7 +30,8 @@ def load_plant_preset(name_or_path: str | Path) -> QuarterCarParams | FECornerPa
     """A preset by name or path: an FE corner when it names an FE ``model``, else a quarter car."""
     path = resolve_config_file("presets", name_or_path, "plant preset")
     d = load_params_file(path)
-    return plant_from_params(d, name=d.get("name", path.stem))
+    with d.errors():                 # a bad value names the preset file
+        return plant_from_params(d, name=d.get("name", path.stem))
 
 
 def plant_from_params(d: Mapping[str, Any], name: str) -> QuarterCarParams | FECornerParams:

@@ -20,4 +20,5 @@ def load_preset(name_or_path: str | Path) -> QuarterCarParams:
     if "model" in d:
         raise ParameterError(f"plant preset {path.stem} is a finite-element corner (model: {d['model']}); a "
                              "quarter-car preset is required here (FE presets run through make_simulation)")
-    return QuarterCarParams.from_params(d, name=d.get("name", path.stem))
+    with d.errors():                 # a bad value names the preset file
+        return QuarterCarParams.from_params(d, name=d.get("name", path.stem))
