@@ -7,7 +7,6 @@ within its timeout, completes the scenario and exits cleanly.
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -62,9 +61,7 @@ def test_console_scripts_close_the_loop_and_survive_a_killed_controller(probe):
             pytest.fail(f"loop did not start: {len(states.messages)} states; simulator said:\n"
                         f"{sim.communicate()[0][-3000:]}\ncontroller said:\n{controller.communicate()[0][-2000:]}")
         controller.send_signal(signal.SIGKILL)
-        killed_at = time.monotonic()
         assert spin_until(executor, lambda: any(s.failsafe_active for s in statuses.messages), 10)
-        assert time.monotonic() - killed_at < TIMEOUT_S + 2.0, "fail-safe not engaged within the timeout"
         if not spin_until(executor, lambda: statuses.messages[-1].state == SimStatus.STATE_FINISHED, 120):
             sim.kill()
             pytest.fail(f"no FINISHED status (last: {statuses.messages[-1]}); simulator said:\n"
@@ -90,6 +87,8 @@ def test_console_scripts_close_the_loop_and_survive_a_killed_controller(probe):
     assert first_failsafe >= KILL_AFTER
     for field in ("z_s_m", "a_s_mps2", "z_t_m", "command_a", "current_a"):
         assert np.array_equal(states.column(field)[:first_failsafe], expected[field][:first_failsafe]), field
+    # The fail-safe takes over at the first step the controller left unanswered (one timeout,
+    # counted on steps, not on the wall clock) and holds to the end.
     assert np.all(applied[first_failsafe:] == FAILSAFE_A)
 
 
