@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from types import MappingProxyType
 
 import numpy as np
 
@@ -17,14 +18,20 @@ from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample, make_simulation
 Controller = Callable[[StateSample], float]
 
 
-class Trajectory:
-    """One numpy column per SuspensionState field, rows = samples k = 0..n."""
+class Trajectory(Mapping):
+    """One numpy column per SuspensionState field, rows = samples k = 0..n.
+
+    A read-only mapping field name -> column, in STATE_FIELDS order: ``"a_s_mps2" in traj``,
+    ``traj.keys()``, ``dict(traj)``, and any function taking a mapping of arrays
+    (``compute_metrics(traj, ...)``) takes a Trajectory. As for every Mapping, ``len(traj)``
+    is the number of columns; the number of samples is :attr:`n_samples`.
+    """
 
     def __init__(self, columns: Mapping[str, np.ndarray], scenario: str = ""):
         missing = [f for f in STATE_FIELDS if f not in columns]
         if missing:
             raise ParameterError(f"trajectory lacks column(s) {', '.join(missing)}")
-        self.columns = {f: np.asarray(columns[f]) for f in STATE_FIELDS}
+        self._columns = {f: np.asarray(columns[f]) for f in STATE_FIELDS}
         self.scenario = scenario
 
     @classmethod
@@ -37,35 +44,65 @@ class Trajectory:
         cols["plant"] = np.full(values.shape[0], plant)
         return cls(cols, scenario)
 
+    @classmethod
+    def from_dataframe(cls, frame, scenario: str = "") -> "Trajectory":
+        """From a DataFrame with one column per field (``t_s`` as a column or the index,
+        as :meth:`to_dataframe` gives it)."""
+        if "t_s" not in frame.columns and frame.index.name == "t_s":
+            frame = frame.reset_index()
+        # plant as a numpy str column (pandas keeps strings as objects), as from_values makes it
+        return cls({name: frame[name].to_numpy(dtype=str if name == "plant" else None) for name in frame.columns},
+                   scenario)
+
     def __getitem__(self, field: str) -> np.ndarray:
         try:
-            return self.columns[field]
+            return self._columns[field]
         except KeyError:
             raise KeyError(f"{field!r} is not a trajectory column; columns: {', '.join(STATE_FIELDS)}") from None
 
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
     def __len__(self) -> int:
-        return len(self.columns["seq"])
+        return len(self._columns)
+
+    def __contains__(self, field: object) -> bool:
+        return field in self._columns
+
+    # Identity, as before the Mapping: element-wise array equality has no single truth value.
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
+
+    @property
+    def columns(self) -> Mapping[str, np.ndarray]:
+        """The columns as a read-only dict view."""
+        return MappingProxyType(self._columns)
+
+    @property
+    def n_samples(self) -> int:
+        return len(self._columns["seq"])
 
     @property
     def fields(self) -> tuple[str, ...]:
         return STATE_FIELDS
 
+    def to_dataframe(self):
+        """pandas DataFrame indexed by ``t_s`` (simulation time, s); the other fields are
+        columns in STATE_FIELDS order, with their numpy dtypes."""
+        import pandas as pd
+
+        return pd.DataFrame({f: self._columns[f] for f in STATE_FIELDS if f != "t_s"},
+                            index=pd.Index(self._columns["t_s"], name="t_s"))
+
     def save_csv(self, path: str | Path) -> None:
-        """Header of field names; floats written with 17 digits so they read back exactly."""
-        cols = []
-        for f in STATE_FIELDS:
-            c = self.columns[f]
-            if c.dtype.kind == "f":
-                cols.append(np.char.mod("%.17g", c))
-            elif c.dtype.kind == "b":
-                cols.append(np.where(c, "1", "0"))
-            else:
-                cols.append(c.astype(str))
-        lines = [",".join(STATE_FIELDS)] + [",".join(row) for row in zip(*cols)]
-        Path(path).write_text("\n".join(lines) + "\n")
+        """Header of field names in STATE_FIELDS order; floats with 17 significant digits so
+        they read back exactly; booleans as 1/0."""
+        frame = self.to_dataframe().reset_index()[list(STATE_FIELDS)]
+        frame = frame.astype({f: np.int8 for f in BOOL_FIELDS})
+        frame.to_csv(path, index=False, float_format="%.17g", na_rep="nan", lineterminator="\n")
 
     def save_npz(self, path: str | Path) -> None:
-        np.savez(path, scenario=np.array(self.scenario), **self.columns)
+        np.savez(path, scenario=np.array(self.scenario), **self._columns)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
@@ -77,21 +114,24 @@ class Trajectory:
                 return cls({k: z[k] for k in z.files if k != "scenario"}, str(z["scenario"]) if "scenario" in z else "")
         if path.suffix != ".csv":
             raise ParameterError(f"trajectory file {path}: suffix {path.suffix!r} is unknown; allowed: .csv, .npz")
-        lines = path.read_text().splitlines()
-        header = lines[0].split(",")
-        rows = [ln.split(",") for ln in lines[1:] if ln]
-        raw = {h: [r[i] for r in rows] for i, h in enumerate(header)}
-        cols = {}
-        for f, values in raw.items():
-            if f == "plant":
-                cols[f] = np.array(values)
-            elif f == "seq":
-                cols[f] = np.array(values, dtype=np.int64)
-            elif f in BOOL_FIELDS:
-                cols[f] = np.array(values) == "1"
-            else:
-                cols[f] = np.array(values, dtype=float)
-        return cls(cols)
+        return cls.from_dataframe(_read_csv(path))
+
+
+def _read_csv(path: Path):
+    """A save_csv file as a DataFrame with the field dtypes (pandas >= 3 parses floats
+    round-trip exact by default; test_dataframes checks it bit for bit)."""
+    import pandas as pd
+
+    dtypes = {f: (str if f == "plant" else np.int64 if f == "seq" else np.int8 if f in BOOL_FIELDS else np.float64)
+              for f in STATE_FIELDS}
+    # "nan" (as '%.17g' writes it) is missing only in float columns: a plant may be named anything.
+    floats = {f: ["nan"] for f, dtype in dtypes.items() if dtype is np.float64}
+    try:
+        frame = pd.read_csv(path, dtype=dtypes, keep_default_na=False, na_values=floats)
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ParameterError(f"trajectory file {path} is not a trajectory CSV: {reason}") from None
+    return frame.astype({f: bool for f in BOOL_FIELDS if f in frame.columns})
 
 
 def run_offline(scenario: Scenario, controller: Controller, duration_s: float | None = None,
@@ -132,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as err:
         ap.error(str(err))
     (traj.save_csv if out.suffix == ".csv" else traj.save_npz)(out)
-    print(f"{scenario.name}: {len(traj)} samples -> {out}")
+    print(f"{scenario.name}: {traj.n_samples} samples -> {out}")
     return 0
 
 

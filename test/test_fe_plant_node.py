@@ -57,7 +57,7 @@ def test_lockstep_states_and_live_stresses_equal_the_offline_run():
 
     sc = load_scenario(SCENARIO)
     traj = run_offline(sc, make_controller("skyhook", {}, sc.control_period_s), duration_s=DURATION_S)
-    assert len(states.messages) == len(traj) == STEPS + 1
+    assert len(states.messages) == traj.n_samples == STEPS + 1
     for field in STATE_FIELDS:
         if field != "plant":
             assert np.array_equal(states.column(field), traj[field]), field

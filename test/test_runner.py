@@ -18,7 +18,7 @@ def test_run_offline_loop_and_columns():
         return 0.1 * (s.seq % 30)             # 0 .. 2.9 A: the top is clamped
 
     tr = run_offline(sc, controller, duration_s=0.5)
-    assert len(tr) == 501 and seen == list(range(500))
+    assert tr.n_samples == 501 and seen == list(range(500))
     assert tr.fields == STATE_FIELDS
     np.testing.assert_array_equal(tr["seq"], np.arange(501))
     np.testing.assert_array_equal(tr["t_s"], np.arange(501) * 1e-3)
@@ -54,7 +54,7 @@ def test_command_line_runner(tmp_path, capsys):
     out = tmp_path / "passive.npz"
     assert main(["sweeper_bump_a_5kph", "--current-a", "0.5", "--duration-s", "0.1", "--out", str(out)]) == 0
     tr = Trajectory.load(out)
-    assert len(tr) == 101 and np.all(tr["command_a"][1:] == 0.5)
+    assert tr.n_samples == 101 and np.all(tr["command_a"][1:] == 0.5)
     with pytest.raises(SystemExit):
         main(["no_such_scenario"])
     assert "no_such_scenario" in capsys.readouterr().err

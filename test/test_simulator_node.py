@@ -77,7 +77,7 @@ def final_status(executor, statuses):
 
 
 def assert_same_as_offline(states, trajectory):
-    assert len(states.messages) == len(trajectory)
+    assert len(states.messages) == trajectory.n_samples
     for field in NUMERIC:
         ros = states.column(field)
         assert np.array_equal(ros, trajectory[field]), f"{field} differs between ROS lockstep and offline"

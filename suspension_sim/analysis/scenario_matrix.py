@@ -119,7 +119,7 @@ def write_state_bag(traj: Trajectory, path: Path) -> Path:
 
     state_cls = message_class("suspension_msgs/msg/SuspensionState")
     rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])
-    plant = str(traj["plant"][0]) if len(traj) else ""
+    plant = str(traj["plant"][0]) if traj.n_samples else ""
     with BagWriter(path) as bag:
         bag.add_topic(STATE_TOPIC, state_cls, HISTORY_QOS)
         for row, t_s in zip(rows, traj["t_s"].tolist()):
