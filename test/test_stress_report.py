@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from suspension_sim.stress import load_component
+from suspension_sim.stress import load_component, load_history
 from suspension_sim.stress.report import compare_runs, main
 
 
@@ -21,8 +21,18 @@ def test_report_compares_runs(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["lower_a_arm", "--run", f"passive={passive}", "--run", f"feb={feb}", "--out", str(out)]) == 0
     text = (out / "report.md").read_text()
-    assert "| passive |" in text and "| feb |" in text
     assert "critical point `strut_mount_bottom`" in text
+    # The comparison table shows what the analysis computed, run by run, column by column.
+    comp = load_component("lower_a_arm")
+    res = compare_runs(comp, {"passive": load_history(passive), "feb": load_history(feb)})
+    columns = ("peak_von_mises_pa", "static_von_mises_pa", "dynamic_load_factor", "safety_factor_yield",
+               "safety_factor_ultimate", "damage", "damage_per_km", "life_km")
+    scale = {"peak_von_mises_pa": 1e6, "static_von_mises_pa": 1e6}
+    for name in ("passive", "feb"):
+        (row,) = [line for line in text.splitlines() if line.startswith(f"| {name} |")]
+        shown = [float(v) for v in row.strip("| ").split(" | ")[1:]]
+        expected = [getattr(res[name].critical, c) / scale.get(c, 1.0) for c in columns]
+        np.testing.assert_allclose(shown, expected, rtol=5e-3, err_msg=name)   # 3-4 significant digits shown
     for png in ("von_mises_history.png", "peak_von_mises.png"):
         assert (out / png).stat().st_size > 5_000
     assert str(out / "report.md") in capsys.readouterr().out
@@ -30,7 +40,6 @@ def test_report_compares_runs(tmp_path, capsys):
 
 def test_larger_forces_give_more_damage_and_shorter_life(tmp_path):
     comp = load_component("lower_a_arm")
-    from suspension_sim.stress import load_history
     runs = {name: load_history(write_run(tmp_path / f"{name}.npz", amp, 3)) for name, amp in
             (("soft", 1000.0), ("hard", 3000.0))}
     res = compare_runs(comp, runs)
