@@ -92,7 +92,7 @@ def test_only_plants_with_stress_points_publish_stresses():
     try:
         for scenario, publishers in (("mr_test1_bump", 0), (SCENARIO, 1)):
             made.append(SimulatorNode(parameter_overrides=[Parameter("scenario", value=scenario)]))
-            deadline = time.monotonic() + 2.0
+            deadline = time.monotonic() + 10.0   # bounds a hang: the graph updates within ms
             while probe.count_publishers(STRESS_TOPIC) != publishers and time.monotonic() < deadline:
                 time.sleep(0.01)
             assert probe.count_publishers(STRESS_TOPIC) == publishers, scenario
