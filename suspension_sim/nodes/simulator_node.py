@@ -206,7 +206,7 @@ class SimulatorNode(Node):
             if others:
                 nodes = ", ".join(sorted(publisher_nodes(self, STATE_TOPIC).values()))
                 self._status.message = (f"{others} other publisher(s) on {STATE_TOPIC} (another simulator or a "
-                                        f"replay?); its publishers' nodes: {nodes}")
+                                        f"replay?); the nodes publishing states: {nodes}")
                 self.get_logger().warning(self._status.message)
             self._publish_status()
         if not others or self._cfg["allow_shared_graph"]:

@@ -94,3 +94,13 @@ def test_ctrl_c_ends_a_waiting_rerun_quietly(tmp_path):
             proc.kill()
         node.destroy_node()
         context.try_shutdown()
+
+
+def test_ctrl_c_while_a_node_is_still_starting_ends_quietly_with_130():
+    """run_node (every node executable): Ctrl-C before the node is up (here: inside its
+    constructor) is no traceback, and the status says 'interrupted' (128 + SIGINT)."""
+    code = ("import sys; from suspension_sim.ros.spin import run_node\n"
+            "def factory():\n    raise KeyboardInterrupt\n"
+            "sys.exit(run_node(factory, ['simulator']))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_S)
+    assert done.returncode == 130 and "Traceback" not in done.stderr, done.stderr
