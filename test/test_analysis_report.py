@@ -32,10 +32,9 @@ def test_default_matrix_holds_the_published_scenarios():
 
 def test_matrix_report_from_short_runs(tmp_path):
     scenarios, _ = load_matrix(scenarios=["mr_test1_bump"])
-    results, notes = run_matrix(scenarios, ["passive", "skyhook"], duration_s=0.6, save_dir=tmp_path / "runs",
-                                save_format="npz")
-    assert notes == []
-    md, page = matrix_report(results, notes, tmp_path)
+    results = run_matrix(scenarios, ["passive", "skyhook"], duration_s=0.6, save_dir=tmp_path / "runs",
+                         save_format="npz")
+    md, page = matrix_report(results, tmp_path)
     text = md.read_text()
     for section in MATRIX_SECTIONS:
         assert f"\n## {section}\n" in text

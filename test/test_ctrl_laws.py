@@ -167,7 +167,8 @@ def test_bad_samples_do_not_poison_state(strategy):
             assert dirty.step_state(state(a_s_mps2=math.nan, v_def_mps=math.nan)).mode == MODE_FAILSAFE
         a, b = clean.step_state(s), dirty.step_state(s)
         assert (a.current_a, a.mode) == (b.current_a, b.mode)
-        assert a.body_velocity_estimate_mps == b.body_velocity_estimate_mps or math.isnan(a.body_velocity_estimate_mps)
+        assert a.body_velocity_estimate_mps == b.body_velocity_estimate_mps or (
+            math.isnan(a.body_velocity_estimate_mps) and math.isnan(b.body_velocity_estimate_mps))
     assert dirty.invalid_input_count == len(range(5, 3000, 97))
 
 
@@ -239,13 +240,23 @@ def test_nested_params_as_read_from_a_file():
 
 
 def test_every_law_has_a_valid_preset():
+    """Each preset builds its own law with the file's values, and commands within its limits."""
+    import yaml
+
     presets = sorted(p.stem for p in config_path("controllers").glob("*.yaml"))
     assert set(STRATEGIES) <= set(presets)
     for name in presets:
+        values = yaml.safe_load(config_path("controllers", f"{name}.yaml").read_text())["controller"]["ros__parameters"]
         c = controller_from_preset(name)
-        assert c.dt_s == DT
-        assert math.isfinite(c(state(a_s_mps2=0.2, v_def_mps=0.1)))
-    assert controller_from_preset("feb").strategy == "feb"
+        assert c.dt_s == DT == values["control_period_s"]
+        assert c.strategy == values["strategy"] == name
+        assert (c.law.i_soft_a, c.law.i_hard_a, c.law.failsafe_current_a) == (
+            values["i_min_a"], values["i_max_a"], values["failsafe_current_a"])
+        for k in range(200):   # a body and deflection motion that makes two-state laws switch
+            w = 2 * math.pi * 1.5 * k * DT
+            current_a = c(state(a_s_mps2=3.0 * math.sin(w), v_def_mps=0.2 * math.cos(w)))
+            assert values["i_min_a"] <= current_a <= values["i_max_a"]
+    assert controller_from_preset("passive")(state()) == 0.0      # passive.current_a of its preset
 
 
 def test_core_never_imports_rclpy():

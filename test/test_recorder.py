@@ -262,9 +262,9 @@ def test_sigterm_and_sigint_finalise_the_bag(tmp_path, sig):
 def test_records_a_lockstep_run_of_the_suite_and_rerun_reproduces_it(tmp_path):
     """Simulator + controller node + recorder: the bag closes on FINISHED, nothing is lost,
     and re-running the states through the same (deterministic) law gives the same commands."""
-    simulator_node = pytest.importorskip("suspension_sim.nodes.simulator_node")
-    controller_node = pytest.importorskip("suspension_ctrl.nodes.controller_node")
+    from suspension_ctrl.nodes import controller_node
     from suspension_ctrl.registry import controller_from_preset
+    from suspension_sim.nodes import simulator_node
 
     out = tmp_path / "lockstep"
     with ros_context() as ctx:

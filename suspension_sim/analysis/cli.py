@@ -128,11 +128,9 @@ def _matrix(args: argparse.Namespace) -> int:
     from .scenario_matrix import load_matrix, run_matrix
 
     scenarios, controllers = load_matrix(args.matrix, args.scenarios, args.controllers)
-    results, notes = run_matrix(scenarios, controllers, duration_s=args.duration, save_dir=args.out / "runs",
-                                save_format=args.save, progress=not args.no_progress)
-    md, page = matrix_report(results, notes, args.out)
-    for note in notes:
-        print(f"note: {note}")
+    results = run_matrix(scenarios, controllers, duration_s=args.duration, save_dir=args.out / "runs",
+                         save_format=args.save, progress=not args.no_progress)
+    md, page = matrix_report(results, args.out)
     print(f"report: {md} and {page}")
     return 0
 
@@ -149,7 +147,7 @@ def matrix_main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--controllers", nargs="+", metavar="PRESET", help="controller presets instead of the file's")
     p.add_argument("--duration", type=float, help="cap every scenario's duration [s]")
     p.add_argument("--save", choices=SAVE_FORMATS, default="none",
-                   help="save each run: rosbag2 bag (NPZ if bags cannot be written here) or NPZ")
+                   help="save each run: rosbag2 bag or NPZ")
     p.add_argument("--out", type=Path, default=Path("scenario_matrix_report"), help="output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return _run(_matrix, p, argv)

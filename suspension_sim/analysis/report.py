@@ -99,7 +99,7 @@ def _relative(path: Path, folder: Path) -> str:
     return Path(os.path.relpath(Path(path).resolve(), Path(folder).resolve())).as_posix()
 
 
-def matrix_report(results, notes: Sequence[str], folder: str | Path,
+def matrix_report(results, folder: str | Path,
                   title: str = "Scenario matrix") -> tuple[Path, Path]:
     """Report of a scenario-matrix run (results of :func:`.scenario_matrix.run_matrix`): CSV,
     summary table, metric bar charts per plant, time histories per scenario, saved runs."""
@@ -137,8 +137,6 @@ def matrix_report(results, notes: Sequence[str], folder: str | Path,
         rep.table(["scenario", "controller", "file"], saved)
     else:
         rep.paragraph("Runs were not saved (use --save bag or --save npz).")
-    for note in notes:
-        rep.paragraph(f"Note: {note}")
     rep.heading("Metric definitions")
     rep.table(["metric", "unit", "meaning"], [[m, u, d] for m, (u, d) in METRIC_INFO.items()])
     return rep.write(folder, "scenario_matrix")

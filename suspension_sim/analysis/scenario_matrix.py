@@ -98,15 +98,15 @@ def plant_reference(params) -> tuple[float, float]:
     return params.static_tire_load_n, min(stops.stroke_ext_m, stops.stroke_comp_m)
 
 
-def save_run(traj: Trajectory, stem: Path, fmt: str) -> tuple[Path, str]:
-    """Write a run as a bag or NPZ; returns (path, note). The message package is a hard
+def save_run(traj: Trajectory, stem: Path, fmt: str) -> Path:
+    """Write a run as a bag or NPZ; returns its path. The message package is a hard
     dependency: a bag that cannot be written raises instead of turning into an NPZ."""
     check_choice("save_format", fmt, SAVE_FORMATS[1:])
     if fmt == "bag":
-        return write_state_bag(traj, stem), ""
+        return write_state_bag(traj, stem)
     path = stem.with_suffix(".npz")
     traj.save_npz(path)
-    return path, ""
+    return path
 
 
 def write_state_bag(traj: Trajectory, path: Path) -> Path:
@@ -131,8 +131,8 @@ def write_state_bag(traj: Trajectory, path: Path) -> Path:
 
 def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *, duration_s: float | None = None,
                save_dir: str | Path | None = None, save_format: str = "none",
-               progress: bool = False) -> tuple[list[RunResult], list[str]]:
-    """Run every controller preset on every scenario; returns (results, notes).
+               progress: bool = False) -> list[RunResult]:
+    """Run every controller preset on every scenario.
 
     ``duration_s`` caps every scenario's duration (for quick looks and tests).
     """
@@ -141,7 +141,7 @@ def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *,
     check_choice("save_format", save_format, SAVE_FORMATS)
     if save_format != "none" and save_dir is None:
         raise ParameterError(f"save_format = {save_format!r} needs save_dir")
-    results, notes = [], []
+    results = []
     plants = {}
     pairs = [(s, c) for s in scenarios for c in controllers]
     for scen_name, ctrl_name in tqdm(pairs, desc="scenario matrix", disable=not progress):
@@ -160,11 +160,9 @@ def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *,
         if save_format != "none":
             folder = Path(save_dir)
             folder.mkdir(parents=True, exist_ok=True)
-            result.saved, note = save_run(traj, folder / f"{scen_name}__{label}", save_format)
-            if note and note not in notes:
-                notes.append(note)
+            result.saved = save_run(traj, folder / f"{scen_name}__{label}", save_format)
         results.append(result)
-    return results, notes
+    return results
 
 
 #: Columns of the Markdown summary (the CSV holds every metric).
