@@ -301,8 +301,11 @@ def test_flushed_messages_are_readable_before_close(tmp_path):
     for i in range(30, 40):
         writer.write("/s", SuspensionState(seq=i), i)
     source = BagSource(tmp_path / "open")
+    assert not source.complete      # known before reading: the file has no footer yet
     assert [m.log_time_ns for m in source.messages()] == list(range(30)) and not source.complete
     writer.close()
+    closed = BagSource(tmp_path / "open")
+    assert closed.complete
     np.testing.assert_array_equal(read_bag(tmp_path / "open")["/s"]["seq"], np.arange(40))
 
 

@@ -60,6 +60,20 @@ def check_mcap_file(path: str | Path) -> Path:
     return path
 
 
+#: An MCAP file ends with its Footer record (opcode 0x02, 20 bytes of content) and the magic.
+_FOOTER_TAIL = len(MCAP0_MAGIC) + 1 + 8 + 20
+
+
+def ends_with_footer(path: Path) -> bool:
+    """Whether the file was closed by its writer: Footer record, then the MCAP magic."""
+    with open(path, "rb") as fh:
+        if fh.seek(0, 2) < len(MCAP0_MAGIC) + _FOOTER_TAIL:
+            return False
+        fh.seek(-_FOOTER_TAIL, 2)
+        tail = fh.read()
+    return tail[0] == 0x02 and struct.unpack("<Q", tail[1:9])[0] == 20 and tail[-len(MCAP0_MAGIC):] == MCAP0_MAGIC
+
+
 class BagSource:
     """The MCAP files of a bag directory (or one bare ``.mcap``), read in order.
 
@@ -82,7 +96,8 @@ class BagSource:
             check_mcap_file(file)
         self.path = path
         self.topics: dict[str, TopicInfo] = {}
-        self.complete = True  # False once a file turns out to end without its footer
+        # Known before reading: every file ends with its footer; reading can still find a torn chunk.
+        self.complete = all(map(ends_with_footer, self.files))
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
         """Every message in file order; ``topics`` filters by name. Fills :attr:`topics`."""
