@@ -139,3 +139,26 @@ def test_simulator_in_an_enclave_refuses_to_start_on_a_middleware_without_dds_se
     errors = [line for line in done.stderr.splitlines() if line.startswith("simulator: error:")]
     assert done.returncode == 2 and len(errors) == 1, done.stderr
     assert "-DSECURITY=ON" in errors[0] and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("executor_type", [rclpy.executors.SingleThreadedExecutor, EventsExecutor])
+def test_commands_reach_the_lock_under_either_executor_convention(executor_type):
+    """rclpy 9.1's EventsExecutor hands a (msg, info) callback one tuple, the other executors
+    two arguments (suspension_sim/ros/graph.py): the simulator steps and locks under both."""
+    executor = executor_type()
+    sim = simulator(duration_s=0.01, wait_for_subscribers=0, command_timeout_s=60.0)
+    probe = rclpy.create_node("convention_probe")
+    for node in (sim, probe):
+        executor.add_node(node)
+    try:
+        pub = probe.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
+        assert spin_until(executor, lambda: sim.run_state == RUNNING and pub.get_subscription_count() == 1, HANG_S)
+        for seq in range(3):
+            pub.publish(DamperCommand(seq=seq, current_a=1.0, controller="probe"))
+            assert spin_until(executor, lambda: sim.simulation.step_index == seq + 1, HANG_S)
+        assert sim.status.commands_rejected_foreign == 0
+    finally:
+        for node in (sim, probe):
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
