@@ -1,16 +1,21 @@
 """Simulator + one controller + recorder from one params file (needs a full ROS 2 install).
 
-    ros2 launch semiactive_suspension suspension_loop.launch.py \
-        params_file:=$(ros2 pkg prefix semiactive_suspension)/share/semiactive_suspension/config/loop.yaml \
-        controller:=feb_controller
+    ros2 launch semiactive_suspension suspension_loop.launch.py controller:=feb_controller
+    ros2 launch semiactive_suspension suspension_loop.launch.py keep_alive:=true   # interactive
 
 The params file holds sections for the nodes `simulator`, `controller` and `recorder`.
-The simulator waits for its state subscribers (controller and recorder) before starting
-and, with the recorder, ends the run cleanly on the end-of-scenario status.
+The simulator waits for its state subscribers (controller and recorder) before starting.
+At the end of the scenario (or when it aborts) the recorder closes its bag and exits, and
+the launch then shuts the other nodes down, so `ros2 launch` returns with the run.
+``keep_alive:=true`` keeps the graph up instead (the simulator stays for resets; the
+recorder still ends its bag with the run).
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
+from launch.conditions import UnlessCondition
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration, NotSubstitution, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
@@ -20,6 +25,9 @@ PACKAGE = "semiactive_suspension"
 def generate_launch_description():
     params_file = LaunchConfiguration("params_file")
     controller = LaunchConfiguration("controller")
+    keep_alive = LaunchConfiguration("keep_alive")
+    recorder = Node(package=PACKAGE, executable="recorder", name="recorder", parameters=[params_file],
+                    output="screen")
     return LaunchDescription([
         DeclareLaunchArgument(
             "params_file",
@@ -28,7 +36,15 @@ def generate_launch_description():
         DeclareLaunchArgument(
             "controller", default_value="controller",
             description="controller executable: controller (strategy parameter), feb_controller, mix1_controller, ..."),
-        Node(package=PACKAGE, executable="simulator", name="simulator", parameters=[params_file], output="screen"),
+        DeclareLaunchArgument(
+            "keep_alive", default_value="false",
+            description="true: keep the graph up after the run (interactive use); false: end with the run"),
+        Node(package=PACKAGE, executable="simulator", name="simulator", output="screen",
+             parameters=[params_file, {"shutdown_on_finish": NotSubstitution(keep_alive)}]),
         Node(package=PACKAGE, executable=controller, name="controller", parameters=[params_file], output="screen"),
-        Node(package=PACKAGE, executable="recorder", name="recorder", parameters=[params_file], output="screen"),
+        recorder,
+        RegisterEventHandler(
+            OnProcessExit(target_action=recorder,
+                          on_exit=[EmitEvent(event=Shutdown(reason="the recorder closed the run's bag"))]),
+            condition=UnlessCondition(keep_alive)),
     ])

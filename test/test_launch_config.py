@@ -89,3 +89,74 @@ def test_each_node_takes_its_section_of_the_loop_params_file(module, cls, name, 
         node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+def _launch_tree():
+    return ast.parse(LAUNCH.read_text())
+
+
+def test_the_launch_ends_with_the_run_unless_kept_alive():
+    """A handler shuts the launch down when the recorder exits, unless keep_alive; the
+    simulator's shutdown_on_finish is the negation of keep_alive (default false)."""
+    tree = _launch_tree()
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
+    args = {c.args[0].value: keywords(c) for c in calls if getattr(c.func, "id", "") == "DeclareLaunchArgument"}
+    assert args["keep_alive"]["default_value"].value == "false"
+    handlers = [c for c in calls if getattr(c.func, "id", "") == "RegisterEventHandler"]
+    assert len(handlers) == 1
+    on_exit = handlers[0].args[0]
+    assert on_exit.func.id == "OnProcessExit"
+    target = keywords(on_exit)["target_action"]
+    recorder_assign = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                           and any(isinstance(t, ast.Name) and t.id == target.id for t in n.targets))
+    assert keywords(recorder_assign.value)["executable"].value == "recorder"
+    emitted = keywords(on_exit)["on_exit"].elts
+    assert [e.func.id for e in emitted] == ["EmitEvent"] and keywords(emitted[0])["event"].func.id == "Shutdown"
+    condition = keywords(handlers[0])["condition"]
+    assert condition.func.id == "UnlessCondition" and condition.args[0].id == "keep_alive"
+    simulator = next(keywords(c) for c in calls if getattr(c.func, "id", "") == "Node"
+                     and keywords(c)["executable"].value == "simulator")
+    overrides = simulator["parameters"].elts[1]
+    value = dict(zip((k.value for k in overrides.keys), overrides.values))["shutdown_on_finish"]
+    assert value.func.id == "NotSubstitution" and value.args[0].id == "keep_alive"
+
+
+def test_the_nodes_of_the_launch_end_by_themselves_after_the_run(tmp_path):
+    """What the launch relies on, with the launch's params file: the simulator (with
+    shutdown_on_finish, as the launch sets it) and the recorder exit 0 after the run, the
+    bag complete; only the controller is left for the launch's shutdown."""
+    import signal
+    import subprocess
+    import sys
+
+    from suspension_sim.bag.completeness import check_bag
+
+    bin_dir = Path(sys.prefix) / "bin"
+    common = ["--ros-args", "--params-file", str(LOOP)]
+    bag = tmp_path / "bag"
+    procs = {
+        "recorder": [str(bin_dir / "recorder"), *common, "-p", f"output:={bag}"],
+        "controller": [str(bin_dir / "controller"), *common],
+        "simulator": [str(bin_dir / "simulator"), *common, "-p", "scenario:=mr_test1_bump", "-p", "duration_s:=0.5",
+                      "-p", "shutdown_on_finish:=true"],
+    }
+    running = {name: subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+               for name, cmd in procs.items()}
+    try:
+        for name in ("simulator", "recorder"):
+            try:
+                code = running[name].wait(timeout=180)
+            except subprocess.TimeoutExpired:
+                pytest.fail(f"{name} did not exit after the run")
+            assert code == 0, running[name].stdout.read()[-2000:]
+        assert running["controller"].poll() is None      # the launch's handler shuts it down
+        verdict = check_bag(bag)
+        assert verdict.complete, verdict.reasons
+    finally:
+        for p in running.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                try:
+                    p.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    p.kill()
