@@ -90,7 +90,8 @@ def test_arbitrary_commands_are_each_counted_once_and_accepted_ones_step_the_pla
     assert spin_until(executor, lambda: sim.run_state == SimStatus.STATE_RUNNING, HANG_S)
     pub = probe.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
     sent = [0]
-    seqs = st.one_of(st.integers(-3, 3).map(lambda d: ("next", d)), st.integers(0, 2 ** 64 - 1).map(lambda s: ("abs", s)))
+    seqs = st.one_of(st.integers(-3, 3).map(lambda d: ("next", d)),          # around the awaited seq
+                     st.integers(0, 2 ** 64 - 1).map(lambda s: ("abs", s)))
     commands = st.tuples(seqs, st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([0.0, 1.0, 2.5]),
                          st.text(max_size=20), st.integers(0, 255), st.floats(allow_nan=True))
 

@@ -32,8 +32,9 @@ RERUN_DOMAIN_ID = 201 + os.getpid() % 30
 
 
 def start_rerun(bag, *options):
+    env = {**os.environ, "ROS_DOMAIN_ID": str(RERUN_DOMAIN_ID)}
     return subprocess.Popen([RERUN, str(bag), "--ros", "--allow-incomplete", *options], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env={**os.environ, "ROS_DOMAIN_ID": str(RERUN_DOMAIN_ID)})
+                            stderr=subprocess.PIPE, text=True, env=env)
 REPORT = re.compile(r"rejected (\d+) command\(s\) with an invalid current, the last from controller 'too_strong' "
                     r"at seq \d+: 5\.0 A outside the damper's 0-2\.5 A of plant 'sedan_mr'")
 

@@ -16,7 +16,7 @@ from suspension_msgs.msg import SimStatus
 from ros_helpers import spin_until
 from suspension_sim.params import CONFIG_DIR
 from suspension_sim.ros.interface import RESET_SERVICE
-from test_simulator_node import final_status, graph, ros, simulator  # noqa: F401  (fixtures)
+from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.ros
 HANG_S = 30.0   # only bounds a hang

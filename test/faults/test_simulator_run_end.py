@@ -14,13 +14,13 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from suspension_msgs.msg import SimStatus, SuspensionState
+from suspension_msgs.msg import SimStatus
 
 from ros_helpers import Collector, spin_until
-from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_sim.ros.interface import STATUS_QOS, STATUS_TOPIC
 from suspension_sim.scenario import Scenario, load_scenario
 from suspension_sim.simulation import make_simulation
-from test_simulator_node import final_status, graph, ros, simulator  # noqa: F401  (fixtures)
+from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.prefix) / "bin"
