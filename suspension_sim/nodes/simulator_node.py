@@ -223,6 +223,7 @@ class SimulatorNode(Node):
         s.commands_rejected_invalid = s.commands_rejected_seq = s.commands_rejected_foreign = 0
         self._controller_gid = None
         self._reset_rejections()
+        self._range_warned = False
         # per-command bookkeeping in plain attributes, copied into the status when it is published
         self._commands_accepted = 0
         self._controller_name = ""
@@ -367,6 +368,8 @@ class SimulatorNode(Node):
         if not lo <= current_a <= hi:           # also false for NaN, and the range is finite
             self._status.commands_rejected_invalid += 1
             self._last_invalid = (seq, current_a, controller)
+            if not self._range_warned and math.isfinite(current_a):
+                self._warn_range_mismatch(seq, current_a, controller)
             return
         k = self._sim.step_index
         if lockstep:
@@ -384,6 +387,15 @@ class SimulatorNode(Node):
         elif seq >= self._latest_seq:
             self._accept(seq, controller)
             self._latest_current_a, self._latest_seq, self._latest_wall = current_a, seq, time.monotonic()
+
+    def _warn_range_mismatch(self, seq: int, current_a: float, controller: str) -> None:
+        """Once per run, at the first finite command outside the damper's range: the
+        controller's current range exceeds the plant's (the reports then count the rest)."""
+        self._range_warned = True
+        lo, hi = self._current_range_a
+        self.get_logger().warning(
+            f"controller '{controller}' commands {current_a!r} A at seq {seq}, outside the damper's {lo:g}-{hi:g} A "
+            f"of plant '{self._plant_name}': its current range exceeds the plant's; such commands are rejected")
 
     def _lock_onto(self, gid: dict, controller: str) -> None:
         self._controller_gid = gid

@@ -57,7 +57,10 @@ def test_out_of_range_commands_are_logged_with_the_reason_rate_limited(graph, ca
     final = final_status(executor, statuses)
     assert final.commands_rejected_invalid == 1000 and final.commands_accepted == 1000
     assert "5.0 A outside the damper's 0-2.5 A" in final.message
-    reports = [int(n) for n in REPORT.findall(capfd.readouterr().err)]
+    log = capfd.readouterr().err
+    assert log.count("its current range exceeds the plant's") == 1          # at once, and only once
+    assert "controller 'too_strong' commands 5.0 A at seq 0, outside the damper's 0-2.5 A of plant 'sedan_mr'" in log
+    reports = [int(n) for n in REPORT.findall(log)]
     assert sum(reports) == 1000, reports                      # every rejection is accounted for
     assert len(reports) <= wall_s / GRAPH_CHECK_PERIOD_S + 2   # one report per graph check, and one at the end
 
