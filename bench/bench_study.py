@@ -9,11 +9,14 @@ Dask), (b) on a LocalCluster of 1 worker and (c) of 2 workers; the clusters are 
 before the clock. Ratios per repetition, median and spread:
   scaling  = runs/s (2 workers) / runs/s (1 worker)      goal >= 1.7 on 2 cores
   overhead = runs/s (1 worker)  / runs/s (in process)    goal >= 0.9
+and, in the same repetition, the machine's own ceiling for the scaling: the same fixed
+CPU-bound work in 2 processes at once vs 1 (a shared VM rarely gives two whole cores).
 ``--full`` also times ``config/studies/mr_tradeoff.yaml`` on the default LocalCluster.
 """
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import statistics
 import tempfile
 import time
@@ -41,6 +44,22 @@ def timed(study, executor) -> float:
         return len(study.runs) / (time.perf_counter() - t0)
 
 
+def _spin(_=None) -> float:
+    """A fixed amount of pure-Python work; returns its wall time."""
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(3_000_000):
+        x += i * i
+    return time.perf_counter() - t0
+
+
+def machine_scaling(pool) -> float:
+    """Throughput of 2 processes working at once / of 1 process: the ceiling of 'scaling'."""
+    one = pool.apply(_spin)
+    both = max(pool.map(_spin, range(2)))
+    return 2.0 * one / both
+
+
 def spread(values: list[float]) -> str:
     return f"median {statistics.median(values):.3f} (min {min(values):.3f}, max {max(values):.3f})"
 
@@ -56,17 +75,23 @@ def main() -> None:
     study = load_study(path)
     print(f"bench study: {len(study.runs)} runs")
     rates: dict[str, list[float]] = {"inprocess": [], "1 worker": [], "2 workers": []}
-    with open_executor("inprocess") as serial, open_executor("local", 1) as one, open_executor("local", 2) as two:
+    ceiling = []
+    with open_executor("inprocess") as serial, open_executor("local", 1) as one, open_executor("local", 2) as two, \
+            multiprocessing.get_context("spawn").Pool(2) as pool:
         timed(study, one)                      # warm every worker: imports, compiled kernels
         timed(study, two)
         for _ in range(args.repeats):
             for name, executor in (("inprocess", serial), ("1 worker", one), ("2 workers", two)):
                 rates[name].append(timed(study, executor))
                 print(f"  {name:10s} {rates[name][-1]:7.1f} runs/s", flush=True)
+            ceiling.append(machine_scaling(pool))
+            print(f"  machine: 2 processes give {ceiling[-1]:.2f}x one", flush=True)
     scaling = [b / a for a, b in zip(rates["1 worker"], rates["2 workers"])]
     overhead = [b / a for a, b in zip(rates["inprocess"], rates["1 worker"])]
     print(f"scaling  2 vs 1 worker:    {spread(scaling)}   goal >= 1.7: "
           f"{'met' if statistics.median(scaling) >= 1.7 else 'NOT MET'}")
+    print(f"machine ceiling (2 vs 1 process of fixed work): {spread(ceiling)}; "
+          f"scaling / ceiling: {spread([a / b for a, b in zip(scaling, ceiling)])}")
     print(f"overhead 1 worker vs here: {spread(overhead)}   goal >= 0.9: "
           f"{'met' if statistics.median(overhead) >= 0.9 else 'NOT MET'}")
     if args.full:

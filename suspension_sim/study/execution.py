@@ -16,6 +16,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from ..params import ParameterError, check_int, check_positive
+from ..plant.batch import MAX_GROUP_RUNS
 from .design import RunSpec, Study
 from .runs import batch_groups, batchable, run_chunk
 from .store import ResultStore
@@ -27,6 +28,8 @@ LOCAL, IN_PROCESS = "local", "inprocess"
 STEPPED_CHUNK_SIM_S = 100.0
 #: Tasks per worker at least, so the last tasks do not leave workers idle.
 TASKS_PER_WORKER = 4
+#: Fewest constant-current runs per batched task: two SIMD vectors of 4 lanes.
+MIN_BATCH_RUNS = 8
 
 
 class InProcessExecutor:
@@ -107,14 +110,16 @@ def open_executor(scheduler: str = LOCAL, workers: int | None = None):
 
 def plan_chunks(runs: Sequence[RunSpec], n_workers: int,
                 chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> list[list[RunSpec]]:
-    """Tasks: the batched groups of constant-current runs, and the other runs in chunks of
-    at most ``chunk_sim_s`` simulated seconds, at least TASKS_PER_WORKER per worker."""
+    """Tasks: the constant-current runs in batched groups, the other runs in chunks of at most
+    ``chunk_sim_s`` simulated seconds; each kind in at least TASKS_PER_WORKER tasks per worker
+    where it has enough runs."""
     constant = [run for run in runs if batchable(run)]
     stepped = [run for run in runs if not batchable(run)]
-    chunks = batch_groups(constant)
+    tasks = TASKS_PER_WORKER * n_workers
+    chunks = batch_groups(constant, max(MIN_BATCH_RUNS, min(MAX_GROUP_RUNS, math.ceil(len(constant) / tasks))))
     if stepped:
         mean_s = math.fsum(r.scenario.duration_s for r in stepped) / len(stepped)
-        size = max(1, min(math.ceil(len(stepped) / (TASKS_PER_WORKER * n_workers)),
+        size = max(1, min(math.ceil(len(stepped) / tasks),
                           math.floor(chunk_sim_s / mean_s)))
         chunks += [stepped[i:i + size] for i in range(0, len(stepped), size)]
     return chunks

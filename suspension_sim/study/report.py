@@ -107,8 +107,9 @@ def focus_statements(standing: pd.DataFrame) -> list[str]:
                        else "does **not** lie beyond the passive trade-off curve (a passive setting is at least "
                             "as good in both comfort and road holding)")
             stroke = "beyond" if r["beyond_passive_curve_stroke"] else "not beyond"
-            lines.append(f"- **{law}** (preset values) on **{r['road_group']}** ({r['plant']}, {_roads(r['runs'])}): {verdict}; Wk RMS {r[COMFORT]:.3f} m/s^2, tire load ratio {r[HOLDING]:.3f}; "
-                         f"comfort vs stroke usage ({r[STROKE]:.3f}): {stroke} the passive curve.")
+            lines.append(f"- **{law}** (preset values) on **{r['road_group']}** ({r['plant']}, "
+                         f"{_roads(r['runs'])}): {verdict}; Wk RMS {r[COMFORT]:.3f} m/s^2, tire load ratio "
+                         f"{r[HOLDING]:.3f}; comfort vs stroke usage ({r[STROKE]:.3f}): {stroke} the passive curve.")
     return lines
 
 
@@ -120,7 +121,8 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     rep = Report(f"Study {study.name}: controllers against the passive family")
     rep.heading("What ran")
     plants = ", ".join(dict.fromkeys(table["plant"]))
-    groups = ", ".join(f"{g} ({_roads(n)})" for g, n in table.groupby("road_group", sort=False)["road"].nunique().items())
+    roads_per_group = table.groupby("road_group", sort=False)["road"].nunique()
+    groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads_per_group.items())
     rep.paragraph(f"{len(table)} runs ({study.design} design): {table['controller'].nunique()} controller settings "
                   f"x {table['plant'].nunique()} plant variant(s) ({plants}) x roads: {groups}. "
                   f"{study.description} Stress: component '{study.stress.component}', {study.stress.mode}. "
@@ -156,7 +158,7 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
                       f"Not beyond: {', '.join(c for c in active['controller'] if c not in beyond) or 'none'}. "
                       f"Dominating every passive setting: "
                       f"{', '.join(active.loc[active['dominates_every_passive'], 'controller']) or 'none'}.")
-    populations = [g for g, n in table.groupby("road_group", sort=False)["road"].nunique().items() if n > 1]
+    populations = [g for g, n in roads_per_group.items() if n > 1]
     if populations:
         rep.heading("Distributions over the road populations")
         for group in populations:

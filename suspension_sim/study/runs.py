@@ -9,7 +9,6 @@ never depends on how the runs were chunked.
 from __future__ import annotations
 
 import json
-import math
 from functools import lru_cache
 from typing import Any, Iterable, Sequence
 
@@ -141,16 +140,12 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
     return [result_row(run, trajectories.pop(run.index), stress) for run in runs]
 
 
-def batch_groups(runs: Iterable[RunSpec]) -> list[list[RunSpec]]:
-    """Runs that can share one batched call: same plant and timing, at most MAX_GROUP_RUNS."""
+def batch_groups(runs: Iterable[RunSpec], size: int = MAX_GROUP_RUNS) -> list[list[RunSpec]]:
+    """Runs that can share one batched call: same plant and timing, at most ``size``."""
     groups: dict[tuple, list[RunSpec]] = {}
     for run in runs:
         sc = run.scenario
         key = (json.dumps(run.plant.definition(), sort_keys=True, default=repr), sc.control_period_s,
                sc.substeps, sc.n_steps)
         groups.setdefault(key, []).append(run)
-    return [g[i:i + MAX_GROUP_RUNS] for g in groups.values() for i in range(0, len(g), MAX_GROUP_RUNS)]
-
-
-def simulated_seconds(runs: Iterable[RunSpec]) -> float:
-    return math.fsum(run.scenario.duration_s for run in runs)
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]

@@ -70,7 +70,8 @@ def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str)
     for name, w in flatten(d.get("weights", {"a_w_rms_mps2": 1.0, "tire_load_rms_ratio": 1.0})).items():
         weights[check_choice(f"{where}.weights", name, METRIC_INFO)] = check_positive(f"{where}.weights.{name}", w)
     roads = load_roads(d["roads"], f"{where}.roads") if "roads" in d else None
-    return TuningSpec(base, ranges, weights, check_positive(f"{where}.stroke_usage_max", d.get("stroke_usage_max", 1.0)),
+    stroke_max = check_positive(f"{where}.stroke_usage_max", d.get("stroke_usage_max", 1.0))
+    return TuningSpec(base, ranges, weights, stroke_max,
                       check_int(f"{where}.maxiter", d.get("maxiter", 10), 1, 10000),
                       check_int(f"{where}.popsize", d.get("popsize", 8), 2, 1000),
                       check_int(f"{where}.seed", d.get("seed", 0), 0, 2 ** 31 - 1), roads)
