@@ -11,7 +11,8 @@ simulator:
     shutdown_on_finish: true
 controller:
   ros__parameters:
-    strategy: feb                 # passive | mix1 | feb | skyhook | groundhook | add | sh_add
+    # The law is the executable's (launch argument controller:=<law>_controller); with the
+    # generic `controller` executable add `strategy: <law>` here.
     control_period_s: 0.001       # must equal the simulator's control period
 recorder:
   ros__parameters:

@@ -48,7 +48,7 @@ def test_launch_file_starts_installed_executables_with_one_params_file():
         assert (module_constants()[package.id] if isinstance(package, ast.Name) else package.value) \
             == "semiactive_suspension"
         assert node["name"].value in ("simulator", "controller", "recorder")
-    assert executables == {"simulator", "controller", "recorder"} and executables <= scripts
+    assert executables == {"simulator", "feb_controller", "recorder"} and executables <= scripts
     default = args["params_file"]["default_value"]
     parts = [e.value for e in default.args[0].elts if isinstance(e, ast.Constant)]
     assert parts == ["config", "loop.yaml"] and LOOP.is_file()
@@ -102,18 +102,29 @@ def test_the_launch_ends_with_the_run_unless_kept_alive():
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
     args = {c.args[0].value: keywords(c) for c in calls if getattr(c.func, "id", "") == "DeclareLaunchArgument"}
     assert args["keep_alive"]["default_value"].value == "false"
-    handlers = [c for c in calls if getattr(c.func, "id", "") == "RegisterEventHandler"]
-    assert len(handlers) == 1
-    on_exit = handlers[0].args[0]
-    assert on_exit.func.id == "OnProcessExit"
-    target = keywords(on_exit)["target_action"]
-    recorder_assign = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
-                           and any(isinstance(t, ast.Name) and t.id == target.id for t in n.targets))
-    assert keywords(recorder_assign.value)["executable"].value == "recorder"
-    emitted = keywords(on_exit)["on_exit"].elts
-    assert [e.func.id for e in emitted] == ["EmitEvent"] and keywords(emitted[0])["event"].func.id == "Shutdown"
-    condition = keywords(handlers[0])["condition"]
+    assigned = {t.id: n.value for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                for t in n.targets if isinstance(t, ast.Name)}
+    handlers = {}
+    for call in calls:
+        if getattr(call.func, "id", "") == "RegisterEventHandler":
+            on_exit = call.args[0]
+            assert on_exit.func.id == "OnProcessExit"
+            target = assigned[keywords(on_exit)["target_action"].id]
+            handlers[keywords(target)["executable"].value] = (call, keywords(on_exit)["on_exit"])
+    assert set(handlers) == {"recorder", "simulator"}
+    call, emitted = handlers["recorder"]
+    assert [e.func.id for e in emitted.elts] == ["EmitEvent"]
+    assert keywords(emitted.elts[0])["event"].func.id == "Shutdown"
+    condition = keywords(call)["condition"]
     assert condition.func.id == "UnlessCondition" and condition.args[0].id == "keep_alive"
+    # A simulator that fails ends the launch whatever keep_alive says: the handler's
+    # function shuts down on a non-zero exit status only.
+    call, function = handlers["simulator"]
+    assert "condition" not in keywords(call)
+    body = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == function.id)
+    test = next(n.test for n in ast.walk(body) if isinstance(n, ast.If))
+    assert ast.unparse(test) == "event.returncode != 0"
+    assert "Shutdown" in ast.unparse(next(n for n in ast.walk(body) if isinstance(n, ast.If)).body[0])
     simulator = next(keywords(c) for c in calls if getattr(c.func, "id", "") == "Node"
                      and keywords(c)["executable"].value == "simulator")
     overrides = simulator["parameters"].elts[1]
