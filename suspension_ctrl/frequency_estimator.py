@@ -54,7 +54,12 @@ class ZeroCrossingFrequencyEstimator:
                                  f"low < high < {0.5 / dt_s} Hz (half the control rate) is required")
         self._h = check_nonnegative("feb.hysteresis_mps2", hysteresis_mps2, "m/s^2")
         n = 2 * check_int("feb.window_periods", window_periods, 1) + 1
-        self._bandpass = RecursiveFilter(signal.butter(2, [lo, hi], btype="bandpass", fs=1.0 / dt_s, output="sos"))
+        try:
+            sos = signal.butter(2, [lo, hi], btype="bandpass", fs=1.0 / dt_s, output="sos")
+        except ValueError as exc:   # edges a rounding apart: equal once scaled to the Nyquist rate
+            raise ParameterError(f"feb.bandpass_low_hz = {lo} Hz, feb.bandpass_high_hz = {hi} Hz are not allowed; "
+                                 f"no band-pass filter has these edges ({exc})") from None
+        self._bandpass = RecursiveFilter(sos)
         self._instants: deque[float] = deque(maxlen=n)
         self._t_s = 0.0
         self._y_prev = 0.0
