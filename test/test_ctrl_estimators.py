@@ -139,7 +139,6 @@ def test_integrator_refuses_cutoff_near_nyquist():
 def test_band_pass_edges_one_rounding_apart_are_refused_by_name():
     """lo < hi, yet lo/(fs/2) == hi/(fs/2): SciPy cannot design the filter; the user gets a
     ParameterError naming both edges (found by the fuzz test), not a ValueError."""
-    from suspension_ctrl.registry import make_controller
     from suspension_sim.params import ParameterError
 
     lo, hi = 3.97162513923631, 3.9716251392363104
