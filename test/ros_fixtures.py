@@ -11,14 +11,25 @@ from rclpy.executors import ExternalShutdownException
 import ros_helpers
 
 
+#: Executors made on each live context (by id), so its nodes leave the graph with it.
+_executors: dict[int, list] = {}
+
+
 @contextmanager
 def ros_context():
-    """A fresh rclpy context (own graph participant), shut down afterwards."""
+    """A fresh rclpy context (own graph participant), shut down afterwards. Every node of
+    an executor made on it by :func:`make_executor` is destroyed first: a node left alive
+    stays on the graph and, e.g., a controller would answer the next test's simulator."""
     context = Context()
     rclpy.init(context=context)
     try:
         yield context
     finally:
+        for executor in _executors.pop(id(context), []):
+            for node in list(executor.get_nodes()):
+                executor.remove_node(node)
+                node.destroy_node()
+            executor.shutdown()
         context.try_shutdown()
 
 
@@ -28,6 +39,7 @@ def make_executor(context, *nodes):
     executor = EventsExecutor(context=context)
     for node in nodes:
         executor.add_node(node)
+    _executors.setdefault(id(context), []).append(executor)
     return executor
 
 

@@ -5,8 +5,9 @@ from typing import Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
-from suspension_sim.params import ParamSpec, ParameterError
+from suspension_sim.params import ParamSpec, ParameterError, unknown_names_message
 
 
 def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
@@ -33,12 +34,26 @@ def declare_specs(node: Node, specs: Iterable[ParamSpec], read_only: bool = Fals
     ``1.0``, so a user's YAML need not care about the decimal point.
     """
     values = {}
+    # rclpy keeps a node's start-up values (params files, -p) here; it has no public setter.
+    overrides = node._parameter_overrides
     for spec in specs:
-        default = spec.default
-        node.declare_parameter(spec.name, default, descriptor(spec, read_only))
+        given = overrides.get(spec.name)
+        if isinstance(spec.default, float) and given is not None and given.type_ == Parameter.Type.INTEGER:
+            overrides[spec.name] = Parameter(spec.name, value=float(given.value))
+        node.declare_parameter(spec.name, spec.default, descriptor(spec, read_only))
         value = node.get_parameter(spec.name).value
         values[spec.name] = spec.validate(value)
     return values
+
+
+def unknown_overrides_warning(node: Node) -> str | None:
+    """A warning naming start-up parameters (params file, ``-p``) the node never declared,
+    with the closest declared names (a typo such as ``-p mdoe:=free`` is otherwise ignored
+    without a word); None when every given name is known."""
+    unknown = sorted(name for name in node._parameter_overrides if not node.has_parameter(name))
+    if not unknown:
+        return None
+    return f"{unknown_names_message(unknown, node._parameters)} (ignored)"
 
 
 def validating_callback(specs: Iterable[ParamSpec], on_change: Callable[[dict], None] | None = None):

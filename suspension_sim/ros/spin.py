@@ -16,6 +16,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from suspension_sim.params import ParameterError
+from suspension_sim.ros.parameters import unknown_overrides_warning
 
 #: Exit status of a program interrupted before it was up (Ctrl-C while starting): 128 + SIGINT.
 EXIT_INTERRUPTED = 128 + signal.SIGINT
@@ -49,6 +50,9 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         except (ParameterError, ParameterException, _rclpy.RCLError) as exc:  # ours, rclpy's checks, rcl/rmw's
             print(f"{Path(sys.argv[0]).name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
+        warning = unknown_overrides_warning(node)
+        if warning:
+            node.get_logger().warning(warning)
         executor = make_executor()
         executor.add_node(node)
         # SIGINT/SIGTERM only end the spin; the node is then finalised (on_shutdown) and
