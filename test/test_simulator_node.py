@@ -9,23 +9,22 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
+from rcl_interfaces.srv import SetParameters
+from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
-rclpy = pytest.importorskip("rclpy")
-from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.experimental import EventsExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
-from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState  # noqa: E402
-
-from ros_helpers import Collector, spin_until  # noqa: E402
-from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
-from suspension_ctrl.registry import make_controller  # noqa: E402
-from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, RESET_SERVICE,  # noqa: E402
+from ros_helpers import Collector, spin_until
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_ctrl.registry import make_controller
+from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, RESET_SERVICE,
                                           STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
-from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
-from suspension_sim.runner import run_offline  # noqa: E402
-from suspension_sim.scenario import load_scenario  # noqa: E402
-from suspension_sim.simulation import STATE_FIELDS  # noqa: E402
+from suspension_sim.nodes.simulator_node import SimulatorNode
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
+from suspension_sim.simulation import STATE_FIELDS
 
 FINISHED = SimStatus.STATE_FINISHED
 NUMERIC = [f for f in STATE_FIELDS if f != "plant"]
@@ -173,17 +172,20 @@ def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
 
 def test_status_keeps_coming_on_the_wall_clock_while_the_loop_waits(graph):
     """The periodic status runs on the wall clock: a lockstep loop whose controller never
-    answers (and whose fail-safe is far off) still reports, at status_period_s."""
+    answers (and whose fail-safe is far off) still reports, at status_period_s (median
+    interval between arrivals within a factor 3 either way: the executor takes turns)."""
     executor, add, probe, states, statuses = graph
-    sim = add(simulator(duration_s=1.0, command_timeout_s=30.0, status_period_s=0.05, wait_for_subscribers=1))
+    period_s = 0.05
+    sim = add(simulator(duration_s=1.0, command_timeout_s=30.0, status_period_s=period_s, wait_for_subscribers=1))
     probe.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)   # matched, silent
     assert spin_until(executor, lambda: sim.run_state == SimStatus.STATE_RUNNING, 30)
-    t0, n0 = time.monotonic(), len(statuses.messages)
-    assert spin_until(executor, lambda: len(statuses.messages) >= n0 + 4, 5)
-    waited_s = time.monotonic() - t0
-    new = statuses.messages[n0:]
+    arrivals = []
+    probe.create_subscription(SimStatus, STATUS_TOPIC, lambda s: arrivals.append((time.monotonic(), s)), STATUS_QOS)
+    assert spin_until(executor, lambda: len(arrivals) >= 8, 10)
+    new = [s for _, s in arrivals[1:]]    # the first is the latched one from the start
     assert all(s.state == SimStatus.STATE_RUNNING and s.step == 0 and not s.failsafe_active for s in new)
-    assert waited_s >= 3 * 0.05 * 0.5, f"{len(new)} statuses in {waited_s:.3f} s: not on a 0.05 s period"
+    interval_s = float(np.median(np.diff([t for t, _ in arrivals[1:]])))
+    assert period_s / 3 < interval_s < 3 * period_s, f"statuses every {interval_s:.3f} s, not every {period_s} s"
     assert sim.simulation.step_index == 0
 
 
@@ -203,21 +205,54 @@ def test_reset_service_restarts_with_identical_results(graph):
     assert statuses.messages[-1].run_id == 1
 
 
-@pytest.mark.parametrize("mode", ["realtime", "free"])
-def test_realtime_and_free_modes_complete_with_held_commands(graph, mode):
-    executor, add, probe, states, statuses = graph
-    rtf = 4.0
-    sim = add(simulator(duration_s=0.5, mode=mode, real_time_factor=rtf))
-    add(ControllerNode(strategy="skyhook"))
-    start = time.monotonic()
+def run_and_time(executor, sim, statuses, start):
+    """Spin until the run ends: (its FINISHED status, wall seconds since ``start``)."""
     assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
-    wall = time.monotonic() - start
-    if mode == "realtime":
-        assert wall >= 0.9 * 0.5 / rtf, "realtime mode ran faster than its real-time factor allows"
-    final = final_status(executor, statuses)
-    assert final.mode == mode and final.step == 500
-    assert final.commands_accepted > 0
-    assert final.command_age_max_s >= 0.0
+    wall_s = time.monotonic() - start
+    return final_status(executor, statuses), wall_s
+
+
+def test_realtime_keeps_its_factor_free_runs_faster_and_both_hold_commands(graph):
+    """Realtime at RTF 4 achieves it within a factor 2 either way, by its own status and by
+    the test's wall clock; free mode (a reset of the same simulator) makes more steps per
+    wall second than that. Both hold the latest command (zero-order hold): every applied
+    current is one the controller sent, some steps apply an older one, none waits long
+    enough for the fail-safe, whose current (0.77 A) the controller never sends."""
+    executor, add, probe, states, statuses = graph
+    rtf, duration_s, failsafe_a = 4.0, 2.0, 0.77
+    sim = add(simulator(duration_s=duration_s, mode="realtime", real_time_factor=rtf,
+                        failsafe_current_a=failsafe_a))
+    add(ControllerNode(strategy="skyhook"))
+    commands = Collector(probe, DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
+    assert spin_until(executor, lambda: states.messages, 30)
+    start = time.monotonic()   # the first state goes out as the run starts
+    realtime, realtime_wall_s = run_and_time(executor, sim, statuses, start)
+    runs = [(realtime, realtime_wall_s)]
+    assert spin_until(executor, lambda: len(states.messages) == 2001, 5)
+    applied = [states.column("command_a")[1:]]
+    sent = [set(commands.column("current_a"))]
+
+    states.messages.clear()
+    commands.messages.clear()
+    assert sim.set_parameters([Parameter("mode", value="free")])[0].successful
+    future = probe.create_client(Trigger, RESET_SERVICE).call_async(Trigger.Request())
+    start = time.monotonic()
+    assert spin_until(executor, future.done, 10) and future.result().success
+    runs.append(run_and_time(executor, sim, statuses, start))
+    assert spin_until(executor, lambda: len(states.messages) == 2001, 5)
+    applied.append(states.column("command_a")[1:])
+    sent.append(set(commands.column("current_a")))
+
+    for (final, wall_s), mode, run_applied, run_sent in zip(runs, ("realtime", "free"), applied, sent):
+        assert final.mode == mode and final.step == 2000 and final.t_s == pytest.approx(duration_s)
+        assert final.command_timeouts == 0 and final.commands_accepted > 0
+        assert failsafe_a not in run_applied and set(run_applied) <= run_sent, f"{mode}: applied a current never sent"
+        assert 0.0 < final.command_age_max_s < 1.0, f"{mode}: commands not held (age {final.command_age_max_s} s)"
+    (realtime, realtime_wall_s), (free, free_wall_s) = runs
+    for achieved, source in ((realtime.real_time_factor, "status"), (duration_s / realtime_wall_s, "wall clock")):
+        assert rtf / 2 < achieved < rtf * 2, f"realtime at RTF {rtf} achieved {achieved:.2f} ({source})"
+    assert free.real_time_factor > realtime.real_time_factor
+    assert free_wall_s < realtime_wall_s, "free mode no faster than realtime"
 
 
 def test_invalid_parameter_refused_and_old_value_kept(graph):
