@@ -528,7 +528,8 @@ class SimulatorNode(Node):
 
     def _realtime_tick(self) -> None:
         wall0, k0 = self._rt_origin
-        due = k0 + int((time.monotonic() - wall0) * self._cfg["real_time_factor"] / self._sim.scenario.control_period_s)
+        steps = int((time.monotonic() - wall0) * self._cfg["real_time_factor"] / self._sim.scenario.control_period_s)
+        due = min(k0 + steps, self._sim.n_steps)   # no steps, so no deadlines, past the end of the scenario
         late = due - self._sim.step_index - 1
         if late > 0:
             self._status.deadline_misses += late
