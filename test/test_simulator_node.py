@@ -114,6 +114,7 @@ def test_bad_commands_are_rejected_counted_and_never_crash(graph):
     assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
     final = final_status(executor, statuses)
     assert final.commands_accepted == 200
+    assert final.current_clamps == 0, "an out-of-range command reached the plant (clamped) instead of being rejected"
     assert final.commands_rejected_invalid == 4 * 200
     assert final.commands_rejected_seq == 200
     assert final.command_timeouts == 0
