@@ -25,8 +25,8 @@ from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.bag.writer import BagWriter
 from suspension_sim.nodes import recorder_node, replay_node, simulator_node
 from suspension_sim.params import ParamSpec, config_path
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, RESET_SERVICE,
-                                          STATE_TOPIC)
+from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
+                                          RESET_SERVICE, STATE_TOPIC)
 from test_simulator_node import FINISHED, final_status, graph, ros, simulator  # noqa: F401 (fixtures)
 
 DT_S = 0.001   # control period of the default scenario (mr_test1_bump)
@@ -140,6 +140,39 @@ def test_free_mode_reads_commands_only_between_batches_of_free_batch_steps(graph
     changes = np.flatnonzero(np.diff(applied)) + 1      # steps whose current differs from the step before
     assert len(changes) >= 1000 // batch // 2, f"the held current changed only at steps {changes}"
     assert np.all(changes % batch == 0), f"current changed inside a batch of {batch}, at steps {changes}"
+
+
+def test_steps_before_the_first_command_apply_the_failsafe_current_without_a_timeout(graph):
+    """Free mode never waits, so its first batch runs before a controller (here one not
+    spun yet, as in another process) can answer: those steps apply the fail-safe current,
+    but command_timeout_s has not passed, so it is no timeout and the fail-safe is not
+    engaged; the commands then take over."""
+    executor, add, probe, states, statuses = graph
+    failsafe_a, batch = 0.77, 50
+    sim = add(simulator(duration_s=0.5, mode="free", failsafe_current_a=failsafe_a, free_batch_steps=batch))
+    controller = ControllerNode(strategy="passive")    # 0 A; on the graph, not yet spun
+    assert spin_until(executor, lambda: sim.simulation.step_index >= batch, 30)
+    add(controller)
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    final = final_status(executor, statuses)
+    assert final.command_timeouts == 0 and not any(s.failsafe_active for s in statuses.messages), final.message
+    assert final.message == ""
+    assert spin_until(executor, lambda: len(states.messages) == 501, 5)
+    applied = states.column("command_a")[1:]
+    assert np.all(applied[:batch] == failsafe_a) and applied[-1] == 0.0
+
+
+def test_free_mode_with_no_command_at_all_engages_the_failsafe_after_the_timeout(graph):
+    """2000 free steps take far longer than a 1 ms timeout (each takes microseconds)."""
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=2.0, mode="free", command_timeout_s=0.001, failsafe_current_a=0.77,
+                        wait_for_subscribers=1))
+    probe.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)   # matched, silent
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    final = final_status(executor, statuses)
+    assert final.command_timeouts == 1 and final.failsafe_active and final.message == "no command for 0.001 s"
+    assert spin_until(executor, lambda: len(states.messages) == 2001, 10)
+    assert np.all(states.column("command_a")[1:] == 0.77)   # before the timeout too: no command yet
 
 
 def test_wait_for_subscribers_zero_starts_at_once_on_an_empty_graph():

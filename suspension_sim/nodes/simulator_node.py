@@ -233,9 +233,8 @@ class SimulatorNode(Node):
         s.message = ""
         self._latest_current_a = None
         self._latest_seq = -1
-        self._latest_wall = -math.inf
         self._wall_start = time.monotonic()
-        self._waiting_since = self._wall_start
+        self._waiting_since = self._latest_wall = self._wall_start   # the command timeout runs from the start
         self._run_state = RUNNING
         sc = self._sim.scenario
         self.get_logger().info(f"run {s.run_id}: scenario '{sc.name}' on plant '{sc.plant}', {self._cfg['mode']} "
@@ -518,10 +517,14 @@ class SimulatorNode(Node):
             self._step(self._engage_failsafe(why))
 
     def _held_current(self) -> float:
-        """Zero-order hold of the latest command, or the fail-safe once it is too old."""
+        """Zero-order hold of the latest command, or the fail-safe once it is too old. Before
+        the first command (free mode's first batch runs before any controller can answer)
+        the fail-safe current applies, but only command_timeout_s without one is a timeout."""
         now = time.monotonic()
-        if self._latest_current_a is None or now - self._latest_wall > self._cfg["command_timeout_s"]:
+        if now - self._latest_wall > self._cfg["command_timeout_s"]:
             return self._engage_failsafe(f"no command for {self._cfg['command_timeout_s']:g} s")
+        if self._latest_current_a is None:
+            return self._cfg["failsafe_current_a"]
         age_s = (self._sim.step_index - self._latest_seq) * self._sim.scenario.control_period_s
         self._status.command_age_max_s = max(self._status.command_age_max_s, age_s)
         return self._latest_current_a
