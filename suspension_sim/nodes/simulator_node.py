@@ -17,6 +17,10 @@ Modes (parameter ``mode``):
   (zero-order hold); command age and deadline misses are reported in the status.
 * ``free``: as fast as possible, holding the latest command, never waiting.
 
+In realtime and free mode the steps before the first command apply the fail-safe current;
+the fail-safe engages (and counts) once ``command_timeout_s`` passes without a command,
+counted from the start of the run.
+
 Integrity on a shared graph: in lockstep the run locks onto the publisher (DataWriter GID)
 of the first accepted command; commands from any other publisher are rejected and counted
 (``commands_rejected_foreign``), so a second node on the command topic cannot take over
