@@ -18,8 +18,9 @@ import numpy as np
 
 from suspension_sim.analysis.feb_bands import derive_feb_bands
 from suspension_sim.analysis.frequency_response import DEFAULT_GRID_FILE, current_label, current_map, load_grid
-from suspension_sim.params import ParameterError, check_range
+from suspension_sim.params import check_range
 from suspension_sim.plant.presets import load_preset
+from suspension_sim.tool import tool_main
 
 
 def _fmt(bands) -> str:
@@ -34,6 +35,7 @@ def soft_bands_param(soft, f_max_hz: float) -> list[float]:
     return flat
 
 
+@tool_main("derive_feb_bands.py")
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--plant", default="sedan_mr", help="plant preset name or YAML path (default: sedan_mr)")
@@ -46,17 +48,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--csv", type=Path, default=None, help="also write the soft/hard map to this CSV")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
-    try:
-        check_range("--comfort-weight", args.comfort_weight, 0.0, 1.0)
-        params = load_preset(args.plant)
-        lo, hi = params.current_range_a
-        soft_a = lo if args.soft_current is None else args.soft_current
-        hard_a = hi if args.hard_current is None else args.hard_current
-        grid = load_grid(args.grid, n_frequencies=args.n_frequencies, currents_a=[soft_a, hard_a])
-        fr = current_map(params, grid, progress=not args.no_progress)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    check_range("--comfort-weight", args.comfort_weight, 0.0, 1.0)
+    params = load_preset(args.plant)
+    lo, hi = params.current_range_a
+    soft_a = lo if args.soft_current is None else args.soft_current
+    hard_a = hi if args.hard_current is None else args.hard_current
+    grid = load_grid(args.grid, n_frequencies=args.n_frequencies, currents_a=[soft_a, hard_a])
+    fr = current_map(params, grid, progress=not args.no_progress)
     if args.csv:
         fr.write_csv(args.csv)
     f = fr.frequencies_hz

@@ -18,6 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from suspension_sim.errors import RunTimeoutError
+from suspension_sim.tool import tool_main
+
 DEFAULT_SCENARIOS = ("mr_test1_bump", "mr_test2_iso_d")
 DEFAULT_CONTROLLERS = ("passive", "feb", "mix1")
 STRESS_COMPONENT = "lower_a_arm"
@@ -60,7 +63,7 @@ def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeou
         except ExternalShutdownException:
             pass   # the recorder shut the context down: bag closed, run complete
         if context.ok():
-            raise TimeoutError(f"{scenario} / {controller_preset} did not finish within {timeout_s:g} s")
+            raise RunTimeoutError(f"{scenario} / {controller_preset} did not finish within {timeout_s:g} s")
     finally:
         for node in nodes:
             hook = getattr(node, "on_shutdown", None)
@@ -139,6 +142,7 @@ def write_report(out: Path, rows: list[dict], states: dict) -> Path:
     return rep.write(out, "report")[0]
 
 
+@tool_main("suspension_demo")
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="suspension_demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -155,7 +159,6 @@ def main(argv=None) -> int:
 
     from suspension_sim.analysis.metrics import compute_metrics, read_state
     from suspension_sim.analysis.scenario_matrix import plant_reference
-    from suspension_sim.params import ParameterError
     from suspension_sim.plant.presets import load_preset as load_plant
     from suspension_sim.scenario import load_scenario
 
@@ -163,30 +166,26 @@ def main(argv=None) -> int:
     out = args.out / stamp
     (out / "bags").mkdir(parents=True, exist_ok=True)
     rows, states = [], {}
-    try:
-        for scenario in args.scenarios:
-            static_load_n, stroke_m = plant_reference(load_plant(load_scenario(scenario).plant))
-            for preset in args.controllers:
-                label = Path(preset).stem
-                bag = out / "bags" / f"{Path(scenario).stem}__{label}"
-                print(f"[demo] {scenario} / {label}: running through ROS ...", flush=True)
-                t0 = time.monotonic()
-                run_through_ros(scenario, preset, bag, args.timeout)
-                verdict = require_complete(bag, args.allow_incomplete)
-                if not verdict.complete:
-                    print(f"[demo]   warning: {verdict.text()}", file=sys.stderr, flush=True)
-                    label = verdict.mark(label)   # in the table and on every figure
-                state = read_state(bag)
-                row = {"scenario": Path(scenario).stem, "controller": label,
-                       **compute_metrics(state, static_load_n=static_load_n, stroke_m=stroke_m),
-                       **stress_summary(state), "identical": identical_to_offline(scenario, preset, state)}
-                rows.append(row)
-                states[(row["scenario"], label)] = state
-                print(f"[demo]   {len(state['seq'])} states recorded in {time.monotonic() - t0:.1f} s -> {bag}",
-                      flush=True)
-    except (ParameterError, TimeoutError) as exc:
-        print(f"suspension_demo: error: {exc}", file=sys.stderr)
-        return 2
+    for scenario in args.scenarios:
+        static_load_n, stroke_m = plant_reference(load_plant(load_scenario(scenario).plant))
+        for preset in args.controllers:
+            label = Path(preset).stem
+            bag = out / "bags" / f"{Path(scenario).stem}__{label}"
+            print(f"[demo] {scenario} / {label}: running through ROS ...", flush=True)
+            t0 = time.monotonic()
+            run_through_ros(scenario, preset, bag, args.timeout)
+            verdict = require_complete(bag, args.allow_incomplete)
+            if not verdict.complete:
+                print(f"[demo]   warning: {verdict.text()}", file=sys.stderr, flush=True)
+                label = verdict.mark(label)   # in the table and on every figure
+            state = read_state(bag)
+            row = {"scenario": Path(scenario).stem, "controller": label,
+                   **compute_metrics(state, static_load_n=static_load_n, stroke_m=stroke_m),
+                   **stress_summary(state), "identical": identical_to_offline(scenario, preset, state)}
+            rows.append(row)
+            states[(row["scenario"], label)] = state
+            print(f"[demo]   {len(state['seq'])} states recorded in {time.monotonic() - t0:.1f} s -> {bag}",
+                  flush=True)
     report = write_report(out, rows, states)
     print()
     print(table(rows))

@@ -13,6 +13,8 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import yaml
 
+from .errors import ParameterError  # noqa: F401  (re-exported: every check here raises it)
+
 PACKAGE = "semiactive_suspension"
 
 
@@ -33,8 +35,6 @@ def _config_dir() -> Path:
 CONFIG_DIR = _config_dir()
 
 
-class ParameterError(ValueError):
-    """A parameter is missing, non-physical or not one of the allowed values."""
 
 
 def _describe(value: Any) -> str:

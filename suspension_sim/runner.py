@@ -13,6 +13,7 @@ from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
 from .scenario import Scenario
+from .tool import tool_main
 from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample, make_simulation
 
 Controller = Callable[[StateSample], float]
@@ -151,26 +152,25 @@ def run_offline(scenario: Scenario, controller: Controller, duration_s: float | 
     return Trajectory.from_values(record, sim.params.name, scenario.name)
 
 
+@tool_main("suspension_run_offline")
 def main(argv: list[str] | None = None) -> int:
     """``suspension_run_offline``: one scenario at a constant (passive) current to CSV/NPZ."""
     import argparse
 
     from .scenario import list_scenarios, load_scenario
 
-    ap = argparse.ArgumentParser(description="Run a plant scenario offline at a constant damper current.")
+    ap = argparse.ArgumentParser(prog="suspension_run_offline",
+                                 description="Run a plant scenario offline at a constant damper current.")
     ap.add_argument("scenario", help=f"name ({', '.join(list_scenarios())}) or path to a scenario YAML")
     ap.add_argument("--current-a", type=float, default=0.0, help="constant damper current command [A]")
     ap.add_argument("--duration-s", type=float, default=None, help="override the scenario duration [s]")
     ap.add_argument("--out", default="trajectory.npz", help="output file, .csv or .npz")
     args = ap.parse_args(argv)
-    try:
-        scenario = load_scenario(args.scenario)
-        out = Path(args.out)
-        if out.suffix not in (".csv", ".npz"):
-            raise ParameterError(f"--out = {args.out!r}: suffix {out.suffix!r} is unknown; allowed: .csv, .npz")
-        traj = run_offline(scenario, lambda s: args.current_a, args.duration_s)
-    except ParameterError as err:
-        ap.error(str(err))
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    if out.suffix not in (".csv", ".npz"):
+        raise ParameterError(f"--out = {args.out!r}: suffix {out.suffix!r} is unknown; allowed: .csv, .npz")
+    traj = run_offline(scenario, lambda s: args.current_a, args.duration_s)
     (traj.save_csv if out.suffix == ".csv" else traj.save_npz)(out)
     print(f"{scenario.name}: {traj.n_samples} samples -> {out}")
     return 0

@@ -55,6 +55,8 @@ def test_command_line_runner(tmp_path, capsys):
     assert main(["sweeper_bump_a_5kph", "--current-a", "0.5", "--duration-s", "0.1", "--out", str(out)]) == 0
     tr = Trajectory.load(out)
     assert tr.n_samples == 101 and np.all(tr["command_a"][1:] == 0.5)
-    with pytest.raises(SystemExit):
-        main(["no_such_scenario"])
-    assert "no_such_scenario" in capsys.readouterr().err
+    capsys.readouterr()
+    assert main(["no_such_scenario"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("suspension_run_offline: error:") and "no_such_scenario" in err
+    assert len(err.splitlines()) == 1

@@ -12,17 +12,13 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ..bag.completeness import add_allow_incomplete_option
-from ..params import ParameterError
+from ..tool import tool_main
 
 
 def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentParser,
          argv: Sequence[str] | None) -> int:
     args = parser.parse_args(argv)
-    try:
-        return main(args)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return tool_main(parser.prog)(main)(args)
 
 
 # --- metrics ----------------------------------------------------------------------------

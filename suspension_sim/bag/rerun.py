@@ -20,6 +20,7 @@ from suspension_sim.bag.completeness import add_allow_incomplete_option, require
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
 from suspension_sim.params import ParameterError, check_nonnegative
+from suspension_sim.tool import tool_main
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
@@ -111,6 +112,7 @@ def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 
     return compare(run, {state.seq: float(controller(state)) for state in run.states}, tolerance_a)
 
 
+@tool_main("suspension_rerun")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="suspension_rerun", description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory or .mcap with states and commands")
@@ -129,30 +131,23 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.ros == (args.controller is not None):
         parser.error("give either a controller preset or --ros")
-    try:
-        verdict = require_complete(args.bag, args.allow_incomplete)
-        if not verdict.complete:
-            print(f"warning: {verdict.text()}", file=sys.stderr)
-        if args.ros:
-            from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
+    verdict = require_complete(args.bag, args.allow_incomplete)
+    if not verdict.complete:
+        print(f"warning: {verdict.text()}", file=sys.stderr)
+    if args.ros:
+        from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
 
-            run = load_run(args.bag, state_topic=args.state_topic, command_topic=args.command_topic)
-            outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s,
-                                                   connect_timeout_s=args.connect_timeout_s)
-            report = compare(run, outputs, args.tolerance_a)
-            if timed_out:
-                print(f"no answer within {args.timeout_s} s to {len(timed_out)} states{_preview(timed_out)}")
-        else:
-            from suspension_ctrl.registry import controller_from_preset  # another package; only needed here
+        run = load_run(args.bag, state_topic=args.state_topic, command_topic=args.command_topic)
+        outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s,
+                                               connect_timeout_s=args.connect_timeout_s)
+        report = compare(run, outputs, args.tolerance_a)
+        if timed_out:
+            print(f"no answer within {args.timeout_s} s to {len(timed_out)} states{_preview(timed_out)}")
+    else:
+        from suspension_ctrl.registry import controller_from_preset  # another package; only needed here
 
-            report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
-                           state_topic=args.state_topic, command_topic=args.command_topic)
-    except (ParameterError, TimeoutError) as exc:
-        print(f"suspension_rerun: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("suspension_rerun: interrupted", file=sys.stderr)
-        return 130
+        report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
+                       state_topic=args.state_topic, command_topic=args.command_topic)
     print(report.text() if verdict.complete else f"{verdict.mark('re-run')}: {verdict.text()}\n{report.text()}")
     return 0 if report.reproduced else 1
 

@@ -17,8 +17,9 @@ from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
 from suspension_sim.bag.reader import BagSource, check_mcap_file
-from suspension_sim.bag.writer import BagWriteError, BagWriter, bag_file_name
+from suspension_sim.bag.writer import BagWriter, bag_file_name
 from suspension_sim.params import ParameterError
+from suspension_sim.tool import tool_main
 
 INTERRUPTED_SUFFIX = ".interrupted"
 
@@ -84,15 +85,12 @@ def _add_topic(out: BagWriter, info) -> None:
                   definition_text=info.definition_text)
 
 
+@tool_main(RESTORE_COMMAND)
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog=RESTORE_COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory (or its .mcap file) left by an interrupted recording")
     args = parser.parse_args(argv)
-    try:
-        bag_dir, count, changed = restore_bag(args.bag)
-    except (ParameterError, BagWriteError) as exc:
-        print(f"{RESTORE_COMMAND}: error: {exc}", file=sys.stderr)
-        return 2
+    bag_dir, count, changed = restore_bag(args.bag)
     if changed:
         print(f"{RESTORE_COMMAND}: {bag_dir}: restored {count} messages; index and {METADATA_FILE} written")
     else:

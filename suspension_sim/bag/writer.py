@@ -22,6 +22,7 @@ from mcap.writer import CompressionType, Writer
 
 from suspension_sim.bag import definition, qos as qos_mod
 from suspension_sim.bag.metadata import RESTORE_COMMAND, BagSummary, TopicRecord, write_metadata
+from suspension_sim.errors import SuspensionError
 from suspension_sim.params import ParameterError, check_choice, check_int
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -53,7 +54,7 @@ class _WriteThrough:
         os.close(self._fd)
 
 
-class BagWriteError(OSError):
+class BagWriteError(SuspensionError, OSError):
     """Writing the bag failed; the bag keeps everything up to the last completed chunk."""
 
 

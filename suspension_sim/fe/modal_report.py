@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..params import ParameterError
+from ..tool import tool_main
 from .loader import load_fe_model
 from .modal import ModalResult, modal_analysis
 from .model import FrameModel
@@ -92,6 +92,7 @@ def write_modal_report(model_name: str, out_dir: str | Path, n_modes: int = 6, c
     return path
 
 
+@tool_main("suspension_fe_modal")
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="suspension_fe_modal",
                                  description="Natural frequencies, effective modal masses and mode-shape plots of an FE model.")
@@ -100,11 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--compare", help="a second model whose frequencies are tabled alongside (e.g. wishbone_rigid)")
     ap.add_argument("--out", default="modal_report", help="output folder (default: %(default)s)")
     args = ap.parse_args(argv)
-    try:
-        print(write_modal_report(args.model, args.out, args.modes, args.compare))
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    print(write_modal_report(args.model, args.out, args.modes, args.compare))
     return 0
 
 

@@ -32,6 +32,7 @@ from suspension_sim.bag import qos as qos_mod
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_sim.bag.rerun import RecordedRun
+from suspension_sim.errors import RunTimeoutError
 from suspension_sim.params import ParameterError, ParamSpec, check_nonnegative, check_positive
 from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs
@@ -154,7 +155,7 @@ class RerunClient(Node):
         elif now - self._unmatched_since >= self._connect_timeout_s:
             where = "before the first state" if self._sent_at is None else f"at seq {self._states[self._next].seq}"
             self._timer.cancel()
-            self.done.set_exception(TimeoutError(
+            self.done.set_exception(RunTimeoutError(
                 f"no controller: nothing subscribed to {STATE_TOPIC} for {self._connect_timeout_s:g} s {where}; "
                 "start a controller node (e.g. feb_controller) on the same ROS_DOMAIN_ID"))
             return

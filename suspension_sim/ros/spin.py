@@ -15,11 +15,9 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.task import Future
 
-from suspension_sim.params import ParameterError
+from suspension_sim.errors import SuspensionError
 from suspension_sim.ros.parameters import unknown_overrides_warning
-
-#: Exit status of a program interrupted before it was up (Ctrl-C while starting): 128 + SIGINT.
-EXIT_INTERRUPTED = 128 + signal.SIGINT
+from suspension_sim.tool import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 
 
 def make_executor():
@@ -47,16 +45,12 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         try:
             rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
             node = factory()
-        except (ParameterError, ParameterException, _rclpy.RCLError) as exc:  # ours, rclpy's checks, rcl/rmw's
+        except (SuspensionError, ParameterException, _rclpy.RCLError) as exc:  # ours, rclpy's checks, rcl/rmw's
             print(f"{Path(sys.argv[0]).name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-            return 2
-        warning = unknown_overrides_warning(node)
-        if warning:
-            node.get_logger().warning(warning)
-        executor = make_executor()
-        executor.add_node(node)
-        # SIGINT/SIGTERM only end the spin; the node is then finalised (on_shutdown) and
-        # destroyed while the context is still valid, so no callback runs on dead handles.
+            return EXIT_BAD_INPUT
+        # From here the node is up (its services answer): SIGINT/SIGTERM are its ordinary stop.
+        # They only end the spin; the node is then finalised (on_shutdown) and destroyed
+        # while the context is still valid, so no callback runs on dead handles.
         stop = Future()
 
         def request_stop(signum=None, _frame=None):
@@ -66,6 +60,11 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, request_stop)
         node.context.on_shutdown(request_stop)   # a node may end the run itself (recorder)
+        warning = unknown_overrides_warning(node)
+        if warning:
+            node.get_logger().warning(warning)
+        executor = make_executor()
+        executor.add_node(node)
         # EventsExecutor.spin() (and any spin without a timeout) of this rclpy build never
         # dispatches a callback; timed spins until the stop request do.
         try:

@@ -14,7 +14,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..bag.completeness import add_allow_incomplete_option, require_complete
-from ..params import ParameterError
+from ..tool import tool_main
 from .component import ComponentModel, load_component
 from .history import load_history
 from .postprocess import MODES, StressResult, analyse
@@ -122,6 +122,7 @@ def _parse_run(text: str) -> tuple[str, str]:
     return name, path
 
 
+@tool_main("suspension_stress_report")
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="suspension_stress_report",
@@ -138,19 +139,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", default="stress_report", help="output folder (default: %(default)s)")
     add_allow_incomplete_option(ap)
     args = ap.parse_args(argv)
-    try:
-        component = load_component(args.component, material=args.material)
-        runs, warnings = {}, []
-        for name, path in args.run:
-            verdict = require_complete(path, args.allow_incomplete)
-            if not verdict.complete:
-                print(f"warning: {verdict.text()}", file=sys.stderr)
-                warnings.append(verdict.text())
-            runs[verdict.mark(name)] = load_history(path)
-        path = write_report(component, compare_runs(component, runs, args.mode), args.out, warnings)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    component = load_component(args.component, material=args.material)
+    runs, warnings = {}, []
+    for name, path in args.run:
+        verdict = require_complete(path, args.allow_incomplete)
+        if not verdict.complete:
+            print(f"warning: {verdict.text()}", file=sys.stderr)
+            warnings.append(verdict.text())
+        runs[verdict.mark(name)] = load_history(path)
+    path = write_report(component, compare_runs(component, runs, args.mode), args.out, warnings)
     print(path)
     return 0
 

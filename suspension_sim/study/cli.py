@@ -6,7 +6,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..params import ParameterError, config_names
+from ..params import config_names
+from ..tool import tool_main
 from .design import load_study
 from .execution import IN_PROCESS, LOCAL, STEPPED_CHUNK_SIM_S, run_study
 
@@ -18,6 +19,7 @@ takes '{LOCAL}' (an embedded Dask LocalCluster, one worker per core unless --wor
 tcp://10.0.0.5:8786 (started with `dask scheduler` and `dask worker ADDRESS`)."""
 
 
+@tool_main("suspension_study")
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="suspension_study", description=__doc__, epilog=EPILOG,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -39,9 +41,6 @@ def main(argv: list[str] | None = None) -> int:
         study = load_study(args.study)
         table = run_study(study, args.out, args.scheduler, args.workers, optimize=args.optimize,
                           report=not args.no_report, progress=not args.quiet, chunk_sim_s=args.chunk_seconds)
-    except ParameterError as exc:
-        print(f"suspension_study: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"\nsuspension_study: interrupted; finished runs are kept in {args.out}/chunks; run the same "
               "command again to resume", file=sys.stderr)
