@@ -24,7 +24,7 @@ uint32 commands_rejected_seq       # wrong sequence number
 uint32 commands_rejected_foreign   # lockstep: from a publisher other than the controller the run locked onto
 uint32 command_timeouts            # times the fail-safe current was engaged
 bool failsafe_active               # fail-safe current is being applied now
-uint32 current_clamps              # commands clamped to the damper's range
+uint32 current_clamps              # steps whose applied current (the fail-safe) was clamped to the damper's range; out-of-range commands are rejected instead
 uint32 deadline_misses             # realtime mode: steps started late
 float64 command_age_max_s          # realtime mode: oldest command applied [s]
 float64 real_time_factor           # simulated seconds per wall second so far
