@@ -211,12 +211,14 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
     out = tmp_path / "killed"
     proc = _start_recorder(out, "stop_on_finished:=false")
     with ros_context() as ctx:
-        sent, sim, executor = _publish_until(proc, ctx, 0.5)
-        mcap = out / "killed_0.mcap"
-        assert spin_until(executor, lambda: mcap.stat().st_size > 2000, 10.0)  # a chunk was flushed
-        for i in range(sent, sent + 50):  # a tail still in flight or in the open chunk
+        flushed, sim, executor = _publish_until(proc, ctx, 0.5)
+        # The recorder completes a chunk every flush_period_s (0.1 s here): after 10 periods
+        # without new messages, everything sent so far must be on disk (the docs' promise:
+        # a crash loses at most flush_period_s of recording).
+        spin_until(executor, lambda: False, 1.0)
+        sent = flushed + 50
+        for i in range(flushed, sent):  # a tail still in flight or in the open chunk
             sim.step(i)
-        sent += 50
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     assert not (out / "metadata.yaml").exists()
@@ -224,7 +226,7 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
     assert sum(1 for _ in source.messages()) > 0 and not source.complete  # no footer: cut short
     prefix = read_bag(out)
     seq = prefix[STATE_TOPIC]["seq"]
-    assert 0 < len(seq) <= sent
+    assert flushed <= len(seq) <= sent
     np.testing.assert_array_equal(seq, np.arange(len(seq)))  # gap-free prefix of what was sent
 
     assert restore.main([str(out)]) == 0
