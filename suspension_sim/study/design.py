@@ -27,7 +27,7 @@ from scipy.stats import qmc
 from ..analysis.scenario_matrix import bump_family
 from ..fe_simulation import plant_from_params
 from ..params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
-                      load_params_file, resolve_config_file, unflatten, validate_all)
+                      load_params_file, resolve_config_file, unflatten, unknown_names_message, validate_all)
 from ..road.factory import ROAD_PARAMETERS
 from ..scenario import Scenario, load_scenario
 
@@ -136,12 +136,23 @@ class Study:
                      self.stress, self.optimize, self.description)
 
 
+def definition_digest(definition: Any) -> str:
+    """A short hash of a JSON-able definition, the same in every process."""
+    text = json.dumps(definition, sort_keys=True, default=repr)
+    return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+
+
 def run_key(controller: ControllerSetting, plant: PlantVariant, road: RoadCase, stress: StressSpec) -> str:
     """A short hash of everything that determines a run's numbers (not of its labels)."""
-    text = json.dumps({"controller": controller.definition(), "plant": plant.definition(),
-                       "road": road.definition(), "stress": [stress.component, stress.mode]},
-                      sort_keys=True, default=repr)
-    return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+    return definition_digest({"controller": controller.definition(), "plant": plant.definition(),
+                              "road": road.definition(), "stress": [stress.component, stress.mode]})
+
+
+def check_keys(d: Mapping[str, Any], allowed: Sequence[str], where: str) -> None:
+    """Refuse keys outside ``allowed``, naming the closest allowed ones."""
+    unknown = sorted(set(d) - set(allowed))
+    if unknown:
+        raise ParameterError(f"{where}: {unknown_names_message(unknown, allowed, 'key')}")
 
 
 def expand(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant], roads: Sequence[RoadCase],
@@ -165,9 +176,7 @@ def _section(d: Mapping[str, Any], key: str, where: str, allowed: Sequence[str],
     value = d[key]
     if not isinstance(value, Mapping):
         raise ParameterError(f"{where}.{key} = {value!r} must be a mapping with keys {', '.join(allowed)}")
-    unknown = sorted(set(value) - set(allowed))
-    if unknown:
-        raise ParameterError(f"{where}.{key}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+    check_keys(value, allowed, f"{where}.{key}")
     return dict(value)
 
 
@@ -355,9 +364,7 @@ def load_study(path: str | Path) -> Study:
     path = resolve_config_file("studies", path, "study")
     d = load_params_file(path, node="study")
     where = path.name
-    unknown = sorted(set(d) - set(STUDY_KEYS))
-    if unknown:
-        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(STUDY_KEYS)}")
+    check_keys(d, STUDY_KEYS, where)
     design = check_choice(f"{where}: design", d.get("design", "factorial"), DESIGNS)
     samples = check_int(f"{where}: samples", d.get("samples", 8 if design != "factorial" else 1), 1, 100000)
     seed = check_int(f"{where}: sample_seed", d.get("sample_seed", 0), 0, 2 ** 31 - 1)

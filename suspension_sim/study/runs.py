@@ -8,7 +8,6 @@ never depends on how the runs were chunked.
 """
 from __future__ import annotations
 
-import json
 from functools import lru_cache
 from typing import Any, Iterable, Sequence
 
@@ -21,7 +20,7 @@ from ..plant.batch import MAX_GROUP_RUNS, simulate_batch
 from ..plant.quarter_car import QuarterCarParams, road_time_grid
 from ..runner import Trajectory, run_offline
 from ..simulation import Simulation, sample_stamps
-from .design import RunSpec, StressSpec
+from .design import RunSpec, StressSpec, definition_digest
 
 #: Result columns after the factors: the stress and fatigue summary of the study's component.
 STRESS_COLUMNS = ("peak_von_mises_pa", "safety_factor_yield", "dynamic_load_factor", "fatigue_damage_per_km")
@@ -31,7 +30,7 @@ _plants: dict[str, Any] = {}
 
 def plant_of(run: RunSpec):
     """The run's plant, built once per process (an FE corner takes a moment to assemble)."""
-    key = json.dumps(run.plant.definition(), sort_keys=True, default=repr)
+    key = definition_digest(run.plant.definition())
     if key not in _plants:
         _plants[key] = run.plant.build()
     return _plants[key]
@@ -55,10 +54,13 @@ def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
     params = plant_of(runs[0])
     sc = runs[0].scenario
     n, dt, substeps = sc.n_steps, sc.control_period_s, sc.substeps
-    sims: dict[str, Simulation] = {}      # road definition -> a simulation at rest on it
+    sims: dict[str, Simulation] = {}      # road definition -> a simulation at rest on it (one per road)
+    lane_sims = []
     for run in runs:
-        sims.setdefault(json.dumps(run.road.definition(), sort_keys=True), Simulation(run.scenario, params))
-    lane_sims = [sims[json.dumps(run.road.definition(), sort_keys=True)] for run in runs]
+        key = definition_digest(run.road.definition())
+        if key not in sims:
+            sims[key] = Simulation(run.scenario, params)
+        lane_sims.append(sims[key])
     cache: dict[str, Any] = {}
 
     def heights(i: int, t: np.ndarray) -> np.ndarray:
@@ -145,7 +147,6 @@ def batch_groups(runs: Iterable[RunSpec], size: int = MAX_GROUP_RUNS) -> list[li
     groups: dict[tuple, list[RunSpec]] = {}
     for run in runs:
         sc = run.scenario
-        key = (json.dumps(run.plant.definition(), sort_keys=True, default=repr), sc.control_period_s,
-               sc.substeps, sc.n_steps)
+        key = (definition_digest(run.plant.definition()), sc.control_period_s, sc.substeps, sc.n_steps)
         groups.setdefault(key, []).append(run)
     return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]

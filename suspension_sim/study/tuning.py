@@ -8,7 +8,6 @@ one task, mapped over the study's executor: the same Dask client as the runs.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass, replace
@@ -21,7 +20,8 @@ import yaml
 from ..analysis.metrics import METRIC_INFO, compute_metrics
 from ..analysis.scenario_matrix import plant_reference
 from ..params import ParameterError, check_choice, check_int, check_positive, flatten, unflatten
-from .design import ControllerSetting, PlantVariant, RoadCase, RunSpec, _ranges, load_roads
+from .design import (ControllerSetting, PlantVariant, RoadCase, RunSpec, _ranges, check_keys, definition_digest,
+                     load_roads)
 from .runs import plant_of, run_stepped
 
 OPTIMIZE_KEYS = ("preset", "ranges", "weights", "stroke_usage_max", "maxiter", "popsize", "seed", "roads")
@@ -41,19 +41,15 @@ class TuningSpec:
     roads: list[RoadCase] | None       # None: the study's roads
 
     def digest(self) -> str:
-        text = json.dumps({"base": self.base.definition(), "ranges": self.ranges, "weights": self.weights,
-                           "stroke": self.stroke_usage_max, "de": [self.maxiter, self.popsize, self.seed],
-                           "roads": None if self.roads is None else [r.definition() for r in self.roads]},
-                          sort_keys=True, default=repr)
-        return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+        return definition_digest({"base": self.base.definition(), "ranges": self.ranges, "weights": self.weights,
+                                  "stroke": self.stroke_usage_max, "de": [self.maxiter, self.popsize, self.seed],
+                                  "roads": None if self.roads is None else [r.definition() for r in self.roads]})
 
 
 def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str) -> TuningSpec:
     if not isinstance(d, Mapping):
         raise ParameterError(f"{where} = {d!r} must be a mapping with keys {', '.join(OPTIMIZE_KEYS)}")
-    unknown = sorted(set(d) - set(OPTIMIZE_KEYS))
-    if unknown:
-        raise ParameterError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(OPTIMIZE_KEYS)}")
+    check_keys(d, OPTIMIZE_KEYS, where)
     presets = {c.preset: c for c in controllers if c.preset and not c.factors}
     preset = check_choice(f"{where}.preset", str(d.get("preset", "")), presets)
     base = presets[preset]
@@ -94,11 +90,10 @@ class Objective:
         self.names = sorted(spec.ranges)
 
     def means(self, setting: ControllerSetting) -> dict[str, float]:
-        rows = []
-        for road in self.roads:
-            run = RunSpec(0, "", setting, self.plant, road)
-            static_load_n, stroke_m = plant_reference(plant_of(run))
-            rows.append(compute_metrics(run_stepped(run).columns, static_load_n=static_load_n, stroke_m=stroke_m))
+        runs = [RunSpec(0, "", setting, self.plant, road) for road in self.roads]
+        static_load_n, stroke_m = plant_reference(plant_of(runs[0]))     # one plant for the population
+        rows = [compute_metrics(run_stepped(run).columns, static_load_n=static_load_n, stroke_m=stroke_m)
+                for run in runs]
         return {m: float(np.mean([r[m] for r in rows])) for m in (*self.spec.weights, "stroke_usage")}
 
     def __call__(self, x: np.ndarray) -> dict[str, float]:
