@@ -13,6 +13,12 @@ EXIT_INTERRUPTED = 130
 EXIT_BAD_INPUT = 2
 
 
+def report_error(prog: str, exc: BaseException) -> int:
+    """Print ``prog: error: <the message on one line>``; returns the bad-input exit status."""
+    print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def tool_main(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
     """Decorate a tool's ``main``: a :class:`SuspensionError` prints ``prog: error: <one
     line>`` and exits 2; Ctrl-C prints ``prog: interrupted`` and exits 130, no traceback."""
@@ -22,8 +28,7 @@ def tool_main(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
             try:
                 return main(*args, **kwargs)
             except SuspensionError as exc:
-                print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-                return EXIT_BAD_INPUT
+                return report_error(prog, exc)
             except KeyboardInterrupt:
                 print(f"\n{prog}: interrupted", file=sys.stderr)
                 return EXIT_INTERRUPTED

@@ -17,7 +17,7 @@ from rclpy.task import Future
 
 from suspension_sim.errors import SuspensionError
 from suspension_sim.ros.parameters import unknown_overrides_warning
-from suspension_sim.tool import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from suspension_sim.tool import EXIT_INTERRUPTED, report_error
 
 
 def make_executor():
@@ -46,8 +46,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
             node = factory()
         except (SuspensionError, ParameterException, _rclpy.RCLError) as exc:  # ours, rclpy's checks, rcl/rmw's
-            print(f"{Path(sys.argv[0]).name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+            return report_error(Path(sys.argv[0]).name, exc)
         # From here the node is up (its services answer): SIGINT/SIGTERM are its ordinary stop.
         # They only end the spin; the node is then finalised (on_shutdown) and destroyed
         # while the context is still valid, so no callback runs on dead handles.
