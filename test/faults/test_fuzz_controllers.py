@@ -10,7 +10,7 @@ import math
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from suspension_ctrl.measurements import (CONTROL_PERIOD_RANGE_S, MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD,
                                           MODE_SOFT, Measurements)
@@ -58,6 +58,8 @@ def valid_params(draw, strategy):
         low = draw(st.floats(specs["feb.bandpass_low_hz"].min, specs["feb.bandpass_low_hz"].max))
         high = draw(st.floats(max(low, specs["feb.bandpass_high_hz"].min), 0.5 / DT, exclude_min=True,
                               exclude_max=True))
+        half_rate_hz = (1.0 / DT) / 2   # as SciPy scales the edges: a designable band stays apart there
+        assume(low / half_rate_hz < high / half_rate_hz)
         values.update({"feb.soft_bands_hz": edges, "feb.bandpass_low_hz": low, "feb.bandpass_high_hz": high})
     for name in [n for n in values if n.startswith("sensor_range.") and n.endswith(".min")]:
         limit = specs[name].max
