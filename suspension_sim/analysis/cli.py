@@ -57,6 +57,18 @@ def _metrics(args: argparse.Namespace) -> int:
 
 
 def metrics_main(argv: Sequence[str] | None = None) -> int:
+    """Run ``suspension_metrics``: print (and optionally report) the metrics of recorded runs.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments without the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+    """
     p = argparse.ArgumentParser(prog="suspension_metrics", description=(
         "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
         "/suspension/state, or a trajectory .npz/.csv written by the offline runner."))
@@ -97,6 +109,18 @@ def _freq_response(args: argparse.Namespace) -> int:
 
 
 def freq_response_main(argv: Sequence[str] | None = None) -> int:
+    """Run ``suspension_freq_response``: stepped-sine gain maps per current and per controller, and a report.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments without the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+    """
     from .frequency_response import DEFAULT_GRID_FILE
 
     p = argparse.ArgumentParser(prog="suspension_freq_response", description=(
@@ -132,6 +156,18 @@ def _matrix(args: argparse.Namespace) -> int:
 
 
 def matrix_main(argv: Sequence[str] | None = None) -> int:
+    """Run ``suspension_matrix``: controllers x scenarios offline, a table, plots and a report.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments without the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+    """
     from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS
 
     p = argparse.ArgumentParser(prog="suspension_matrix", description=(

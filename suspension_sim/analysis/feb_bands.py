@@ -16,7 +16,27 @@ Band = tuple[float, float]
 
 
 def better_bands(frequency_hz: np.ndarray, gain_candidate: np.ndarray, gain_reference: np.ndarray) -> list[Band]:
-    """Frequency intervals where ``gain_candidate < gain_reference`` (both |gain| per frequency)."""
+    """Frequency intervals where ``gain_candidate < gain_reference`` (both |gain| per frequency).
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies [Hz], 1-D, at least 2, strictly increasing.
+    gain_candidate, gain_reference : numpy.ndarray
+        Positive gain magnitudes at ``frequency_hz`` (any unit, the same for both).
+
+    Returns
+    -------
+    list of (float, float)
+        ``(lo_hz, hi_hz)`` bands, sorted and disjoint; edges between samples are the linearly
+        interpolated crossings of the log-gain ratio, a band open at either end stops at the
+        first or last frequency.
+
+    Raises
+    ------
+    ParameterError
+        If ``frequency_hz`` is not 1-D, strictly increasing with at least 2 values.
+    """
     f = np.asarray(frequency_hz, dtype=float)
     if f.ndim != 1 or f.size < 2 or np.any(np.diff(f) <= 0):
         raise ParameterError(f"frequency_hz has shape {f.shape}; at least 2 strictly increasing values are required")
@@ -38,7 +58,20 @@ def better_bands(frequency_hz: np.ndarray, gain_candidate: np.ndarray, gain_refe
 
 
 def complement(bands: list[Band], f_min: float, f_max: float) -> list[Band]:
-    """Intervals of [f_min, f_max] not covered by ``bands`` (sorted, non-overlapping)."""
+    """Intervals of [f_min, f_max] not covered by ``bands`` (sorted, non-overlapping).
+
+    Parameters
+    ----------
+    bands : list of (float, float)
+        Sorted, non-overlapping ``(lo_hz, hi_hz)`` intervals [Hz].
+    f_min, f_max : float
+        Range to cover [Hz].
+
+    Returns
+    -------
+    list of (float, float)
+        The uncovered ``(lo_hz, hi_hz)`` intervals, sorted.
+    """
     out: list[Band] = []
     lo = f_min
     for b_lo, b_hi in bands:
@@ -54,8 +87,27 @@ def derive_feb_bands(frequency_hz: np.ndarray, soft: dict[str, np.ndarray], hard
                      comfort_weight: float = 0.5) -> dict[str, list[Band]]:
     """Bands from |gain| arrays keyed by response field ("a_s_mps2", "z_t_m") at I_min (soft) and I_max (hard).
 
-    Returns ``hard_comfort`` and ``hard_road_holding`` (where hard wins that criterion alone),
-    ``hard`` (where hard wins the weighted balance) and ``soft`` (the rest of the range).
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies [Hz] of the gains, strictly increasing.
+    soft, hard : dict of str to numpy.ndarray
+        |gain| over z_r per frequency at I_min and at I_max, with at least the keys
+        ``"a_s_mps2"`` (body acceleration [1/s^2]) and ``"z_t_m"`` (tire deflection [-]).
+    comfort_weight : float, optional
+        Weight w in [0, 1] of comfort in the balance ``a_s^w * z_t^(1-w)``; 1 is comfort only.
+
+    Returns
+    -------
+    dict of str to list of (float, float)
+        ``(lo_hz, hi_hz)`` bands by key: ``hard_comfort`` and ``hard_road_holding`` (where
+        hard wins that criterion alone), ``hard`` (where hard wins the weighted balance) and
+        ``soft`` (the rest of the range).
+
+    Raises
+    ------
+    ParameterError
+        If ``comfort_weight`` is outside [0, 1] or the frequencies are not strictly increasing.
     """
     w = check_range("comfort_weight", comfort_weight, 0.0, 1.0)
     f = np.asarray(frequency_hz, dtype=float)

@@ -36,6 +36,31 @@ ControllerSpec = tuple[str, Mapping]
 
 @dataclass(frozen=True)
 class FrequencyGrid:
+    """Points and timing of a stepped-sine map, validated on construction.
+
+    Parameters
+    ----------
+    frequencies_hz : tuple of float
+        Excitation frequencies [Hz], each > 0.
+    amplitudes_m : tuple of float
+        Road amplitudes Y [m], each > 0.
+    currents_a : tuple of float
+        Constant currents of the open-loop map [A], each >= 0 (may be empty for a closed-loop map only).
+    settle_periods : float
+        Periods allowed for the transient to die out.
+    settle_time_s : float
+        Least time allowed for the transient [s]; the longer of the two applies.
+    fit_periods : int
+        Least number of whole periods in the fit window, >= 1.
+    min_fit_time_s : float
+        Least duration of the fit window [s].
+
+    Raises
+    ------
+    ParameterError
+        If a tuple of frequencies or amplitudes is empty or a value is out of its range.
+    """
+
     frequencies_hz: tuple[float, ...]
     amplitudes_m: tuple[float, ...]
     currents_a: tuple[float, ...]
@@ -59,17 +84,38 @@ class FrequencyGrid:
         check_nonnegative("min_fit_time_s", self.min_fit_time_s, "s")
 
     def duration_s(self, frequency_hz: float) -> float:
+        """Shortest run [s] at ``frequency_hz`` [Hz]: transient and fit window (:func:`.harmonic.required_duration`)."""
         return required_duration(frequency_hz, self.settle_periods, self.settle_time_s, self.fit_periods,
                                  self.min_fit_time_s)
 
     def window(self, duration_s: float, frequency_hz: float) -> tuple[float, float]:
+        """``(start_s, end_s)`` of the fit window of a run of ``duration_s`` [s] at ``frequency_hz`` [Hz]."""
         return steady_window(duration_s, frequency_hz, self.settle_periods, self.settle_time_s,
                              self.fit_periods, self.min_fit_time_s)
 
 
 def load_grid(path: str | Path = DEFAULT_GRID_FILE, **overrides) -> FrequencyGrid:
-    """Grid from a params file (config/analysis/frequency_response.yaml by default); keyword
-    arguments override single entries (e.g. ``n_frequencies=20``)."""
+    """Grid from a params file (config/analysis/frequency_response.yaml by default).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        Params file with ``f_min_hz``, ``f_max_hz`` [Hz], ``n_frequencies`` (log-spaced),
+        ``amplitudes_m`` [m], ``currents_a`` [A] and optionally the timing entries of
+        :class:`FrequencyGrid`.
+    **overrides
+        Entries that replace the file's (e.g. ``n_frequencies=20``); None leaves the file's value.
+
+    Returns
+    -------
+    FrequencyGrid
+        The validated grid.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is missing or out of range, or ``f_max_hz <= f_min_hz``.
+    """
     d = {**load_params_file(path), **{k: v for k, v in overrides.items() if v is not None}}
     where = str(path)
     f_min = check_positive("f_min_hz", require(d, "f_min_hz", where), "Hz")
@@ -86,7 +132,23 @@ def load_grid(path: str | Path = DEFAULT_GRID_FILE, **overrides) -> FrequencyGri
 
 @dataclass
 class GainMap:
-    """Complex gains over z_r: ``gains[response][label, amplitude, frequency]``."""
+    """Complex gains over z_r: ``gains[response][label, amplitude, frequency]``.
+
+    Parameters
+    ----------
+    kind : str
+        ``"current"`` (open loop, one curve per constant current) or ``"controller"`` (closed loop).
+    labels : list of str
+        Curve labels, e.g. ``"0.5 A"`` or a controller preset name.
+    amplitudes_m : numpy.ndarray
+        Road amplitudes Y [m].
+    frequencies_hz : numpy.ndarray
+        Excitation frequencies [Hz].
+    gains : dict of str to numpy.ndarray
+        Complex gain by response field of :data:`.transfer_function.RESPONSES`, shaped
+        ``(labels, amplitudes, frequencies)``; ``a_s_mps2`` in 1/s^2, the others in m/m.
+    """
+
     kind: str                       # "current" or "controller"
     labels: list[str]
     amplitudes_m: np.ndarray
@@ -94,7 +156,25 @@ class GainMap:
     gains: dict[str, np.ndarray]
 
     def magnitude(self, label: str, amplitude_m: float) -> dict[str, np.ndarray]:
-        """|gain| per frequency for every response, for one curve."""
+        """|gain| per frequency for every response, for one curve.
+
+        Parameters
+        ----------
+        label : str
+            One of :attr:`labels`.
+        amplitude_m : float
+            One of :attr:`amplitudes_m` [m] (matched within a relative 1e-9).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            |gain| per frequency by response field.
+
+        Raises
+        ------
+        ParameterError
+            If the label or the amplitude is not in the map.
+        """
         li = self._index(self.labels, label, "label")
         ai = self._index(list(self.amplitudes_m), amplitude_m, "amplitude_m")
         return {r: np.abs(g[li, ai]) for r, g in self.gains.items()}
@@ -107,7 +187,18 @@ class GainMap:
         raise ParameterError(f"{name} = {value!r} is not in the map; available: {', '.join(map(str, values))}")
 
     def write_csv(self, path: str | Path) -> Path:
-        """One row per (label, amplitude, frequency): gain and phase of every response."""
+        """One row per (label, amplitude, frequency): gain and phase of every response.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            CSV file to write (its folder is created).
+
+        Returns
+        -------
+        pathlib.Path
+            The file written; columns ``<response>_gain`` and ``<response>_phase_deg`` [deg].
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w", newline="") as fh:
@@ -124,6 +215,7 @@ class GainMap:
 
 
 def current_label(current_a: float) -> str:
+    """Label of a constant-current curve, e.g. ``"0.5 A"`` for ``current_a`` [A]."""
     return f"{current_a:g} A"
 
 
@@ -147,8 +239,34 @@ def current_map(params: QuarterCarParams, grid: FrequencyGrid, *, control_period
                 progress: bool = False) -> GainMap:
     """Open-loop map: one curve per constant current of ``grid.currents_a``.
 
-    ``batched=False`` runs every point through the stepping runner instead (same numbers,
-    for comparison and benchmarking).
+    Parameters
+    ----------
+    params : QuarterCarParams
+        Plant (quarter car with MR damper).
+    grid : FrequencyGrid
+        Frequencies, amplitudes, currents and timing; ``currents_a`` must not be empty.
+    control_period_s : float, optional
+        Sample and control period [s], > 0.
+    substeps : int, optional
+        RK4 substeps per control period.
+    batched : bool, optional
+        True runs all amplitudes and currents of a frequency in one compiled call; False runs
+        every point through the stepping runner instead (same numbers, for comparison and
+        benchmarking).
+    workers : int, optional
+        Threads of the batched call (None: one per CPU), or processes of the stepped runs (None: 1).
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    GainMap
+        Kind ``"current"``, one curve per current of ``grid.currents_a``.
+
+    Raises
+    ------
+    ParameterError
+        If ``grid.currents_a`` is empty or ``control_period_s`` is not positive.
     """
     if not grid.currents_a:
         raise ParameterError("currents_a is empty; at least one current is required")
@@ -204,8 +322,36 @@ def _run_points(args: list[tuple], workers: int):
 def controller_map(params: QuarterCarParams, controllers: Mapping[str, ControllerSpec], grid: FrequencyGrid, *,
                    control_period_s: float = 0.001, substeps: int = 10, workers: int = 1,
                    progress: bool = False) -> GainMap:
-    """Closed-loop map: one curve per controller, ``label -> (strategy, law params)``, e.g.
-    from :func:`suspension_ctrl.registry.load_preset`. ``workers`` > 1 runs points in processes."""
+    """Closed-loop map: one curve per controller.
+
+    Parameters
+    ----------
+    params : QuarterCarParams
+        Plant (quarter car with MR damper).
+    controllers : mapping of str to (str, mapping)
+        ``label -> (strategy, law params)`` (:data:`ControllerSpec`), e.g. from
+        :func:`suspension_ctrl.registry.load_preset`; every run builds a fresh controller.
+    grid : FrequencyGrid
+        Frequencies, amplitudes and timing (its currents are not used).
+    control_period_s : float, optional
+        Control period [s], > 0.
+    substeps : int, optional
+        RK4 substeps per control period.
+    workers : int, optional
+        Processes for the runs, >= 1 (1 runs them in this process).
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    GainMap
+        Kind ``"controller"``, one curve per label of ``controllers``.
+
+    Raises
+    ------
+    ParameterError
+        If ``control_period_s`` is not positive or ``workers`` < 1.
+    """
     dt = check_positive("control_period_s", control_period_s, "s")
     workers = check_int("workers", workers, 1)
     labels = list(controllers)

@@ -34,7 +34,18 @@ def _sections(include_lowpass: bool) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def wk_gain(frequency_hz: np.ndarray | float) -> np.ndarray:
-    """|Wk| of the analog definition at the given frequencies (compare with ISO 2631-1 Table 3)."""
+    """|Wk| of the analog definition at the given frequencies (compare with ISO 2631-1 Table 3).
+
+    Parameters
+    ----------
+    frequency_hz : float or numpy.ndarray
+        Frequencies [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        Gain magnitude [-] per frequency (a 0-d array for a scalar input).
+    """
     f = np.asarray(frequency_hz, dtype=float)
     s = 2j * np.pi * f
     h = np.ones_like(s)
@@ -50,6 +61,21 @@ def wk_sos(sample_rate_hz: float) -> np.ndarray:
     rates the sampling itself band-limits the signal. Gains match the analog weighting
     within 1.5 % up to fs/20 and 4 % up to fs/10 (bilinear frequency warping grows towards
     Nyquist), so sample at 200 Hz or more for the 0.5-20 Hz band that matters for ride.
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        Sample rate fs [Hz], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_sections, 6)`` second-order sections for :func:`scipy.signal.sosfilt`.
+
+    Raises
+    ------
+    ParameterError
+        If ``sample_rate_hz`` is not positive.
     """
     fs = check_positive("sample_rate_hz", sample_rate_hz, "Hz")
     sos = []
@@ -60,7 +86,23 @@ def wk_sos(sample_rate_hz: float) -> np.ndarray:
 
 
 def sample_rate_of(t_s: np.ndarray) -> float:
-    """Sample rate of a uniformly sampled time vector; ParameterError if it is not uniform."""
+    """Sample rate of a uniformly sampled time vector.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray
+        Sample times [s], 1-D, at least 3, increasing.
+
+    Returns
+    -------
+    float
+        Sample rate [Hz], from the median step.
+
+    Raises
+    ------
+    ParameterError
+        If ``t_s`` has fewer than 3 samples, or its steps differ from their median by more than 0.1 %.
+    """
     t = np.asarray(t_s, dtype=float)
     if t.ndim != 1 or t.size < 3:
         raise ParameterError(f"t_s has {t.size} samples; at least 3 uniformly spaced samples are required")
@@ -73,11 +115,37 @@ def sample_rate_of(t_s: np.ndarray) -> float:
 
 
 def weighted_acceleration(a_mps2: np.ndarray, sample_rate_hz: float) -> np.ndarray:
-    """Wk-weighted acceleration time history (causal filter, zero initial state)."""
+    """Wk-weighted acceleration time history (causal filter, zero initial state).
+
+    Parameters
+    ----------
+    a_mps2 : numpy.ndarray
+        Acceleration samples [m/s^2], uniformly spaced.
+    sample_rate_hz : float
+        Sample rate [Hz], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Weighted acceleration [m/s^2], as long as ``a_mps2``.
+    """
     return signal.sosfilt(wk_sos(sample_rate_hz), np.asarray(a_mps2, dtype=float))
 
 
 def weighted_rms(a_mps2: np.ndarray, sample_rate_hz: float) -> float:
-    """ISO 2631-1 frequency-weighted RMS acceleration a_w [m/s^2] (basic evaluation method)."""
+    """ISO 2631-1 frequency-weighted RMS acceleration a_w [m/s^2] (basic evaluation method).
+
+    Parameters
+    ----------
+    a_mps2 : numpy.ndarray
+        Vertical acceleration samples [m/s^2], uniformly spaced.
+    sample_rate_hz : float
+        Sample rate [Hz], > 0.
+
+    Returns
+    -------
+    float
+        RMS of the Wk-weighted acceleration [m/s^2] over the whole signal.
+    """
     aw = weighted_acceleration(a_mps2, sample_rate_hz)
     return float(np.sqrt(np.mean(aw ** 2)))

@@ -71,7 +71,22 @@ def _fields(state: Mapping[str, np.ndarray], t_start_s: float) -> dict[str, np.n
 
 
 def switching_rate(t_s: np.ndarray, command: np.ndarray, tol: float = 1e-9) -> float:
-    """Changes of ``command`` (current in A, or a mode code) per second of ``t_s``."""
+    """Changes of ``command`` (current in A, or a mode code) per second of ``t_s``.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray
+        Sample times [s], increasing, first and last distinct.
+    command : numpy.ndarray
+        Command per sample: current [A] or a mode code.
+    tol : float, optional
+        Smallest step between consecutive samples that counts as a change (unit of ``command``).
+
+    Returns
+    -------
+    float
+        Changes per second [1/s] over ``t_s[-1] - t_s[0]``.
+    """
     changes = np.count_nonzero(np.abs(np.diff(np.asarray(command, dtype=float))) > tol)
     return changes / float(t_s[-1] - t_s[0])
 
@@ -84,6 +99,29 @@ def compute_metrics(state: Mapping[str, np.ndarray], *, static_load_n: float, st
     end stop (one side). Samples before ``t_start_s`` are ignored (e.g. a settling phase).
     A ``mode`` array (DamperCommand.mode), if present, is used for the switching rate
     instead of ``command_a``.
+
+    Parameters
+    ----------
+    state : mapping of str to numpy.ndarray
+        1-D arrays of equal length by SuspensionState field name, at least :data:`REQUIRED_FIELDS`;
+        ``t_s`` uniformly sampled (for the Wk filter).
+    static_load_n : float
+        Static wheel load (m_s + m_u) g [N], > 0; the reference of the tire-load ratios.
+    stroke_m : float
+        Stroke to the end stop (one side) [m], > 0; the reference of ``stroke_usage``.
+    t_start_s : float, optional
+        Samples with ``t_s`` before this time [s] are ignored.
+
+    Returns
+    -------
+    dict of str to float
+        One value per key of :data:`METRIC_INFO`, in its unit.
+
+    Raises
+    ------
+    ParameterError
+        If a required field is missing or differs in shape from ``t_s``, fewer than 3 samples
+        remain after ``t_start_s``, ``t_s`` is not uniform, or a reference is not positive.
     """
     static_load_n = check_positive("static_load_n", static_load_n, "N")
     stroke_m = check_positive("stroke_m", stroke_m, "m")
@@ -120,8 +158,27 @@ def compute_metrics(state: Mapping[str, np.ndarray], *, static_load_n: float, st
 
 
 def read_state(path: str | Path, topic: str = STATE_TOPIC) -> dict[str, np.ndarray]:
-    """SuspensionState columns of a rosbag2 folder (``topic``) or of an offline-runner
-    trajectory file (.npz/.csv)."""
+    """SuspensionState columns of a rosbag2 folder (``topic``) or of an offline-runner trajectory file (.npz/.csv).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A bag folder, or a trajectory ``.npz``/``.csv`` written by the offline runner.
+    topic : str, optional
+        State topic to read from a bag (ignored for trajectory files).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One array per SuspensionState field (SI units as named), in time order.
+
+    Raises
+    ------
+    ParameterError
+        If the bag has no ``topic``.
+    BagFormatError
+        If the bag cannot be read.
+    """
     path = Path(path)
     if not path.is_dir():
         from ..runner import Trajectory

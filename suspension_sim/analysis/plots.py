@@ -31,8 +31,25 @@ def plot_gain_map(frequency_hz: np.ndarray, curves: Mapping[str, Mapping[str, np
                   reference_label: str = "analytic") -> Path:
     """Gain vs frequency (log gain), one panel per response of RESPONSES, one curve per label.
 
-    ``curves``: label (e.g. "0.5 A", "feb") -> response field -> |gain| per frequency.
-    ``reference``: optional response field -> |gain| drawn dashed (e.g. the linear model).
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies [Hz] of every curve.
+    curves : mapping of str to mapping of str to numpy.ndarray
+        Label (e.g. ``"0.5 A"``, ``"feb"``) -> response field -> |gain| per frequency.
+    title : str
+        Figure title.
+    path : str or pathlib.Path
+        PNG file to write (its folder is created).
+    reference : mapping of str to numpy.ndarray, optional
+        Response field -> |gain| drawn dashed (e.g. the linear model).
+    reference_label : str, optional
+        Legend label of ``reference``.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
     """
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
     for ax, (field, label) in zip(axes.flat, RESPONSES.items()):
@@ -51,7 +68,25 @@ def plot_gain_map(frequency_hz: np.ndarray, curves: Mapping[str, Mapping[str, np
 
 def plot_metric_bars(rows: Sequence[Mapping[str, object]], metrics: Sequence[str], path: str | Path,
                      title: str) -> Path:
-    """Grouped bars: one group per scenario, one bar per controller, one panel per metric."""
+    """Grouped bars: one group per scenario, one bar per controller, one panel per metric.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        One row per run with ``"scenario"``, ``"controller"`` and the metric values (as
+        :meth:`.scenario_matrix.RunResult.row`); a missing pair leaves a gap.
+    metrics : sequence of str
+        Keys of :data:`.metrics.METRIC_INFO`, one panel each.
+    path : str or pathlib.Path
+        PNG file to write (its folder is created).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     scenarios = list(dict.fromkeys(str(r["scenario"]) for r in rows))
     controllers = list(dict.fromkeys(str(r["controller"]) for r in rows))
     value = {(str(r["scenario"]), str(r["controller"])): r for r in rows}
@@ -74,7 +109,22 @@ def plot_metric_bars(rows: Sequence[Mapping[str, object]], metrics: Sequence[str
 
 
 def plot_time_histories(runs: Mapping[str, Mapping[str, np.ndarray]], title: str, path: str | Path) -> Path:
-    """Body acceleration, deflections and current vs time, one curve per run label."""
+    """Body acceleration, deflections and current vs time, one curve per run label.
+
+    Parameters
+    ----------
+    runs : mapping of str to mapping of str to numpy.ndarray
+        Run label -> SuspensionState columns, at least ``t_s`` and the fields of :data:`TIME_FIELDS`.
+    title : str
+        Figure title.
+    path : str or pathlib.Path
+        PNG file to write (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     fig, axes = plt.subplots(len(TIME_FIELDS), 1, figsize=(10, 8), sharex=True)
     for ax, (field, label) in zip(axes, TIME_FIELDS.items()):
         for run, state in runs.items():

@@ -17,25 +17,53 @@ from ..params import ParameterError
 
 @dataclass
 class Report:
+    """A report under construction: add blocks in reading order, then :meth:`write` it.
+
+    Parameters
+    ----------
+    title : str
+        Title (the page's only level-1 heading).
+    blocks : list of (str, object), optional
+        Blocks so far, as the ``heading``/``paragraph``/``table``/``image`` methods add them.
+    """
+
     title: str
     blocks: list[tuple[str, object]] = field(default_factory=list)
 
     def heading(self, text: str, level: int = 2) -> None:
+        """Add a heading of ``level`` (2 for sections, 3 for subsections)."""
         self.blocks.append(("heading", (level, text)))
 
     def paragraph(self, text: str) -> None:
+        """Add a paragraph of plain text (escaped in HTML, verbatim in Markdown)."""
         self.blocks.append(("paragraph", text))
 
     def table(self, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+        """Add a table; cells are formatted by :func:`format_cell`.
+
+        Parameters
+        ----------
+        header : sequence of str
+            Column titles.
+        rows : sequence of sequence
+            Rows of cells, each as long as ``header``.
+
+        Raises
+        ------
+        ParameterError
+            If a row's length differs from the header's.
+        """
         for row in rows:
             if len(row) != len(header):
                 raise ParameterError(f"table row {list(row)} has {len(row)} cells; the header has {len(header)}")
         self.blocks.append(("table", (list(header), [list(r) for r in rows])))
 
     def image(self, path: str | Path, caption: str) -> None:
+        """Add an image (embedded by its path relative to the report's folder) with a caption."""
         self.blocks.append(("image", (Path(path), caption)))
 
     def to_markdown(self, folder: Path) -> str:
+        """Render as Markdown, with image paths relative to ``folder`` (where the page will lie)."""
         out = [f"# {self.title}", ""]
         for kind, value in self.blocks:
             if kind == "heading":
@@ -55,6 +83,7 @@ class Report:
         return "\n".join(out)
 
     def to_html(self, folder: Path) -> str:
+        """Render as a self-contained HTML page, with image paths relative to ``folder``."""
         esc = html.escape
         out = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'>", f"<title>{esc(self.title)}</title>",
                "<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
@@ -79,7 +108,20 @@ class Report:
         return "\n".join(out)
 
     def write(self, folder: str | Path, stem: str = "report") -> tuple[Path, Path]:
-        """Write ``<stem>.md`` and ``<stem>.html`` into ``folder``; returns both paths."""
+        """Write ``<stem>.md`` and ``<stem>.html`` into ``folder`` (created if missing).
+
+        Parameters
+        ----------
+        folder : str or pathlib.Path
+            Output folder.
+        stem : str, optional
+            File name without suffix.
+
+        Returns
+        -------
+        (pathlib.Path, pathlib.Path)
+            The Markdown and the HTML file.
+        """
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         md, page = folder / f"{stem}.md", folder / f"{stem}.html"
@@ -101,8 +143,22 @@ def _relative(path: Path, folder: Path) -> str:
 
 def matrix_report(results, folder: str | Path,
                   title: str = "Scenario matrix") -> tuple[Path, Path]:
-    """Report of a scenario-matrix run (results of :func:`.scenario_matrix.run_matrix`): CSV,
-    summary table, metric bar charts per plant, time histories per scenario, saved runs."""
+    """Report of a scenario-matrix run: CSV, summary table, bar charts, time histories, saved runs.
+
+    Parameters
+    ----------
+    results : sequence of RunResult
+        Results of :func:`.scenario_matrix.run_matrix`.
+    folder : str or pathlib.Path
+        Output folder: ``scenario_matrix.csv``, ``scenario_matrix.md``/``.html`` and ``figures/``.
+    title : str, optional
+        Report title.
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The Markdown and the HTML report.
+    """
     from . import plots
     from .metrics import METRIC_INFO
     from .scenario_matrix import summary_table, write_csv
@@ -145,8 +201,38 @@ def matrix_report(results, folder: str | Path,
 def frequency_report(folder: str | Path, current_map=None, controller_map=None, grid=None,
                      reference: dict | None = None, reference_label: str = "analytic",
                      title: str = "Frequency response") -> tuple[Path, Path]:
-    """Report of open-loop (per current) and/or closed-loop (per controller) gain maps:
-    CSVs, one figure per amplitude and map, and a table of each curve's resonance peaks."""
+    """Report of open-loop (per current) and/or closed-loop (per controller) gain maps.
+
+    Writes the CSVs, one figure per amplitude and map, and a table of each curve's resonance peaks.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        Output folder: ``frequency_response_<kind>.csv``, ``frequency_response.md``/``.html`` and ``figures/``.
+    current_map : GainMap, optional
+        Open-loop map (:func:`.frequency_response.current_map`); its first and last currents
+        are drawn as passive references beside the controllers.
+    controller_map : GainMap, optional
+        Closed-loop map (:func:`.frequency_response.controller_map`).
+    grid : FrequencyGrid, optional
+        Grid of the maps, to describe the transient and fit window in the method section.
+    reference : dict of str to numpy.ndarray, optional
+        Response field -> |gain| per frequency drawn dashed in every figure (e.g. the linear model).
+    reference_label : str, optional
+        Legend label of ``reference``.
+    title : str, optional
+        Report title.
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The Markdown and the HTML report.
+
+    Raises
+    ------
+    ParameterError
+        If neither map is given.
+    """
     from . import plots
     from .transfer_function import RESPONSES
 

@@ -29,6 +29,24 @@ KPH = 1.0 / 3.6
 
 @dataclass
 class RunResult:
+    """One controller on one scenario: its metrics, its trajectory and where it was saved.
+
+    Parameters
+    ----------
+    scenario : str
+        Scenario name.
+    controller : str
+        Controller label (the preset's file stem).
+    plant : str
+        Plant preset name.
+    metrics : dict of str to float
+        Result of :func:`.metrics.compute_metrics`, keys and units of :data:`.metrics.METRIC_INFO`.
+    trajectory : Trajectory
+        The offline run.
+    saved : pathlib.Path, optional
+        Bag folder or NPZ file the run was saved to; None if not saved.
+    """
+
     scenario: str
     controller: str
     plant: str
@@ -37,12 +55,34 @@ class RunResult:
     saved: Path | None = None
 
     def row(self) -> dict[str, Any]:
+        """The table row: ``scenario``, ``controller``, ``plant`` and every metric."""
         return {"scenario": self.scenario, "controller": self.controller, "plant": self.plant, **self.metrics}
 
 
 def bump_family(spec: Mapping[str, Any], where: str = "bump_family") -> dict[str, Scenario]:
-    """Every bump of ``spec['bumps']`` at every speed of ``spec['speeds_kph']``; each run lasts
-    until ``settle_s`` after the wheel has left the bump."""
+    """Every bump of ``spec['bumps']`` at every speed of ``spec['speeds_kph']``.
+
+    Each run lasts until ``settle_s`` after the wheel has left the bump.
+
+    Parameters
+    ----------
+    spec : mapping
+        ``name_prefix``, ``plant`` (preset name), ``bumps`` (standard bump names),
+        ``speeds_kph`` (list, km/h), and optionally ``start_m`` (bump start [m], default 1),
+        ``settle_s`` (default 2 s), ``control_period_s`` (default 0.001 s) and ``substeps`` (default 10).
+    where : str, optional
+        Name of the entry in error messages.
+
+    Returns
+    -------
+    dict of str to Scenario
+        Scenarios by name ``<name_prefix>_<bump suffix>_<speed>kph``.
+
+    Raises
+    ------
+    ParameterError
+        If ``spec`` is not a mapping, an entry is missing or out of range, or a bump is unknown.
+    """
     if not isinstance(spec, Mapping):
         raise ParameterError(f"{where} = {spec!r} is not allowed; a mapping with name_prefix, plant, bumps and "
                              "speeds_kph is required")
@@ -69,9 +109,30 @@ def bump_family(spec: Mapping[str, Any], where: str = "bump_family") -> dict[str
 
 def load_matrix(path: str | Path = DEFAULT_MATRIX_FILE, scenarios: Sequence[str] | None = None,
                 controllers: Sequence[str] | None = None) -> tuple[dict[str, Scenario], list[str]]:
-    """(scenarios by name, controller preset names). Given ``scenarios`` (names or YAML paths)
-    replace the file's scenarios and bump family; given ``controllers`` replace its list.
-    Every fault of the matrix file names the file (and the line of the entry)."""
+    """Load the scenarios and controller presets of a matrix file.
+
+    Every fault of the matrix file names the file (and the line of the entry).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        Matrix params file with ``scenarios``, ``controllers`` and optionally ``bump_family``
+        (see :func:`bump_family`).
+    scenarios : sequence of str, optional
+        Scenario names (config/scenarios) or YAML paths replacing the file's scenarios and bump family.
+    controllers : sequence of str, optional
+        Controller preset names or YAML paths replacing the file's list.
+
+    Returns
+    -------
+    (dict of str to Scenario, list of str)
+        Scenarios by name, and controller preset names.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is malformed, a scenario cannot be loaded, or no scenario or no controller remains.
+    """
     d = load_params_file(path)
     if scenarios is None:
         with d.errors("scenarios"):
@@ -93,14 +154,47 @@ def load_matrix(path: str | Path = DEFAULT_MATRIX_FILE, scenarios: Sequence[str]
 
 
 def plant_reference(params) -> tuple[float, float]:
-    """(static wheel load (m_s + m_u) g [N], stroke to the nearer end stop [m]) of a plant preset."""
+    """The metric references of a plant preset: static wheel load and stroke.
+
+    Parameters
+    ----------
+    params : QuarterCarParams or FE plant parameters
+        Plant preset (any with ``static_tire_load_n`` and ``end_stops``).
+
+    Returns
+    -------
+    (float, float)
+        Static wheel load (m_s + m_u) g [N], and stroke to the nearer end stop [m].
+    """
     stops = params.end_stops
     return params.static_tire_load_n, min(stops.stroke_ext_m, stops.stroke_comp_m)
 
 
 def save_run(traj: Trajectory, stem: Path, fmt: str) -> Path:
-    """Write a run as a bag or NPZ; returns its path. The message package is a hard
-    dependency: a bag that cannot be written raises instead of turning into an NPZ."""
+    """Write a run as a bag or NPZ.
+
+    The message package is a hard dependency: a bag that cannot be written raises instead of
+    turning into an NPZ.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run.
+    stem : pathlib.Path
+        Path without suffix: the bag folder, or the NPZ file with ``.npz`` added.
+    fmt : str
+        ``"bag"`` or ``"npz"``.
+
+    Returns
+    -------
+    pathlib.Path
+        The bag folder or NPZ file written.
+
+    Raises
+    ------
+    ParameterError
+        If ``fmt`` is neither ``"bag"`` nor ``"npz"``.
+    """
     check_choice("save_format", fmt, SAVE_FORMATS[1:])
     if fmt == "bag":
         return write_state_bag(traj, stem)
@@ -110,7 +204,20 @@ def save_run(traj: Trajectory, stem: Path, fmt: str) -> Path:
 
 
 def write_state_bag(traj: Trajectory, path: Path) -> Path:
-    """rosbag2 (MCAP) bag with the run's SuspensionState messages on /suspension/state."""
+    """rosbag2 (MCAP) bag with the run's SuspensionState messages on /suspension/state.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run; every sample becomes one message, logged at its ``t_s``.
+    path : pathlib.Path
+        Bag folder to create.
+
+    Returns
+    -------
+    pathlib.Path
+        The bag folder.
+    """
     from ..bag.definition import message_class
     from ..bag.writer import BagWriter
     from ..plant.kernel import OUT_FIELDS
@@ -134,7 +241,31 @@ def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *,
                progress: bool = False) -> list[RunResult]:
     """Run every controller preset on every scenario.
 
-    ``duration_s`` caps every scenario's duration (for quick looks and tests).
+    Parameters
+    ----------
+    scenarios : mapping of str to Scenario
+        Scenarios by name (e.g. from :func:`load_matrix`).
+    controllers : sequence of str
+        Controller preset names or YAML paths.
+    duration_s : float, optional
+        Cap on every scenario's duration [s] (for quick looks and tests).
+    save_dir : str or pathlib.Path, optional
+        Folder for the saved runs, ``<scenario>__<controller>`` each; required unless ``save_format`` is ``"none"``.
+    save_format : str, optional
+        One of :data:`SAVE_FORMATS`: ``"none"``, ``"npz"`` or ``"bag"``.
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    list of RunResult
+        One per (scenario, controller), scenarios outermost.
+
+    Raises
+    ------
+    ParameterError
+        If ``save_format`` is unknown or needs a missing ``save_dir``, ``duration_s`` is not
+        positive, or a preset cannot be loaded.
     """
     from suspension_ctrl.registry import controller_from_preset
 
@@ -172,6 +303,20 @@ SUMMARY_METRICS = ("a_w_rms_mps2", "a_s_rms_mps2", "a_s_peak_mps2", "z_def_peak_
 
 
 def write_csv(results: Sequence[RunResult], path: str | Path) -> Path:
+    """Every metric of every run, one row per run, as a CSV file.
+
+    Parameters
+    ----------
+    results : sequence of RunResult
+        The runs.
+    path : str or pathlib.Path
+        CSV file to write (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (columns ``scenario``, ``controller``, ``plant`` and :data:`.metrics.METRIC_INFO`).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     header = ["scenario", "controller", "plant", *METRIC_INFO]
@@ -184,7 +329,18 @@ def write_csv(results: Sequence[RunResult], path: str | Path) -> Path:
 
 
 def summary_table(results: Sequence[RunResult]) -> tuple[list[str], list[list[Any]]]:
-    """(header, rows) of the Markdown summary: scenario, controller and SUMMARY_METRICS."""
+    """(header, rows) of the Markdown summary: scenario, controller and :data:`SUMMARY_METRICS`.
+
+    Parameters
+    ----------
+    results : sequence of RunResult
+        The runs.
+
+    Returns
+    -------
+    (list of str, list of list)
+        Header (metric names with units) and one row per run.
+    """
     header = ["scenario", "controller"] + [f"{m} [{METRIC_INFO[m][0]}]" for m in SUMMARY_METRICS]
     rows = [[r.scenario, r.controller] + [r.metrics[m] for m in SUMMARY_METRICS] for r in results]
     return header, rows

@@ -24,7 +24,30 @@ RESPONSES: dict[str, str] = {
 
 def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float, k_s_npm: float,
                          k_t_npm: float, c_s_nspm: float) -> dict[str, np.ndarray]:
-    """Complex transfer functions over z_r for every key of :data:`RESPONSES`."""
+    """Complex transfer functions over z_r for every key of :data:`RESPONSES`.
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray
+        Frequencies [Hz].
+    m_s_kg, m_u_kg : float
+        Sprung and unsprung mass [kg], > 0.
+    k_s_npm, k_t_npm : float
+        Suspension and tire stiffness [N/m], > 0.
+    c_s_nspm : float
+        Linear damping coefficient [N s/m], >= 0.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Complex gain per frequency by response: ``a_s_mps2`` [1/s^2], ``z_s_m``, ``z_def_m``
+        and ``z_t_m`` [-] (tire deflection ``z_u - z_r``).
+
+    Raises
+    ------
+    ParameterError
+        If a mass or stiffness is not positive or ``c_s_nspm`` is negative.
+    """
     m_s = check_positive("m_s_kg", m_s_kg, "kg")
     m_u = check_positive("m_u_kg", m_u_kg, "kg")
     k_s = check_positive("k_s_npm", k_s_npm, "N/m")
