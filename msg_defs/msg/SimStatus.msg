@@ -25,8 +25,16 @@ uint32 commands_rejected_foreign   # lockstep: from a publisher other than the c
 uint32 command_timeouts            # times the fail-safe current was engaged
 bool failsafe_active               # fail-safe current is being applied now
 uint32 current_clamps              # steps whose applied current (the fail-safe) was clamped to the damper's range; out-of-range commands are rejected instead
-uint32 deadline_misses             # realtime mode: steps started late
-float64 command_age_max_s          # realtime mode: oldest command applied [s]
+# Timing of this run (suspension_sim/timing.py). Lateness and misses: realtime mode only (0 in
+# lockstep and free mode, which have no schedule), how late each step was released against
+# its absolute deadline. Command age: realtime and free mode. Percentiles are an upper bound
+# within 2 % (the upper edge of the histogram bin holding them), never above the max.
+uint32 deadline_misses             # steps released one control period or more late
+float64 lateness_p50_s             # median step lateness [s]
+float64 lateness_p99_s             # 99th percentile step lateness [s]
+float64 lateness_max_s             # largest step lateness [s] (exact)
+float64 command_age_p99_s          # 99th percentile age of the applied command, simulated [s]
+float64 command_age_max_s          # oldest command applied, simulated [s] (exact)
 float64 real_time_factor           # simulated seconds per wall second so far
 uint32 other_state_publishers      # state-topic publishers on the graph besides this simulator (0 = graph to itself)
 string message                     # human-readable note (last fault, reason for ABORTED)

@@ -11,12 +11,14 @@ checks. It costs about a quarter of calling the setters one by one.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from operator import attrgetter
 
 from builtin_interfaces.msg import Time
-from suspension_msgs.msg import SuspensionState
+from suspension_msgs.msg import SimStatus, SuspensionState
 
 from suspension_sim.plant.kernel import OUT, OUT_FIELDS
+from suspension_sim.timing import TimingSummary
 
 
 def _check_fields_exist(msg_type, names) -> None:
@@ -82,3 +84,14 @@ def fill_state(msg: SuspensionState, values, plant: str) -> bool:
     floats = v[_FLOATS]
     _WRITE_STATE(msg, (int(v[_SEQ]), plant, v[_WC] != 0.0, v[_ES] != 0.0, *floats))
     return math.isfinite(sum(floats))
+
+
+#: The SimStatus fields of a TimingSummary, all but ``steps`` (the status counts steps itself).
+_TIMING_FIELDS = tuple(f.name for f in fields(TimingSummary) if f.name != "steps")
+_WRITE_TIMING = field_writer(SimStatus, _TIMING_FIELDS)
+_READ_TIMING = attrgetter(*_TIMING_FIELDS)
+
+
+def fill_timing(msg: SimStatus, summary: TimingSummary) -> None:
+    """Copy a run's timing summary into a SimStatus message in place."""
+    _WRITE_TIMING(msg, _READ_TIMING(summary))
