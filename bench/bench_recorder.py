@@ -81,7 +81,8 @@ def run(rate_hz: float, seconds: float, workdir: Path, qos: QoSProfile) -> dict:
     data = read_bag(out, topics=[STATE_TOPIC, COMMAND_TOPIC])
     got = len(data[STATE_TOPIC]["seq"]) + len(data[COMMAND_TOPIC]["seq"])
     return {"rate_hz": rate_hz, "achieved_hz": n / elapsed, "sent": 2 * n, "recorded": got,
-            "lost": 2 * n - got, "cpu": cpu / (elapsed + 0.5), "mb": sum(f.stat().st_size for f in out.glob("*.mcap")) / 1e6}
+            "lost": 2 * n - got, "cpu": cpu / (elapsed + 0.5),
+            "mb": sum(f.stat().st_size for f in out.glob("*.mcap")) / 1e6}
 
 
 def main() -> None:

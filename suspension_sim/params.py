@@ -194,7 +194,8 @@ def read_yaml_file(path: str | Path, form: str = PARAMS_FILE_FORM) -> tuple[Any,
 CSV_SEPARATORS = {";": "semicolon", "\t": "tab", "|": "bar"}
 
 
-def read_numeric_csv(path: str | Path, form: str, *, min_columns: int = 1) -> tuple[list[str] | None, list[list[float]]]:
+def read_numeric_csv(path: str | Path, form: str, *,
+                     min_columns: int = 1) -> tuple[list[str] | None, list[list[float]]]:
     """``(header names or None, rows of floats)`` of a comma-separated UTF-8 file.
 
     '#' starts a comment; blank lines are skipped; one first row of names is allowed.

@@ -41,7 +41,8 @@ class RerunReport:
         lines = [f"compared {self.compared} commands; max |difference| = {self.max_abs_diff_a:.6g} A",
                  f"mismatching seqs: {len(self.mismatched_seqs)}" + _preview(self.mismatched_seqs)]
         if self.unanswered_seqs:
-            lines.append(f"states without a recorded command: {len(self.unanswered_seqs)}" + _preview(self.unanswered_seqs))
+            lines.append(f"states without a recorded command: {len(self.unanswered_seqs)}"
+                         + _preview(self.unanswered_seqs))
         lines.append("REPRODUCED" if self.reproduced else "DIFFERENT")
         return "\n".join(lines)
 

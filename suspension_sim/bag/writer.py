@@ -127,7 +127,8 @@ class BagWriter:
         try:
             channel_id, record = self._channels[topic]
         except KeyError:
-            raise ParameterError(f"topic = '{topic}' was not added to bag '{self.path}'; known: {', '.join(self._channels)}") from None
+            raise ParameterError(f"topic = '{topic}' was not added to bag '{self.path}'; "
+                                 f"known: {', '.join(self._channels)}") from None
         if not isinstance(msg, (bytes, bytearray, memoryview)):
             from rclpy.serialization import serialize_message  # works without rclpy.init
 
@@ -165,7 +166,8 @@ class BagWriter:
         self._closed = True
         try:
             if self._failed is None:
-                self._guard(lambda: self._mcap.add_metadata("rosbag2", {"serialized_metadata": self._summary.yaml_text()}))
+                self._guard(lambda: self._mcap.add_metadata("rosbag2",
+                                                            {"serialized_metadata": self._summary.yaml_text()}))
                 self._guard(self._mcap.finish)
                 self._guard(lambda: write_metadata(self.path, self._summary))
         finally:

@@ -35,7 +35,8 @@ class Wiechert:
         e_inf = check_nonnegative(f"{name}.E_inf_pa", require(p, "E_inf_pa", name), "Pa")
         terms = require(p, "terms", name)
         if not isinstance(terms, Sequence) or not terms:
-            raise ParameterError(f"{name}.terms = {terms!r} is not allowed; a non-empty list of {{E_pa, tau_s}} is required")
+            raise ParameterError(f"{name}.terms = {terms!r} is not allowed; "
+                                 "a non-empty list of {E_pa, tau_s} is required")
         E = tuple(check_positive(f"{name}.terms[{k}].E_pa", require(t, "E_pa", f"{name}.terms[{k}]"), "Pa")
                   for k, t in enumerate(terms))
         tau = tuple(check_positive(f"{name}.terms[{k}].tau_s", require(t, "tau_s", f"{name}.terms[{k}]"), "s")

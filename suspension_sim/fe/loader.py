@@ -119,7 +119,8 @@ def build_model(p: Mapping[str, Any]) -> FrameModel:
         groups[mname] = []
         for i, j in zip(chain[:-1], chain[1:]):
             groups[mname].append(len(elements))
-            elements.append(FrameElement(i, j, tuple(xy[i]), tuple(xy[j]), materials[mat], sections[sec], theory, mname))
+            elements.append(FrameElement(i, j, tuple(xy[i]), tuple(xy[j]), materials[mat], sections[sec], theory,
+                                         mname))
 
     index = {n: k for k, n in enumerate(node_names)}
 
@@ -138,7 +139,8 @@ def build_model(p: Mapping[str, Any]) -> FrameModel:
         if "axial_npm" in s:
             if j is None:
                 raise ParameterError(f"{sw}: an axial spring needs two nodes (j = {j_name!r})")
-            springs.append(axial_spring(sname, i, j, xy[i], xy[j], check_nonnegative(f"{sw}.axial_npm", s["axial_npm"], "N/m"),
+            springs.append(axial_spring(sname, i, j, xy[i], xy[j],
+                                        check_nonnegative(f"{sw}.axial_npm", s["axial_npm"], "N/m"),
                                         check_nonnegative(f"{sw}.axial_nspm", s.get("axial_nspm", 0.0), "N s/m")))
         else:
             vals = [check_nonnegative(f"{sw}.{key}", s.get(key, 0.0)) for key in
@@ -171,6 +173,7 @@ def build_model(p: Mapping[str, Any]) -> FrameModel:
             model.rayleigh = rayleigh_coefficients(r["ratio"], require(r, "f1_hz", f"{w}.damping.rayleigh"),
                                                    require(r, "f2_hz", f"{w}.damping.rayleigh"))
         else:
-            model.rayleigh = (check_nonnegative(f"{w}.damping.rayleigh.alpha", require(r, "alpha", f"{w}.damping.rayleigh")),
-                              check_nonnegative(f"{w}.damping.rayleigh.beta", require(r, "beta", f"{w}.damping.rayleigh")))
+            where = f"{w}.damping.rayleigh"
+            model.rayleigh = (check_nonnegative(f"{where}.alpha", require(r, "alpha", where)),
+                              check_nonnegative(f"{where}.beta", require(r, "beta", where)))
     return model

@@ -82,8 +82,8 @@ def write_modal_report(model_name: str, out_dir: str | Path, n_modes: int = 6, c
         other = load_fe_model(compare)
         res2 = modal_analysis(other, min(n_modes, len(other.free_dofs)))
         m = min(len(result.frequencies_hz), len(res2.frequencies_hz))
-        lines += [f"## Comparison with {other.name}", "", f"| mode | {model.name} [Hz] | {other.name} [Hz] | difference [%] |",
-                  "|---|---|---|---|"]
+        lines += [f"## Comparison with {other.name}", "",
+                  f"| mode | {model.name} [Hz] | {other.name} [Hz] | difference [%] |", "|---|---|---|---|"]
         lines += [f"| {k + 1} | {a:.4g} | {b:.4g} | {100 * (b - a) / a:+.2f} |"
                   for k, (a, b) in enumerate(zip(result.frequencies_hz[:m], res2.frequencies_hz[:m]))]
         lines += ["", f"### {other.name}", ""] + modal_table(res2)
@@ -94,8 +94,9 @@ def write_modal_report(model_name: str, out_dir: str | Path, n_modes: int = 6, c
 
 @tool_main("suspension_fe_modal")
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="suspension_fe_modal",
-                                 description="Natural frequencies, effective modal masses and mode-shape plots of an FE model.")
+    ap = argparse.ArgumentParser(
+        prog="suspension_fe_modal",
+        description="Natural frequencies, effective modal masses and mode-shape plots of an FE model.")
     ap.add_argument("model", help="model name in config/fe/ (e.g. wishbone_flexible) or a path to its YAML")
     ap.add_argument("--modes", type=int, default=6, help="number of modes (default: %(default)s)")
     ap.add_argument("--compare", help="a second model whose frequencies are tabled alongside (e.g. wishbone_rigid)")

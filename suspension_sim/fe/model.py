@@ -131,7 +131,8 @@ class FrameModel:
 
     def geometric(self, axial_forces_n: Sequence[float]) -> sp.csr_matrix:
         if len(axial_forces_n) != len(self.elements):
-            raise ParameterError(f"axial_forces_n has {len(axial_forces_n)} entries; one per element ({len(self.elements)}) is required")
+            raise ParameterError(f"axial_forces_n has {len(axial_forces_n)} entries; "
+                                 f"one per element ({len(self.elements)}) is required")
         return self._assemble([(e.dofs, e.geometric(P)) for e, P in zip(self.elements, axial_forces_n)])
 
     # --- solutions ----------------------------------------------------------
@@ -184,7 +185,8 @@ class FrameModel:
             lu = spla.splu(K)
         except RuntimeError:
             lu = None
-        if lu is None or not np.all(np.isfinite(lu.U.diagonal())) or np.min(np.abs(lu.U.diagonal())) < 1e-12 * abs(K).max():
+        if (lu is None or not np.all(np.isfinite(lu.U.diagonal()))
+                or np.min(np.abs(lu.U.diagonal())) < 1e-12 * abs(K).max()):
             raise ParameterError(f"{self.name}: stiffness matrix is singular; the model is a mechanism "
                                  "(add supports or springs to ground)")
         return lu

@@ -133,7 +133,8 @@ class NewmarkStepper:
 
     def _unpack(self, x: np.ndarray, t_s: float) -> NewmarkState:
         n = self.n
-        return NewmarkState(t_s, x[:n].copy(), x[n:2 * n].copy(), x[2 * n:3 * n].copy(), x[3 * n:].reshape(-1, n).copy())
+        return NewmarkState(t_s, x[:n].copy(), x[n:2 * n].copy(), x[2 * n:3 * n].copy(),
+                            x[3 * n:].reshape(-1, n).copy())
 
     def transition_matrices(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) with x_{k+1} = A x_k + B f_{k+1}, x = [u, v, a, q...]: :meth:`step` applied

@@ -101,7 +101,8 @@ class RecorderNode(Node):
         self._cfg = cfg
         topics = list(dict.fromkeys(cfg["topics"]))
         if not topics or not all(isinstance(t, str) and t.startswith("/") for t in topics):
-            raise ParameterError(f"topics = {topics!r} is not allowed; give absolute topic names like '/suspension/state'")
+            raise ParameterError(f"topics = {topics!r} is not allowed; "
+                                 "give absolute topic names like '/suspension/state'")
         types = parse_topic_types(cfg["topic_types"])
         output = cfg["output"] or time.strftime("suspension_%Y%m%d_%H%M%S", time.gmtime())
         self.writer = BagWriter(Path(output).expanduser(), compression=cfg["compression"],

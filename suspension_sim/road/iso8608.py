@@ -51,7 +51,8 @@ class ISO8608Road(Road):
         self.n_min = check_positive("road.n_min_cpm", n_min_cpm, "cycles/m")
         self.n_max = check_positive("road.n_max_cpm", n_max_cpm, "cycles/m")
         if self.n_max <= self.n_min:
-            raise ParameterError(f"road.n_max_cpm = {n_max_cpm!r} is not allowed; it must be > road.n_min_cpm = {n_min_cpm!r}")
+            raise ParameterError(f"road.n_max_cpm = {n_max_cpm!r} is not allowed; "
+                                 f"it must be > road.n_min_cpm = {n_min_cpm!r}")
         self.start = check_finite("road.start_m", start_m)
         self.fade_in = check_nonnegative("road.fade_in_m", fade_in_m, "m")
         self.grid_step = check_positive("road.grid_step_m", grid_step_m, "m")

@@ -40,12 +40,14 @@ class MeasuredProfile(Road):
             bad = int(np.argmax(steps <= 0)) + 1
             raise ParameterError(
                 f"road.csv_path = {str(path)!r}: distance is not strictly increasing at row {bad} "
-                f"({float(self.distance_m[bad - 1])!r} then {float(self.distance_m[bad])!r}); strictly increasing distance is required")
+                f"({float(self.distance_m[bad - 1])!r} then {float(self.distance_m[bad])!r}); "
+                "strictly increasing distance is required")
         high = np.abs(self.profile_m) > MAX_HEIGHT_M
         if np.any(high):
             row = int(np.argmax(high))
             raise ParameterError(
-                f"road.csv_path = {str(path)!r}: height {float(self.profile_m[row])!r} m at distance {float(self.distance_m[row])!r} m "
+                f"road.csv_path = {str(path)!r}: height {float(self.profile_m[row])!r} m "
+                f"at distance {float(self.distance_m[row])!r} m "
                 f"(data row {row + 1}) is beyond the physical bound of a road profile: |height| <= {MAX_HEIGHT_M} m "
                 "is allowed, in metres relative to the road's reference line (mm given as m? grade not removed?)")
         self.start = check_finite("road.start_m", start_m)

@@ -41,7 +41,8 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
             raise ParameterError(f"history {path} has no header row; {CSV_FORM}")
         data = {k: np.atleast_1d(table[k]) for k in table.dtype.names}
     else:
-        raise ParameterError(f"history {path}: suffix '{path.suffix}' is unknown; allowed: .npz, .csv, .mcap, bag directory")
+        raise ParameterError(f"history {path}: suffix '{path.suffix}' is unknown; "
+                             "allowed: .npz, .csv, .mcap, bag directory")
     if "t_s" not in data:
         raise ParameterError(f"history {path} has no 't_s' column; fields: {', '.join(sorted(data))}")
     return data

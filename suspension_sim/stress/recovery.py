@@ -65,7 +65,8 @@ def complete_stresses(s: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     return out
 
 
-def recovery_points_from_params(model: FrameModel, items: Sequence[Mapping[str, Any]], where: str) -> list[RecoveryPoint]:
+def recovery_points_from_params(model: FrameModel, items: Sequence[Mapping[str, Any]],
+                                where: str) -> list[RecoveryPoint]:
     """``{name, member, at: 0..1 along the member, fibre: top|bottom|neutral or y_m}``."""
     points = []
     for k, p in enumerate(items):

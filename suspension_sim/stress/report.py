@@ -67,7 +67,8 @@ def write_report(component: ComponentModel, results: Mapping[str, StressResult],
         "",
         f"## Comparison at the critical point `{crit}`",
         "",
-        "| run | peak von Mises [MPa] | static [MPa] | DLF | SF yield | SF ultimate | damage / run | damage / km | life [km] |",
+        "| run | peak von Mises [MPa] | static [MPa] | DLF | SF yield | SF ultimate "
+        "| damage / run | damage / km | life [km] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
