@@ -15,3 +15,15 @@ class ParameterError(SuspensionError, ValueError):
 
 class RunTimeoutError(SuspensionError, TimeoutError):
     """A run through ROS did not finish in time (no controller, a stalled graph)."""
+
+
+class BagWriteError(SuspensionError, OSError):
+    """Writing the bag failed; the bag keeps everything up to the last completed chunk."""
+
+
+class BagFormatError(SuspensionError):
+    """A file is not a (complete, readable) rosbag2 MCAP bag of this suite."""
+
+
+class CheckpointError(SuspensionError):
+    """A simulation checkpoint does not belong to this simulation or is malformed."""

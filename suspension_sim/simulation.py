@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import CheckpointError
 from .params import ParameterError, check_int
 from .plant import kernel
 from .plant.presets import load_preset
@@ -132,19 +133,23 @@ class Simulation:
 
     def restore(self, checkpoint: dict[str, Any]) -> None:
         if checkpoint.get("format") != _CHECKPOINT_FORMAT:
-            raise ParameterError(f"checkpoint format = {checkpoint.get('format')!r} is not supported; "
-                                 f"allowed: {_CHECKPOINT_FORMAT}")
+            raise CheckpointError(f"checkpoint format = {checkpoint.get('format')!r} is not supported; "
+                                  f"allowed: {_CHECKPOINT_FORMAT}")
         for key, mine in (("scenario", self.scenario.name), ("plant", self.params.name)):
             if checkpoint.get(key) != mine:
-                raise ParameterError(f"checkpoint {key} = {checkpoint.get(key)!r} does not match this "
-                                     f"simulation's {key} {mine!r}")
+                raise CheckpointError(f"checkpoint {key} = {checkpoint.get(key)!r} does not match this "
+                                      f"simulation's {key} {mine!r}")
         state = np.array(checkpoint["state"], dtype=float)
         if state.shape != self._y.shape or not np.all(np.isfinite(state)):
-            raise ParameterError(f"checkpoint state = {checkpoint['state']!r} is not allowed; {self._y.size} finite "
-                                 f"numbers ({self._STATE_DOC}) are required")
+            raise CheckpointError(f"checkpoint state = {checkpoint['state']!r} is not allowed; {self._y.size} finite "
+                                  f"numbers ({self._STATE_DOC}) are required")
+        try:
+            step_index = check_int("checkpoint step_index", checkpoint.get("step_index"), 0)
+            clamp_count = check_int("checkpoint clamp_count", checkpoint.get("clamp_count"), 0)
+        except ParameterError as exc:   # the same check, but of a checkpoint, not of a parameter
+            raise CheckpointError(str(exc)) from None
         self._y = state
-        self._k = check_int("checkpoint step_index", checkpoint.get("step_index"), 0)
-        self.clamp_count = check_int("checkpoint clamp_count", checkpoint.get("clamp_count"), 0)
+        self._k, self.clamp_count = step_index, clamp_count
         self._evaluate(float(checkpoint["command_a"]))
 
     # --- internals --------------------------------------------------------------------

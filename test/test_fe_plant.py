@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from suspension_sim.errors import CheckpointError
 from suspension_sim.params import ParameterError, config_path, load_params_file
 from suspension_sim.fe_simulation import FESimulation, load_plant_preset
 from suspension_sim.runner import run_offline
@@ -136,7 +137,8 @@ def test_static_stress_at_the_strut_mount_matches_hand_statics():
     names, axial, bending, shear, vm = sim.stresses()
     m, g = sim.model, sim.params.gravity_mps2
     outboard = sum(e.material.rho_kgpm3 * e.section.area_m2 * e.length_m
-                   for grp in ("carrier_lower", "carrier_upper", "axle") for e in (m.elements[i] for i in m.groups[grp]))
+                   for grp in ("carrier_lower", "carrier_upper", "axle")
+                   for e in (m.elements[i] for i in m.groups[grp]))
     outboard += m.nodal_mass[m.node("W"), 1]
     V = sim.params.static_tire_load_n - outboard * g
     sec = m.elements[m.groups["lower_arm_inner"][-1]].section
@@ -166,7 +168,7 @@ def test_checkpoint_restores_bit_identically_and_commands_are_clamped():
     for row in rest:
         other.advance(2.0)
         assert np.array_equal(other.values, row)
-    with pytest.raises(ParameterError, match="checkpoint state"):
+    with pytest.raises(CheckpointError, match="checkpoint state"):
         other.restore({**cp, "state": [0.0] * 5})
 
 

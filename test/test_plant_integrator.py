@@ -4,6 +4,7 @@ import json
 import numpy as np
 import pytest
 
+from suspension_sim.errors import CheckpointError
 from suspension_sim.plant import QuarterCarParams
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario, load_scenario
@@ -53,12 +54,17 @@ def test_checkpoint_resume_is_bit_identical():
 
 
 def test_restore_rejects_foreign_checkpoint():
-    from suspension_sim.params import ParameterError
     sim = Simulation(load_scenario("mr_test1_bump"))
     cp = sim.checkpoint()
     other = Simulation(load_scenario("sweeper_bump_a_5kph"))
-    with pytest.raises(ParameterError, match="scenario"):
+    with pytest.raises(CheckpointError, match="scenario"):
         other.restore(cp)
     cp["state"] = [0.0, float("nan"), 0.0, 0.0, 0.0]
-    with pytest.raises(ParameterError, match="state"):
+    with pytest.raises(CheckpointError, match="state"):
         sim.restore(cp)
+    cp = sim.checkpoint()
+    cp["step_index"], cp["state"] = -1, [0.01] + cp["state"][1:]
+    before = sim.checkpoint()
+    with pytest.raises(CheckpointError, match="step_index"):
+        sim.restore(cp)
+    assert sim.checkpoint() == before      # a refused checkpoint leaves the simulation as it was

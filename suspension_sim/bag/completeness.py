@@ -25,7 +25,7 @@ import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from suspension_sim.params import ParameterError
+from suspension_sim.errors import BagFormatError
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
@@ -46,7 +46,7 @@ _STATUS_NAMES = {0: "IDLE", 1: "RUNNING", 2: "FINISHED", 3: "ABORTED", 4: "FAULT
 _FINISHED = 2
 
 
-class IncompleteBagError(ParameterError):
+class IncompleteBagError(BagFormatError):
     """A bag is not a complete record of a finished run (and that was not allowed)."""
 
 

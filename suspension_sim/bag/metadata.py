@@ -12,7 +12,8 @@ from typing import Any
 
 import yaml
 
-from suspension_sim.params import ParameterError, read_yaml_file
+from suspension_sim.errors import BagFormatError
+from suspension_sim.params import read_yaml_file
 
 METADATA_FILE = "metadata.yaml"
 RESTORE_COMMAND = "suspension_bag_restore"  # console script of suspension_sim.bag.restore
@@ -109,9 +110,10 @@ def read_metadata(bag_dir: str | Path) -> dict[str, Any]:
     """The ``rosbag2_bagfile_information`` mapping of a bag directory."""
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
-        raise ParameterError(f"bag {bag_dir} has no {METADATA_FILE}; if it was interrupted run: {RESTORE_COMMAND} {bag_dir}")
+        raise BagFormatError(f"bag {bag_dir} has no {METADATA_FILE}; "
+                             f"if it was interrupted run: {RESTORE_COMMAND} {bag_dir}")
     doc = read_yaml_file(path, f"a rosbag2 {METADATA_FILE} is required; {RESTORE_COMMAND} {bag_dir} rewrites it")[0]
     info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
     if not isinstance(info, dict):
-        raise ParameterError(f"{path} has no 'rosbag2_bagfile_information' mapping; not a rosbag2 bag")
+        raise BagFormatError(f"{path} has no 'rosbag2_bagfile_information' mapping; not a rosbag2 bag")
     return info

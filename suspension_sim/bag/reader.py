@@ -26,6 +26,7 @@ from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag import definition
 from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
+from suspension_sim.errors import BagFormatError
 from suspension_sim.params import ParameterError
 
 
@@ -53,9 +54,9 @@ def check_mcap_file(path: str | Path) -> Path:
         with open(path, "rb") as fh:
             head = fh.read(len(MCAP0_MAGIC))
     except OSError as exc:
-        raise ParameterError(f"bag file '{path}' cannot be read: {exc.strerror or exc}") from None
+        raise BagFormatError(f"bag file '{path}' cannot be read: {exc.strerror or exc}") from None
     if head != MCAP0_MAGIC:
-        raise ParameterError(f"bag file '{path}' is not an MCAP file (it does not start with the MCAP magic "
+        raise BagFormatError(f"bag file '{path}' is not an MCAP file (it does not start with the MCAP magic "
                              "bytes); give a bag directory or a .mcap file written by a recorder")
     return path
 
@@ -133,7 +134,7 @@ class BagSource:
 
     def _add_topic(self, channel: Channel, schema: Schema | None) -> None:
         if schema is None:
-            raise ParameterError(f"bag '{self.path}': topic {channel.topic} has no schema; not a ROS 2 bag")
+            raise BagFormatError(f"bag '{self.path}': topic {channel.topic} has no schema; not a ROS 2 bag")
         self.topics.setdefault(channel.topic, TopicInfo(
             channel.topic, schema.name, schema.data.decode(),
             channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", "")))
@@ -142,7 +143,7 @@ class BagSource:
 def _inside(bag_dir: Path, relative) -> str:
     """A metadata.yaml file entry, refused if it points outside the bag directory."""
     if not isinstance(relative, str) or Path(relative).is_absolute() or ".." in Path(relative).parts:
-        raise ParameterError(f"bag '{bag_dir}': {METADATA_FILE} lists file {relative!r}; only names inside "
+        raise BagFormatError(f"bag '{bag_dir}': {METADATA_FILE} lists file {relative!r}; only names inside "
                              "the bag directory are allowed")
     return relative
 

@@ -22,7 +22,7 @@ from mcap.writer import CompressionType, Writer
 
 from suspension_sim.bag import definition, qos as qos_mod
 from suspension_sim.bag.metadata import RESTORE_COMMAND, BagSummary, TopicRecord, write_metadata
-from suspension_sim.errors import SuspensionError
+from suspension_sim.errors import BagWriteError
 from suspension_sim.params import ParameterError, check_choice, check_int
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -52,10 +52,6 @@ class _WriteThrough:
 
     def close(self) -> None:
         os.close(self._fd)
-
-
-class BagWriteError(SuspensionError, OSError):
-    """Writing the bag failed; the bag keeps everything up to the last completed chunk."""
 
 
 def bag_file_name(bag_dir: Path) -> str:

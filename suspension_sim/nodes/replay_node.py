@@ -32,7 +32,7 @@ from suspension_sim.bag import qos as qos_mod
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_sim.bag.rerun import RecordedRun
-from suspension_sim.errors import RunTimeoutError
+from suspension_sim.errors import RunTimeoutError, SuspensionError
 from suspension_sim.params import ParameterError, ParamSpec, check_nonnegative, check_positive
 from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATE_TOPIC
 from suspension_sim.ros.parameters import declare_specs
@@ -94,7 +94,7 @@ class ReplayNode(Node):
                                    loop=cfg["loop"], should_stop=self._stop.is_set):
                 self._topic_publishers[msg.topic].publish(msg.data)
                 self.published += 1
-        except ParameterError as exc:
+        except SuspensionError as exc:   # a bag that turns out torn mid-playback, an offset past its end
             self.get_logger().error(str(exc))
         for publisher in self._topic_publishers.values():  # let reliable subscribers get the tail
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))

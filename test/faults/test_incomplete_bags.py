@@ -21,6 +21,7 @@ from suspension_sim.bag.completeness import SeqTracker, check_bag, require_compl
 from suspension_sim.bag.playback import load_messages
 from suspension_sim.bag.reader import BagSource
 from suspension_sim.bag.writer import BagWriter
+from suspension_sim.errors import BagFormatError, ParameterError
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.ros.convert import fill_state
 from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
@@ -150,7 +151,7 @@ def test_restore_and_replay_refuse_non_mcap_files_and_touch_nothing_else(tmp_pat
     text = tmp_path / "notes.mcap"
     text.write_text("not a bag\n")
     for action in (lambda p: BagSource(p), lambda p: load_messages(p), lambda p: restore.restore_bag(p)):
-        with pytest.raises(completeness.ParameterError, match="is not an MCAP file"):
+        with pytest.raises(BagFormatError, match="is not an MCAP file"):
             action(text)
     assert restore.main([str(text)]) == 2
     # a real but interrupted bag file lying in a folder that is not its bag directory
@@ -160,7 +161,7 @@ def test_restore_and_replay_refuse_non_mcap_files_and_touch_nothing_else(tmp_pat
     (cut / "cut_0.mcap").rename(loose / "copy.mcap")
     (loose / "other.txt").write_text("keep me")
     before = {p.name: p.read_bytes() for p in loose.iterdir()}
-    with pytest.raises(completeness.ParameterError, match="not the bag file of its directory"):
+    with pytest.raises(ParameterError, match="not the bag file of its directory"):
         restore.restore_bag(loose / "copy.mcap")
     assert {p.name: p.read_bytes() for p in loose.iterdir()} == before
     # a metadata.yaml pointing outside its bag is refused, not followed
@@ -168,5 +169,5 @@ def test_restore_and_replay_refuse_non_mcap_files_and_touch_nothing_else(tmp_pat
     meta = yaml.safe_load((evil / "metadata.yaml").read_text())
     meta["rosbag2_bagfile_information"]["relative_file_paths"] = ["../fine/fine_0.mcap"]
     (evil / "metadata.yaml").write_text(yaml.safe_dump(meta))
-    with pytest.raises(completeness.ParameterError, match="only names inside the bag directory"):
+    with pytest.raises(BagFormatError, match="only names inside the bag directory"):
         BagSource(evil)
