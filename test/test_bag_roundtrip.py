@@ -66,7 +66,8 @@ def make_messages(rng):
     return out
 
 
-QOS = {"/state": CONTROL_QOS, "/command": CONTROL_QOS, "/status": STATUS_QOS, "/stress": CONTROL_QOS, "/clock": CLOCK_QOS}
+QOS = {"/state": CONTROL_QOS, "/command": CONTROL_QOS, "/status": STATUS_QOS, "/stress": CONTROL_QOS,
+       "/clock": CLOCK_QOS}
 
 
 @pytest.fixture(scope="module")

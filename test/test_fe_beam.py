@@ -13,13 +13,13 @@ from test_fe_timoshenko_frequencies import ss_frequencies_hz
 # SPEC section 6 validation problem.
 L, B, H, E, RHO, KAPPA, NU, Q = 4.0, 0.2, 0.4, 9.8e9, 500.0, 0.8333, 0.3, 100.0
 G = E / (2 * (1 + NU))
-A, I = B * H, B * H ** 3 / 12
+A, INERTIA_M4 = B * H, B * H ** 3 / 12
 MAT = {"E_pa": E, "nu": NU, "rho_kgpm3": RHO}
 SEC = {"type": "rectangle", "b_m": B, "h_m": H, "kappa": KAPPA}
 
 
 def spec_static_midspan():
-    return 5 * Q * L ** 4 / (384 * E * I) + Q * L ** 2 / (8 * KAPPA * G * A)
+    return 5 * Q * L ** 4 / (384 * E * INERTIA_M4) + Q * L ** 2 / (8 * KAPPA * G * A)
 
 
 def bending_frequencies(model, result):
@@ -37,13 +37,13 @@ def test_spec_beam_static_midspan(supports):
     w_mid = -u[m.dof("beam.4", "v")]
     assert w_mid == pytest.approx(spec_static_midspan(), rel=1e-6)
     # The shear term is a real part of the answer (about 2.4 %), not round-off.
-    assert w_mid > 1.02 * 5 * Q * L ** 4 / (384 * E * I)
+    assert w_mid > 1.02 * 5 * Q * L ** 4 / (384 * E * INERTIA_M4)
 
 
 def test_cantilever_tip_deflection_eb_and_timoshenko():
     P = 1000.0
-    for theory, expected in (("euler_bernoulli", P * L ** 3 / (3 * E * I)),
-                             ("timoshenko", P * L ** 3 / (3 * E * I) + P * L / (KAPPA * G * A))):
+    for theory, expected in (("euler_bernoulli", P * L ** 3 / (3 * E * INERTIA_M4)),
+                             ("timoshenko", P * L ** 3 / (3 * E * INERTIA_M4) + P * L / (KAPPA * G * A))):
         m = straight_beam(L, 3, MAT, SEC, theory, "clamped", "free")
         u = m.static(m.load_vector([("B", "v", -P)]))
         assert -u[m.dof("B", "v")] == pytest.approx(expected, rel=1e-9)
@@ -71,7 +71,7 @@ def test_timoshenko_tends_to_euler_bernoulli_when_slender():
         ratios.append(f["timoshenko"] / f["euler_bernoulli"])
     assert ratios[0] < ratios[1] < ratios[2] < 1.0
     k = np.pi / 1.0
-    rayleigh_hz = np.sqrt(E * I * k ** 4 / (RHO * A + RHO * I * k ** 2)) / (2 * np.pi)
+    rayleigh_hz = np.sqrt(E * INERTIA_M4 * k ** 4 / (RHO * A + RHO * INERTIA_M4 * k ** 2)) / (2 * np.pi)
     assert ratios[0] == pytest.approx(ss_frequencies_hz(1.0, 1)[0] / rayleigh_hz, rel=1e-3)
     assert ratios[2] > 0.998
 
@@ -102,7 +102,7 @@ def test_element_invariants():
         # shapes, so its consistent inertia is exact: rho A L^3 / 3 + rho I L.
         rotation = np.array([0, 0, 1, 0, length, 1.0])
         M = mass_local(RHO, sec, length, phi, False, True)
-        assert rotation @ M @ rotation == pytest.approx(RHO * (A * length ** 3 / 3 + I * length), rel=1e-12)
+        assert rotation @ M @ rotation == pytest.approx(RHO * (A * length ** 3 / 3 + INERTIA_M4 * length), rel=1e-12)
 
 
 def test_section_properties_and_errors():

@@ -8,7 +8,7 @@ from suspension_sim.params import ParameterError
 
 E, NU, RHO = 210e9, 0.3, 7850.0
 SEC = {"type": "circle", "d_m": 0.02}
-I = np.pi * 0.02 ** 4 / 64
+INERTIA_M4 = np.pi * 0.02 ** 4 / 64
 LENGTH = 1.2
 
 
@@ -28,12 +28,12 @@ def test_buckling_load_matches_euler(start, end, k_factor):
     ref = axial_forces_under_top_load(m, -1.0)          # 1 N compression
     assert np.allclose(ref, -1.0)
     lam, _ = buckling_load_factors(m, ref)
-    assert lam[0] == pytest.approx(np.pi ** 2 * E * I / (k_factor * LENGTH) ** 2, rel=2e-3)
+    assert lam[0] == pytest.approx(np.pi ** 2 * E * INERTIA_M4 / (k_factor * LENGTH) ** 2, rel=2e-3)
 
 
 def test_compression_lowers_and_tension_raises_bending_frequency():
     m = column(start="pinned", end="roller")
-    p_cr = np.pi ** 2 * E * I / LENGTH ** 2
+    p_cr = np.pi ** 2 * E * INERTIA_M4 / LENGTH ** 2
     f0 = modal_analysis(m, 1).frequencies_hz[0]
     for ratio in (0.5, -0.5):   # compression at half the critical load, then tension
         f = modal_analysis(m, 1, axial_forces_n=np.full(len(m.elements), -ratio * p_cr)).frequencies_hz[0]

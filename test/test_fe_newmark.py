@@ -17,8 +17,8 @@ SEC = {"type": "rectangle", "b_m": B, "h_m": H, "kappa": KAPPA}
 
 def static_midspan(E_pa):
     G = E_pa / (2 * (1 + NU))
-    A, I = B * H, B * H ** 3 / 12
-    return 5 * Q * L ** 4 / (384 * E_pa * I) + Q * L ** 2 / (8 * KAPPA * G * A)
+    A, inertia_m4 = B * H, B * H ** 3 / 12
+    return 5 * Q * L ** 4 / (384 * E_pa * inertia_m4) + Q * L ** 2 / (8 * KAPPA * G * A)
 
 
 def midspan_history(material, dt, n_steps):

@@ -22,7 +22,7 @@ from suspension_sim.fe.sections import section_from_params
 # SPEC section 6 validation beam (b = 0.2 m, h = 0.4 m), its length set by the slenderness.
 B, H, E, RHO, KAPPA, NU = 0.2, 0.4, 9.8e9, 500.0, 0.8333, 0.3
 G = E / (2 * (1 + NU))
-A, I = B * H, B * H ** 3 / 12
+A, INERTIA_M4 = B * H, B * H ** 3 / 12
 MAT = {"E_pa": E, "nu": NU, "rho_kgpm3": RHO}
 SEC = {"type": "rectangle", "b_m": B, "h_m": H, "kappa": KAPPA}
 SLENDERNESS = (20, 10, 5, 3, 2)
@@ -35,12 +35,12 @@ def ss_frequencies_hz(length_m, n_modes=3):
     psi = P cos kx (k = n pi / L), rho A rho I / (kGA) w^4 - (rho A + rho I k^2
     + rho A E I k^2 / (kGA)) w^2 + E I k^4 = 0, both roots; n = 0 leaves w^2 = kGA / (rho I)."""
     kga = KAPPA * G * A
-    w2 = [kga / (RHO * I)]
+    w2 = [kga / (RHO * INERTIA_M4)]
     for n in range(1, n_modes + 1):
         k = n * np.pi / length_m
-        a = RHO * A * RHO * I / kga
-        b = RHO * A + RHO * I * k ** 2 + RHO * A * E * I * k ** 2 / kga
-        c = E * I * k ** 4
+        a = RHO * A * RHO * INERTIA_M4 / kga
+        b = RHO * A + RHO * INERTIA_M4 * k ** 2 + RHO * A * E * INERTIA_M4 * k ** 2 / kga
+        c = E * INERTIA_M4 * k ** 4
         d = np.sqrt(b * b - 4 * a * c)
         w2 += [(b - d) / (2 * a), (b + d) / (2 * a)]
     return np.sqrt(np.sort(w2)[:n_modes]) / (2 * np.pi)
@@ -52,8 +52,8 @@ def cantilever_equation(w_radps, length_m):
     2 + (b^2 (r^2 - s^2)^2 + 2) cosh(b alpha) cos(b beta)
       - b (r^2 + s^2) / sqrt(1 - b^2 r^2 s^2) sinh(b alpha) sin(b beta) = 0.
     Above the cut-off b r s = 1 alpha turns imaginary; complex arithmetic keeps one real form."""
-    b = np.sqrt(RHO * A * w_radps ** 2 * length_m ** 4 / (E * I))
-    r2, s2 = I / (A * length_m ** 2), E * I / (KAPPA * G * A * length_m ** 2)
+    b = np.sqrt(RHO * A * w_radps ** 2 * length_m ** 4 / (E * INERTIA_M4))
+    r2, s2 = INERTIA_M4 / (A * length_m ** 2), E * INERTIA_M4 / (KAPPA * G * A * length_m ** 2)
     root = np.sqrt((r2 - s2) ** 2 + 4 / b ** 2 + 0j)
     alpha, beta = np.sqrt((root - (r2 + s2)) / 2), np.sqrt((root + (r2 + s2)) / 2)
     value = (2 + (b * b * (r2 - s2) ** 2 + 2) * np.cosh(b * alpha) * np.cos(b * beta)
@@ -64,7 +64,7 @@ def cantilever_equation(w_radps, length_m):
 def cantilever_frequencies_hz(length_m, n_modes=3):
     # Timoshenko frequencies lie below the Euler-Bernoulli ones (more kinetic energy, one
     # constraint less), so roots are bracketed on a fine grid up to the EB third root.
-    eb_third = 7.854757 ** 2 * np.sqrt(E * I / (RHO * A)) / length_m ** 2
+    eb_third = 7.854757 ** 2 * np.sqrt(E * INERTIA_M4 / (RHO * A)) / length_m ** 2
     grid = np.linspace(1e-3, 1.01 * eb_third, 20001)
     values = cantilever_equation(grid, length_m)
     brackets = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))[:n_modes]
@@ -126,4 +126,4 @@ def test_euler_bernoulli_limit_is_the_hermite_mass():
                                          [-36.0, -3 * L, 36.0, -3 * L], [3 * L, -L * L, -3 * L, 4 * L * L]])
     bending = np.ix_([1, 2, 4, 5], [1, 2, 4, 5])
     assert np.array_equal(mass_local(RHO, sec, L, 0.0, False, False)[bending], hermite)
-    assert np.array_equal(mass_local(RHO, sec, L, 0.0, False, True)[bending], hermite + slope * RHO * I)
+    assert np.array_equal(mass_local(RHO, sec, L, 0.0, False, True)[bending], hermite + slope * RHO * INERTIA_M4)

@@ -109,7 +109,8 @@ def test_every_per_law_executable_starts_declares_its_law_and_stops_on_sigint():
             executor = make_executor(ctx, probe)
             for law in STRATEGIES:
                 client = AsyncParameterClient(probe, f"exe_{law}")
-                assert spin_until(executor, lambda: client.services_are_ready(), 60.0), f"{law}_controller never came up"
+                assert spin_until(executor, lambda: client.services_are_ready(), 60.0), (
+                    f"{law}_controller never came up")
                 future = client.get_parameters(["strategy"])
                 assert spin_until(executor, future.done, 30.0)
                 assert future.result().values[0].string_value == law

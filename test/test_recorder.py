@@ -238,7 +238,8 @@ def test_sigkill_leaves_a_readable_prefix_and_bag_restore_completes_it(tmp_path)
     total = sum(len(v["log_time_ns"]) for v in prefix.values())
     with RosbagsReader(out) as reader:  # needs the index and metadata.yaml
         assert reader.message_count == total
-        assert {c.topic: c.msgcount for c in reader.connections} == {t: len(v["log_time_ns"]) for t, v in prefix.items()}
+        assert ({c.topic: c.msgcount for c in reader.connections}
+                == {t: len(v["log_time_ns"]) for t, v in prefix.items()})
     with open(out / "killed_0.mcap", "rb") as fh:
         assert make_reader(fh).get_summary().statistics.message_count == total
     assert (out / "killed_0.mcap.interrupted").exists()

@@ -70,7 +70,8 @@ def test_static_load_gives_hand_beam_stress_and_unit_dlf(arm, mode):
     # Shear at the bushing's neutral axis: the reaction F/2 through the section.
     sec = arm.model.elements[0].section
     k = r.point_names.index("inner_pivot_neutral")
-    assert abs(r.static["shear"][k]) == pytest.approx(sec.shear_stress_factor * STATIC_STRUT_N / 2 / sec.area_m2, rel=1e-4)
+    assert abs(r.static["shear"][k]) == pytest.approx(sec.shear_stress_factor * STATIC_STRUT_N / 2 / sec.area_m2,
+                                                      rel=1e-4)
 
 
 def test_recorded_force_adds_to_preload_through_the_lever(arm):
@@ -89,7 +90,8 @@ def test_transient_matches_quasi_static_for_slow_loads(arm):
     slow = history(t, spring_force_n=1500.0 * np.sin(2 * np.pi * t), damper_force_n=0.0)
     qs, tr = analyse(arm, slow, "quasi_static"), analyse(arm, slow, "transient")
     j = qs.point_names.index("strut_mount_bottom")
-    assert np.max(np.abs(tr.stresses["normal"][:, j] - qs.stresses["normal"][:, j])) < 2e-3 * qs.points[j].peak_von_mises_pa
+    assert (np.max(np.abs(tr.stresses["normal"][:, j] - qs.stresses["normal"][:, j]))
+            < 2e-3 * qs.points[j].peak_von_mises_pa)
 
 
 CANTILEVER = {

@@ -34,17 +34,21 @@ def one_line_error(action) -> str:
 
 LOADERS = {"params": lambda path: load_params_file(path, node="simulator"), "road": MeasuredProfile}
 FAULTS = [  # (loader, file body, what the one line must say besides the file name)
-    ("params", b"simulator:\n  ros__parameters:\n    duration_s: [1, 2\n", ":4:1: YAML syntax error: expected ',' or ']'"),
-    ("params", b"simulator:\n  ros__parameters:\n\tplant: x\n", ":3:1: YAML syntax error: found character '\\t'"),
+    ("params", b"simulator:\n  ros__parameters:\n    duration_s: [1, 2\n",
+     ":4:1: YAML syntax error: expected ',' or ']'"),
+    ("params", b"simulator:\n  ros__parameters:\n\tplant: x\n",
+     ":3:1: YAML syntax error: found character '\\t'"),
     ("params", b"simulator:\n  ros__parameters:\n    name: \"\xe9t\xe9\"\n", ":3: byte 0xe9 is not UTF-8 text"),
     ("params", b"x: \x00\n", ":1: character 0 is not allowed in YAML"),
     ("params", b"a: 1\n---\nb: 2\n", ":2:1: YAML syntax error: but found another document"),
     ("params", b"- simulator\n- ros__parameters\n", ":1: the top level is a list"),
     ("params", b"# nothing\n", ": the file is empty"),
-    ("params", b"simulator:\n  parameters:\n    plant: x\n", ":1: section 'simulator' has no 'ros__parameters' mapping"),
+    ("params", b"simulator:\n  parameters:\n    plant: x\n",
+     ":1: section 'simulator' has no 'ros__parameters' mapping"),
     ("params", b"simulator:\n  ros__parameters:\n    - 1\n", ":3: 'ros__parameters' of 'simulator' is a list"),
     ("params", b"simulator:\n  ros__parameters:\n    plant: x\n    7: 2\n", ":4: parameter name 7 is not allowed"),
-    ("params", b"simualtor:\n  ros__parameters:\n    plant: x\n", "section 'simualtor' is close: did you mean 'simulator'?"),
+    ("params", b"simualtor:\n  ros__parameters:\n    plant: x\n",
+     "section 'simualtor' is close: did you mean 'simulator'?"),
     ("params", b"simulator:\n  ros__parameters:\n    seed: 1\n    plant: x\n    seed: 2\n",
      ":5: 'seed' is given twice (first on line 3)"),
     ("params", b"simulator:\n  ros__parameters: {a: !!python/object/apply:os.system [ls]}\n",
@@ -56,7 +60,8 @@ FAULTS = [  # (loader, file body, what the one line must say besides the file na
     ("road", b"0,0\n1\n", ":2: 1 field(s) in '1'; at least 2"),
     ("road", b"0,0,1\n1,0\n", ":2: 2 fields where the rows above have 3"),
     ("road", b"distance_m,height_m\n", "has 0 data row(s)"),
-    ("road", b"0,0\n1,25\n", "height 25.0 m at distance 1.0 m (data row 2) is beyond the physical bound of a road profile: |height| <= 0.5 m"),
+    ("road", b"0,0\n1,25\n",
+     "height 25.0 m at distance 1.0 m (data row 2) is beyond the physical bound of a road profile: |height| <= 0.5 m"),
     ("road", b"0,0\n1,-0.6\n", "height -0.6 m"),
 ]
 
@@ -79,7 +84,8 @@ def test_scenario_values_are_located_and_misspellings_suggest_the_known_name(tmp
                                                                      "(did you mean 'road.height_m'")
     bad_value = write(tmp_path, "value.yaml", "simulator:\n  ros__parameters:\n    plant: sedan_mr\n\n"
                                               "    duration_s: -1.0\n")
-    assert one_line_error(lambda: load_scenario(bad_value)).startswith(f"{bad_value}:5: duration_s = -1.0 s is out of range")
+    assert one_line_error(lambda: load_scenario(bad_value)).startswith(
+        f"{bad_value}:5: duration_s = -1.0 s is out of range")
     boolean = write(tmp_path, "bool.yaml", "simulator:\n  ros__parameters:\n    duration_s: true\n")
     assert "duration_s = True is not a number" in one_line_error(lambda: load_scenario(boolean))
 
