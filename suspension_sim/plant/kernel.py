@@ -1,6 +1,6 @@
-"""Numba kernel of the quarter-car plant: force laws, RK4 substeps, one control period.
+"""Numba kernels of the plants: the quarter car (force laws, RK4 substeps) and the FE corner (Newmark map).
 
-Every compiled function of the plant lives in this one module on purpose: numba's
+Every compiled function of the plants lives in this one module on purpose: numba's
 on-disk cache (``cache=True``) is invalidated per source file, so a kernel that called
 njit functions from other modules could keep running stale machine code after an edit.
 The Python classes in springs.py, dampers.py, strut.py, tire.py wrap these functions
@@ -14,6 +14,24 @@ times t_k + j*h/2 (see :func:`suspension_sim.plant.quarter_car.road_time_grid`).
 stepping Simulation hands over a block of such rows, ``z_r_rows``, with the matching
 ``stamps``: (seq, t_s, x_m, speed_mps) of every sample of the block, row i the sample at
 the start of period i, row i+1 the one at its end (STAMP_FIELDS).
+
+FE corner plant (the second part of the module). The linear structure (mass, damping,
+stiffness, viscoelastic branches of the FE model) is one Newmark step written as a dense
+map ``x' = A x + B f`` on the state x = [u, v, a, q...] of the free DOFs
+(:meth:`NewmarkStepper.transition_matrices`: the effective matrix is factorised once, A and
+B are built from it). Two forces are not linear and enter ``f`` at the end of each step
+(implicit, as Newmark treats loads):
+
+* g0: strut force along the strut, ``-(F_MR(e, e', i) + F_stop(e))`` (tension positive
+  resists extension, so the ends are pulled together), with e the strut elongation;
+* g1: the tire lift-off correction at the wheel centre, ``F_tire - k_t (z_r - z_u)``
+  (zero while in contact; the linear tire spring itself is part of K).
+
+Observations y = P x = [e, e', z_u] are affine in g: y = y_lin + S g with
+y_lin = P (A x + b_road z_r), S = P B G. The 2x2 system g = g(y_lin + S g) is solved by
+Newton's method with a finite-difference Jacobian (at most ``FE_MAX_NEWTON`` iterations, so
+the run is deterministic and bit-identical however it is driven). It uses the quarter
+car's force laws (one MR model in the code base).
 """
 from __future__ import annotations
 
@@ -370,28 +388,7 @@ def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, reco
                 record[r, f, k] = out[fields[f]]
 
 
-# === FE corner plant ======================================================================
-"""Numba kernel of the FE corner plant: Newmark one-step map plus the nonlinear strut and tire.
-
-The linear structure (mass, damping, stiffness, viscoelastic branches of the FE model)
-is one Newmark step written as a dense map ``x' = A x + B f`` on the state
-x = [u, v, a, q...] of the free DOFs (:meth:`NewmarkStepper.transition_matrices`: the
-effective matrix is factorised once, A and B are built from it). Two forces are not
-linear and enter ``f`` at the end of each step (implicit, as Newmark treats loads):
-
-* g0: strut force along the strut, ``-(F_MR(e, e', i) + F_stop(e))`` (tension positive
-  resists extension, so the ends are pulled together), with e the strut elongation;
-* g1: the tire lift-off correction at the wheel centre, ``F_tire - k_t (z_r - z_u)``
-  (zero while in contact; the linear tire spring itself is part of K).
-
-Observations y = P x = [e, e', z_u] are affine in g: y = y_lin + S g with
-y_lin = P (A x + b_road z_r), S = P B G. The 2x2 system g = g(y_lin + S g) is solved by
-Newton's method with a finite-difference Jacobian (at most ``MAX_NEWTON`` iterations, so
-the run is deterministic and bit-identical however it is driven).
-
-It uses the force laws above (one MR model in the code base), and lives in this module
-so numba's per-file cache invalidation covers it too.
-"""
+# === FE corner plant (its model is in the module docstring) ===============================
 
 FE_MAX_NEWTON = 12
 #: Newton stops when the strut/tire force update is below this [N] (+ relative part).
