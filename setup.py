@@ -1,4 +1,4 @@
-"""ament_python package `semiactive_suspension` (Python packages suspension_sim, suspension_ctrl).
+"""ament_python package `semiactive_suspension` (Python packages suspension_sim, suspension_ctrl, suspension_common).
 
 The same file serves `colcon build` in a ROS 2 workspace and `pip install -e .` in the
 project's virtual environment (see scripts/bootstrap.py for the venv's ros2-run layout).
@@ -52,7 +52,7 @@ TOOLS = {
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(include=["suspension_sim*", "suspension_ctrl*"]),
+    packages=find_packages(include=["suspension_sim*", "suspension_ctrl*", "suspension_common*"]),
     package_data={"": ["*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

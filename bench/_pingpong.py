@@ -17,7 +17,7 @@ from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_sim.ros.convert import fill_state
-from suspension_sim.ros.interface import CONTROL_QOS, HISTORY_QOS
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import Simulation
 

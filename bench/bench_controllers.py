@@ -38,7 +38,8 @@ def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
     from rclpy.experimental import EventsExecutor
     from suspension_msgs.msg import DamperCommand, SuspensionState
 
-    from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
+    from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+    from suspension_common.ros.qos import CONTROL_QOS
 
     from suspension_ctrl.nodes.controller_node import ControllerNode
 

@@ -28,9 +28,10 @@ from suspension_msgs.msg import SimStatus  # noqa: E402
 from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
 from suspension_ctrl.registry import STRATEGIES, make_controller  # noqa: E402
 from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
-from suspension_sim.params import check_choice, check_int  # noqa: E402
-from suspension_sim.ros.interface import STATUS_QOS, STATUS_TOPIC  # noqa: E402
-from suspension_sim.ros.spin import make_executor  # noqa: E402
+from suspension_common.params import check_choice, check_int  # noqa: E402
+from suspension_common.ros.qos import STATUS_QOS
+from suspension_common.topics import STATUS_TOPIC  # noqa: E402
+from suspension_common.ros.spin import make_executor  # noqa: E402
 from suspension_sim.runner import run_offline  # noqa: E402
 from suspension_sim.scenario import load_scenario  # noqa: E402
 

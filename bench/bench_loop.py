@@ -43,10 +43,10 @@ from _pingpong import PingNode, PongNode  # noqa: E402  (bench/ is on sys.path w
 from suspension_ctrl.nodes.controller_node import ControllerNode  # noqa: E402
 from suspension_ctrl.registry import STRATEGIES  # noqa: E402
 from suspension_sim.nodes.simulator_node import SimulatorNode  # noqa: E402
-from suspension_sim.params import ParameterError, check_choice, check_int  # noqa: E402
-from suspension_sim.ros.interface import (COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_QOS,  # noqa: E402
-                                          STATUS_TOPIC)
-from suspension_sim.ros.spin import make_executor, run_node  # noqa: E402
+from suspension_common.params import ParameterError, check_choice, check_int  # noqa: E402
+from suspension_common.topics import COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import STATUS_QOS
+from suspension_common.ros.spin import make_executor, run_node  # noqa: E402
 
 CONTROL_PERIOD_S = 1e-3
 GOAL_RATIO = 0.8

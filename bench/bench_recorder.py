@@ -34,7 +34,8 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
 
 from suspension_sim.bag.reader import read_bag  # noqa: E402
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC  # noqa: E402
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:

@@ -18,9 +18,9 @@ import numpy as np
 
 from suspension_sim.analysis.feb_bands import derive_feb_bands
 from suspension_sim.analysis.frequency_response import DEFAULT_GRID_FILE, current_label, current_map, load_grid
-from suspension_sim.params import check_range
+from suspension_common.params import check_range
 from suspension_sim.plant.presets import load_preset
-from suspension_sim.tool import tool_main
+from suspension_common.tool import tool_main
 
 
 def _fmt(bands) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from suspension_sim.params import ParamSpec
+from suspension_common.params import ParamSpec
 
 from .estimator_pool import EstimatorPool
 from .filters import band_limited_integrator

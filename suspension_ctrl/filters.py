@@ -11,7 +11,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from suspension_sim.params import ParameterError, check_int, check_positive
+from suspension_common.params import ParameterError, check_int, check_positive
 
 
 class RecursiveFilter:

@@ -26,7 +26,7 @@ from collections import deque
 
 from scipy import signal
 
-from suspension_sim.params import ParameterError, ParamSpec, check_int, check_nonnegative, check_positive
+from suspension_common.params import ParameterError, ParamSpec, check_int, check_nonnegative, check_positive
 
 from .filters import RecursiveFilter
 

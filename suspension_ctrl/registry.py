@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from suspension_sim.params import (ParameterError, ParamsFile, ParamSpec, check_choice, check_positive, flatten,
-                                   load_params_file, resolve_config_file, unknown_names_message, validate_all)
+from suspension_common.params import (ParameterError, ParamsFile, ParamSpec, check_choice, check_positive, flatten,
+                                      load_params_file, resolve_config_file, unknown_names_message, validate_all)
 
 from .estimator_pool import EstimatorPool
 from .failsafe import Controller

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Mapping
 
-from suspension_sim.params import ParameterError, ParamSpec
+from suspension_common.params import ParameterError, ParamSpec
 
 from .measurements import signal_fields
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from suspension_sim.errors import RunTimeoutError
-from suspension_sim.tool import tool_main
+from suspension_common.errors import RunTimeoutError
+from suspension_common.tool import tool_main
 
 DEFAULT_SCENARIOS = ("mr_test1_bump", "mr_test2_iso_d")
 DEFAULT_CONTROLLERS = ("passive", "feb", "mix1")

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .fe.newmark import NewmarkStepper
-from .params import ParameterError, load_params_file, resolve_config_file
+from suspension_common.params import ParameterError, load_params_file, resolve_config_file
 from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams

@@ -8,12 +8,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .params import ParameterError, check_positive
+from suspension_common.params import ParameterError, check_positive
 from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
 from .scenario import Scenario
-from .tool import tool_main
+from suspension_common.tool import tool_main
 from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample, make_simulation
 
 Controller = Callable[[StateSample], float]

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from .params import (ParamSpec, config_names, config_path, flatten, load_params_file,
-                     resolve_config_file, validate_all)
+from suspension_common.params import (ParamSpec, config_names, config_path, flatten, load_params_file,
+                                      resolve_config_file, validate_all)
 from .road.factory import ROAD_PARAMETERS
 from .road.speed import SpeedProfile
 

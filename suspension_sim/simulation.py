@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CheckpointError
-from .params import ParameterError, check_int
+from suspension_common.errors import CheckpointError
+from suspension_common.params import ParameterError, check_int
 from .plant import kernel
 from .plant.presets import load_preset
 from .plant.quarter_car import QuarterCarParams, road_time_grid

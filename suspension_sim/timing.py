@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from suspension_sim.params import check_positive
+from suspension_common.params import check_positive
 
 #: Histogram range and resolution: edges LOWEST_S * BIN_RATIO**k up to at least HIGHEST_S.
 LOWEST_S = 1e-6

@@ -14,7 +14,7 @@ import pytest
 
 from suspension_sim.analysis.feb_bands import better_bands, complement, derive_feb_bands
 from suspension_sim.analysis.transfer_function import quarter_car_response
-from suspension_sim.params import ParameterError, config_path, load_params_file
+from suspension_common.params import ParameterError, config_path, load_params_file
 
 M_S, M_U, K_S, K_T = 415.0, 80.0, 43.2e3, 225e3
 

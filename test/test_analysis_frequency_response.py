@@ -9,7 +9,7 @@ import pytest
 
 from suspension_sim.analysis.frequency_response import FrequencyGrid, current_map, load_grid
 from suspension_sim.analysis.transfer_function import quarter_car_response
-from suspension_sim.params import ParameterError, config_path, load_params_file
+from suspension_common.params import ParameterError, config_path, load_params_file
 from suspension_sim.plant.presets import load_preset
 from suspension_sim.plant.quarter_car import QuarterCarParams
 

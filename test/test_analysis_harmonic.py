@@ -5,7 +5,7 @@ from scipy import linalg
 
 from suspension_sim.analysis.harmonic import harmonic_gain, required_duration, steady_window
 from suspension_sim.analysis.transfer_function import quarter_car_response
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 
 def test_harmonic_gain_rejects_offset_harmonics_and_transient():

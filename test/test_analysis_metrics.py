@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from suspension_sim.analysis.metrics import METRIC_INFO, compute_metrics
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 FS = 1000.0
 T_END = 20.0

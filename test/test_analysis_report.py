@@ -9,7 +9,7 @@ from suspension_sim.analysis.frequency_response import FrequencyGrid, current_ma
 from suspension_sim.analysis.metrics import METRIC_INFO, compute_metrics
 from suspension_sim.analysis.report import frequency_report, matrix_report
 from suspension_sim.analysis.scenario_matrix import bump_family, load_matrix, plant_reference, run_matrix
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.plant.presets import load_preset
 from suspension_sim.runner import Trajectory
 

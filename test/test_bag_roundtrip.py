@@ -22,8 +22,8 @@ from suspension_sim.bag import definition
 from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.restore import restore_bag
 from suspension_sim.bag.writer import BagWriteError, BagWriter
-from suspension_sim.params import ParameterError
-from suspension_sim.ros.interface import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
+from suspension_common.params import ParameterError
+from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
 
 N = 50
 T0_NS = 1_700_000_000_000_000_000

@@ -131,7 +131,7 @@ def test_mix1_estimated_velocity_is_published_and_tracks_truth():
 
 
 def test_integrator_refuses_cutoff_near_nyquist():
-    from suspension_sim.params import ParameterError
+    from suspension_common.params import ParameterError
     with pytest.raises(ParameterError, match="integrator_cutoff_hz"):
         band_limited_integrator(1, 300.0, DT)
 
@@ -139,7 +139,7 @@ def test_integrator_refuses_cutoff_near_nyquist():
 def test_band_pass_edges_one_rounding_apart_are_refused_by_name():
     """lo < hi, yet lo/(fs/2) == hi/(fs/2): SciPy cannot design the filter; the user gets a
     ParameterError naming both edges (found by the fuzz test), not a ValueError."""
-    from suspension_sim.params import ParameterError
+    from suspension_common.params import ParameterError
 
     lo, hi = 3.97162513923631, 3.9716251392363104
     assert lo < hi and not lo / 500.0 < hi / 500.0

@@ -12,7 +12,7 @@ from suspension_ctrl.measurements import (MODE_CONTINUOUS, MODE_FAILSAFE, MODE_H
 from suspension_ctrl.registry import (STRATEGIES, all_law_specs, check_params, controller_from_preset,
                                       controller_specs, law_specs, load_preset, make_controller)
 from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
-from suspension_sim.params import ParameterError, config_path
+from suspension_common.params import ParameterError, config_path
 
 DT = 0.001
 TRUE = {"use_true_velocity": True}

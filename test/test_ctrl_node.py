@@ -14,8 +14,9 @@ from suspension_msgs.msg import DamperCommand, SuspensionState
 from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, signal_fields
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import STRATEGIES, make_controller
-from suspension_sim.params import ParameterError
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC
+from suspension_common.params import ParameterError
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS
 
 pytestmark = pytest.mark.ros
 TIMEOUT_S = 5.0

@@ -19,10 +19,10 @@ from suspension_sim.analysis.scenario_matrix import plant_reference
 from suspension_sim.bag.frames import read_bag_frames
 from suspension_sim.bag.reader import read_bag
 from suspension_sim.bag.writer import BagWriter
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.ros.convert import fill_state, stamp
-from suspension_sim.ros.interface import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
+from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
 from suspension_sim.runner import Trajectory, run_offline
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS, make_simulation

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.stress import SNCurve, get_material, miner_damage, rainflow_cycles, sn_curve_for
 
 

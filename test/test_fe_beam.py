@@ -7,7 +7,7 @@ from suspension_sim.fe import modal_analysis
 from suspension_sim.fe.beams import straight_beam
 from suspension_sim.fe.elements import mass_local, shear_parameter, stiffness_local
 from suspension_sim.fe.sections import section_from_params
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from test_fe_timoshenko_frequencies import ss_frequencies_hz
 
 # SPEC section 6 validation problem.

@@ -4,7 +4,7 @@ import pytest
 
 from suspension_sim.fe import buckling_load_factors, modal_analysis
 from suspension_sim.fe.beams import straight_beam
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 E, NU, RHO = 210e9, 0.3, 7850.0
 SEC = {"type": "circle", "d_m": 0.02}

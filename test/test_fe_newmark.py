@@ -8,7 +8,7 @@ import scipy.linalg as sla
 from suspension_sim.fe import NewmarkState, NewmarkStepper, Wiechert, modal_damping_matrix, rayleigh_coefficients
 from suspension_sim.fe.beams import straight_beam
 from suspension_sim.fe.damping import maxwell_recursion
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 # SPEC validation beam (section 6).
 L, B, H, E, RHO, KAPPA, NU, Q = 4.0, 0.2, 0.4, 9.8e9, 500.0, 0.8333, 0.3, 100.0

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
-from suspension_sim.errors import CheckpointError
-from suspension_sim.params import ParameterError, config_path, load_params_file
+from suspension_common.errors import CheckpointError
+from suspension_common.params import ParameterError, config_path, load_params_file
 from suspension_sim.fe_simulation import FESimulation, load_plant_preset
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario, load_scenario

@@ -17,7 +17,8 @@ from ros_helpers import Collector, spin_until
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import make_controller
 from suspension_sim.nodes.simulator_node import SimulatorNode
-from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STRESS_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS
+from suspension_common.topics import STATE_TOPIC, STRESS_TOPIC
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import STATE_FIELDS, make_simulation

@@ -6,7 +6,7 @@ import yaml
 from suspension_sim.fe import NewmarkStepper, load_fe_model, modal_analysis
 from suspension_sim.fe.loader import resolve_model_path
 from suspension_sim.fe.modal_report import main as modal_main
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from scipy import signal
 
 from suspension_sim.analysis.iso2631 import (sample_rate_of, weighted_acceleration, weighted_rms, wk_gain,
                                              wk_sos)
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 # ISO 2631-1:1997 Table 3, Wk column (x 1000).
 TABLE3_WK = {0.5: 418, 1.0: 482, 1.6: 494, 2.0: 531, 2.5: 631, 4.0: 967, 5.0: 1039, 6.3: 1054, 8.0: 1036,

@@ -25,9 +25,9 @@ from websockets.sync.client import connect
 from ros_fixtures import make_executor, ros_context, spin_until
 from suspension_sim.bag.definition import definition_text
 from suspension_sim.nodes.live_view_node import TOPICS, LiveViewNode
-from suspension_sim.params import ParameterError
-from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, \
-    STRESS_TOPIC
+from suspension_common.params import ParameterError
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS, STATUS_QOS
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 MESSAGE_DATA = 0x01

@@ -17,7 +17,8 @@ from suspension_msgs.msg import SimStatus, SuspensionState
 
 from ros_helpers import Collector, spin_until
 from suspension_ctrl.registry import make_controller
-from suspension_sim.ros.interface import HISTORY_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS, STATUS_QOS
+from suspension_common.topics import STATE_TOPIC, STATUS_TOPIC
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 

@@ -100,7 +100,7 @@ def test_publish_and_receive(ros_node, msg_type):
 
 
 def test_field_writer_and_reader_act_as_the_properties():
-    from suspension_sim.ros.convert import field_reader, field_writer
+    from suspension_common.ros.fields import field_reader, field_writer
     names = ("seq", "current_a", "controller")
     write, read = field_writer(smsg.DamperCommand, names), field_reader(smsg.DamperCommand, names)
     values = (7, 1.25, "feb")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.plant import kernel, load_preset
 from suspension_sim.plant.batch import harmonic_road, roads_at_speed, simulate_batch
 from suspension_sim.road import make_road

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from suspension_sim.errors import CheckpointError
+from suspension_common.errors import CheckpointError
 from suspension_sim.plant import QuarterCarParams
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario, load_scenario

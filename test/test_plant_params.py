@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-from suspension_sim.params import ParameterError, load_params_file
+from suspension_common.params import ParameterError, load_params_file
 from suspension_sim.plant import (ConstantRateSpring, QuarterCarParams, TableSpring, list_presets, load_preset)
 from suspension_sim.plant.presets import PRESET_DIR
 from suspension_sim.runner import run_offline

@@ -26,8 +26,8 @@ from suspension_sim.bag import restore
 from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.rerun import rerun
 from suspension_sim.nodes import recorder_node
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS,
-                                          STATUS_TOPIC, STRESS_TOPIC)
+from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
+from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parent.parent

@@ -20,8 +20,9 @@ from suspension_sim.bag.rerun import compare, load_run, rerun
 from suspension_sim.bag.rerun import main as rerun_main
 from suspension_sim.bag.writer import BagWriter
 from suspension_sim.nodes.replay_node import ReplayNode, RerunClient
-from suspension_sim.params import ParameterError
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_common.params import ParameterError
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS
 
 N = 100
 PERIOD_NS = 10_000_000  # 10 ms between states: the bag spans 0.99 s

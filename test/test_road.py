@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.road import (ISO8608Road, MeasuredProfile, RoadSequence, HalfSineBump, make_road,
                                  standard_bumps, ROAD_PARAMETERS, ROAD_TYPES)
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.road import SpeedProfile
 from suspension_sim.scenario import Scenario
 from suspension_sim.simulation import Simulation

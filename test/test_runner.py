@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.runner import Trajectory, run_offline
 from suspension_sim.scenario import load_scenario

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from suspension_sim.params import config_path, load_params_file
+from suspension_common.params import config_path, load_params_file
 
 PACKAGE = "semiactive_suspension"
 PREFIX = Path(sys.prefix)

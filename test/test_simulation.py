@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suspension_sim.params import ParameterError, load_params_file
+from suspension_common.params import ParameterError, load_params_file
 from suspension_sim.plant import kernel
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, list_scenarios, load_scenario
 from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample, make_simulation

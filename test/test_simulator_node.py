@@ -19,8 +19,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 from ros_helpers import Collector, spin_until
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import make_controller
-from suspension_sim.ros.interface import (COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, RESET_SERVICE,
-                                          STATE_TOPIC, STATUS_QOS, STATUS_TOPIC)
+from suspension_common.topics import COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS, STATUS_QOS
 from suspension_sim.nodes.simulator_node import SimulatorNode
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario

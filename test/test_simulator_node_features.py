@@ -24,9 +24,9 @@ from ros_helpers import Collector, spin_until
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.bag.writer import BagWriter
 from suspension_sim.nodes import recorder_node, replay_node, simulator_node
-from suspension_sim.params import ParamSpec, config_path
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS,
-                                          RESET_SERVICE, STATE_TOPIC)
+from suspension_common.params import ParamSpec, config_path
+from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, HISTORY_QOS
+from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC
 from test_simulator_node import FINISHED, final_status, graph, ros, simulator  # noqa: F401 (fixtures)
 
 DT_S = 0.001   # control period of the default scenario (mr_test1_bump)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from suspension_sim.bag import reader
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.runner import Trajectory
 from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
 from suspension_sim.stress import (analyse, get_material, load_component, load_history, load_materials,

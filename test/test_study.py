@@ -15,7 +15,7 @@ import pytest
 
 from suspension_sim.analysis.metrics import compute_metrics
 from suspension_sim.analysis.scenario_matrix import plant_reference
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.plant.presets import load_preset as load_plant
 from suspension_sim.runner import run_offline
 from suspension_sim.study import load_results, load_study, open_executor, run_study

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from suspension_msgs.msg import SimStatus
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 from suspension_sim.ros.convert import fill_timing
 from suspension_sim.timing import BIN_RATIO, LOWEST_S, TimingStats, TimingSummary
 

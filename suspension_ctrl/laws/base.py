@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from suspension_sim.params import ParameterError, ParamSpec
+from suspension_common.params import ParameterError, ParamSpec
 
 from ..estimator_pool import EstimatorPool
 from ..measurements import MODE_CONTINUOUS, MODE_HARD, MODE_SOFT, ControlOutput, Measurements

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
-from suspension_sim.params import ParameterError, ParamSpec
+from suspension_common.params import ParameterError, ParamSpec
 
 from ..frequency_estimator import SPECS as ESTIMATOR_SPECS, ZeroCrossingFrequencyEstimator
 from ..measurements import ControlOutput, Measurements

@@ -11,7 +11,7 @@ Velocity form (as printed in the MR study, one derivative lower): hard if
 """
 from __future__ import annotations
 
-from suspension_sim.params import ParamSpec
+from suspension_common.params import ParamSpec
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
 from ..measurements import ControlOutput, Measurements

@@ -1,7 +1,7 @@
 """Passive: a constant current, the reference every semi-active law is compared with."""
 from __future__ import annotations
 
-from suspension_sim.params import ParamSpec
+from suspension_common.params import ParamSpec
 
 from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law, check_current_within

@@ -8,7 +8,7 @@ zs' z_def' > 0) otherwise. ``switching_function`` is the product of the chosen l
 """
 from __future__ import annotations
 
-from suspension_sim.params import ParamSpec
+from suspension_common.params import ParamSpec
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
 from ..measurements import ControlOutput, Measurements

@@ -21,11 +21,12 @@ import math
 from rclpy.node import Node
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
-from suspension_sim.params import ParamSpec
-from suspension_sim.ros.convert import field_reader, field_writer
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
-from suspension_sim.ros.parameters import declare_specs, validating_callback
-from suspension_sim.ros.spin import run_node
+from suspension_common.params import ParamSpec
+from suspension_common.ros.fields import field_reader, field_writer
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
+from suspension_common.ros.parameters import declare_specs, validating_callback
+from suspension_common.ros.spin import run_node
 
 from ..measurements import MODE_FAILSAFE, Measurements, signal_fields
 from ..registry import NODE_SPECS, check_params, controller_specs, make_controller

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ..bag.completeness import add_allow_incomplete_option
-from ..tool import tool_main
+from suspension_common.tool import tool_main
 
 
 def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentParser,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import ParameterError, check_range
+from suspension_common.params import ParameterError, check_range
 
 Band = tuple[float, float]
 

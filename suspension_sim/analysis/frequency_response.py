@@ -19,8 +19,8 @@ from typing import Mapping
 import numpy as np
 from tqdm import tqdm
 
-from ..params import (ParameterError, check_int, check_nonnegative, check_positive, config_path,
-                      load_params_file, require)
+from suspension_common.params import (ParameterError, check_int, check_nonnegative, check_positive, config_path,
+                                      load_params_file, require)
 from ..plant.batch import harmonic_road, simulate_batch
 from ..plant.quarter_car import QuarterCarParams
 from .harmonic import harmonic_gain, required_duration, steady_window

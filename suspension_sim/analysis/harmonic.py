@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import ParameterError, check_positive
+from suspension_common.params import ParameterError, check_positive
 
 
 def harmonic_phasor(t_s: np.ndarray, y: np.ndarray, frequency_hz: float) -> np.ndarray:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from ..params import ParameterError, check_positive
+from suspension_common.params import ParameterError, check_positive
 
 # Table A.2 of ISO 2631-1 for Wk (these are the standard's definition, not tuning values).
 F1_HZ, F2_HZ = 0.4, 100.0

@@ -12,11 +12,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..params import ParameterError, check_nonnegative, check_positive
+from suspension_common.params import ParameterError, check_nonnegative, check_positive
+from suspension_common.topics import STATE_TOPIC
 from .iso2631 import sample_rate_of, weighted_rms
-
-#: Topic of the SuspensionState samples (as suspension_sim.ros.interface, which needs rclpy).
-STATE_TOPIC = "/suspension/state"
 
 #: SuspensionState fields the metrics read.
 REQUIRED_FIELDS = ("t_s", "a_s_mps2", "z_def_m", "v_def_mps", "z_t_m", "tire_force_n", "damper_force_n",

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
-from ..params import ParameterError
+from suspension_common.params import ParameterError
 
 
 @dataclass

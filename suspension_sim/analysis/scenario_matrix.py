@@ -14,13 +14,14 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from ..params import (ParameterError, check_choice, check_finite, check_int, check_name_list, check_positive,
-                      config_path, load_params_file, require)
+from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_name_list,
+                                      check_positive, config_path, load_params_file, require)
 from ..plant.presets import load_preset as load_plant
 from ..road.bumps import standard_bumps
 from ..runner import Trajectory, run_offline
 from ..scenario import Scenario, load_scenario
-from .metrics import METRIC_INFO, STATE_TOPIC, compute_metrics
+from suspension_common.topics import STATE_TOPIC
+from .metrics import METRIC_INFO, compute_metrics
 
 DEFAULT_MATRIX_FILE = config_path("analysis", "scenario_matrix.yaml")
 SAVE_FORMATS = ("none", "npz", "bag")
@@ -222,7 +223,7 @@ def write_state_bag(traj: Trajectory, path: Path) -> Path:
     from ..bag.writer import BagWriter
     from ..plant.kernel import OUT_FIELDS
     from ..ros.convert import fill_state
-    from ..ros.interface import HISTORY_QOS
+    from suspension_common.ros.qos import HISTORY_QOS
 
     state_cls = message_class("suspension_msgs/msg/SuspensionState")
     rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import check_nonnegative, check_positive
+from suspension_common.params import check_nonnegative, check_positive
 
 #: Response field (SuspensionState name) -> label of its gain over the road input.
 RESPONSES: dict[str, str] = {

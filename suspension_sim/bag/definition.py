@@ -15,7 +15,7 @@ import re
 import sys
 from pathlib import Path
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 SEPARATOR = "=" * 80
 

@@ -19,7 +19,7 @@ from typing import Iterable
 import pandas as pd
 
 from suspension_sim.bag.reader import read_bag
-from suspension_sim.params import ParameterError, check_choice
+from suspension_common.params import ParameterError, check_choice
 
 INDEXES = ("stamp", "log_time")
 #: Columns holding a message's own time (ns), in order of preference.

@@ -12,8 +12,8 @@ from typing import Any
 
 import yaml
 
-from suspension_sim.errors import BagFormatError
-from suspension_sim.params import read_yaml_file
+from suspension_common.errors import BagFormatError
+from suspension_common.params import read_yaml_file
 
 METADATA_FILE = "metadata.yaml"
 RESTORE_COMMAND = "suspension_bag_restore"  # console script of suspension_sim.bag.restore

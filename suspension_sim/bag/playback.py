@@ -10,7 +10,7 @@ import time
 from typing import Callable, Iterable, Iterator
 
 from suspension_sim.bag.reader import BagSource, RawMessage
-from suspension_sim.params import ParameterError, check_nonnegative, check_positive
+from suspension_common.params import ParameterError, check_nonnegative, check_positive
 
 _MAX_SLEEP_S = 0.05  # wake at least this often to notice a stop request
 

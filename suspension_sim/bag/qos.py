@@ -11,7 +11,7 @@ from typing import Any, Iterable
 
 import yaml
 
-from suspension_sim.params import ParameterError
+from suspension_common.params import ParameterError
 
 _POLICIES = ("history", "reliability", "durability", "liveliness")
 _DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")

@@ -26,8 +26,8 @@ from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag import definition
 from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
-from suspension_sim.errors import BagFormatError
-from suspension_sim.params import ParameterError
+from suspension_common.errors import BagFormatError
+from suspension_common.params import ParameterError
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ from typing import Any, Callable
 from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
-from suspension_sim.params import ParameterError, check_nonnegative
-from suspension_sim.tool import tool_main
+from suspension_common.params import ParameterError, check_nonnegative
+from suspension_common.tool import tool_main
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"

@@ -18,8 +18,8 @@ from mcap.writer import MCAP0_MAGIC
 from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
 from suspension_sim.bag.reader import BagSource, check_mcap_file
 from suspension_sim.bag.writer import BagWriter, bag_file_name
-from suspension_sim.params import ParameterError
-from suspension_sim.tool import tool_main
+from suspension_common.params import ParameterError
+from suspension_common.tool import tool_main
 
 INTERRUPTED_SUFFIX = ".interrupted"
 

@@ -22,8 +22,8 @@ from mcap.writer import CompressionType, Writer
 
 from suspension_sim.bag import definition, qos as qos_mod
 from suspension_sim.bag.metadata import RESTORE_COMMAND, BagSummary, TopicRecord, write_metadata
-from suspension_sim.errors import BagWriteError
-from suspension_sim.params import ParameterError, check_choice, check_int
+from suspension_common.errors import BagWriteError
+from suspension_common.params import ParameterError, check_choice, check_int
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 LIBRARY = "semiactive_suspension bag writer"

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ..params import check_choice
+from suspension_common.params import check_choice
 from .loader import build_model
 from .model import FrameModel
 

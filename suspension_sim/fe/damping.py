@@ -9,7 +9,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .eigen import dense, lowest_modes
-from ..params import ParameterError, check_nonnegative, check_positive, check_range, require
+from suspension_common.params import ParameterError, check_nonnegative, check_positive, check_range, require
 
 
 @dataclass(frozen=True)

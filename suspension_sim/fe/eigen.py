@@ -7,7 +7,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ..params import ParameterError
+from suspension_common.params import ParameterError
 
 
 def dense(A: Any) -> np.ndarray:

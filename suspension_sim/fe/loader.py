@@ -13,8 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from ..params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
-                      check_positive, check_range, require, resolve_config_file)
+from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
+                                      check_positive, check_range, require, resolve_config_file)
 from .damping import Wiechert, rayleigh_coefficients
 from .elements import THEORIES, ElementMaterial, FrameElement
 from .model import DIRECTIONS, FrameModel

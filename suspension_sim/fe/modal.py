@@ -8,7 +8,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..params import ParameterError, check_int
+from suspension_common.params import ParameterError, check_int
 from .eigen import lowest_modes
 from .model import FrameModel
 

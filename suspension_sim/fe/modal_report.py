@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..tool import tool_main
+from suspension_common.tool import tool_main
 from .loader import load_fe_model
 from .modal import ModalResult, modal_analysis
 from .model import FrameModel

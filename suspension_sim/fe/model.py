@@ -13,7 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..params import ParameterError, check_choice
+from suspension_common.params import ParameterError, check_choice
 from .damping import modal_damping_matrix, rayleigh_matrix
 from .elements import FrameElement
 from .springs import Spring

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 
-from ..params import ParameterError, check_positive, check_range
+from suspension_common.params import ParameterError, check_positive, check_range
 from .damping import maxwell_recursion
 from .model import FrameModel
 

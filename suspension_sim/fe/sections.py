@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from ..params import ParameterError, check_positive, check_choice, require
+from suspension_common.params import ParameterError, check_positive, check_choice, require
 
 SECTION_TYPES = ("rectangle", "rect_tube", "circle", "tube", "generic")
 

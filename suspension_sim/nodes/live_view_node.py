@@ -22,10 +22,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from suspension_sim.bag import definition
 from suspension_sim.bag.completeness import COMMAND_TYPE, STATE_TYPE, STATUS_TYPE, header_seq
-from suspension_sim.params import ParameterError, ParamSpec
-from suspension_sim.ros.interface import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC, STATUS_QOS
-from suspension_sim.ros.parameters import declare_specs, validating_callback
-from suspension_sim.ros.spin import run_node
+from suspension_common.params import ParameterError, ParamSpec
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.ros.qos import STATUS_QOS
+from suspension_common.ros.parameters import declare_specs, validating_callback
+from suspension_common.ros.spin import run_node
 
 NODE_NAME = "live_view"
 STRESS_TYPE = "suspension_msgs/msg/ComponentStress"

@@ -41,11 +41,11 @@ from suspension_sim.bag import definition
 from suspension_sim.bag.completeness import SEQ_TYPES, STATE_TYPE, STATUS_TYPE, SeqTracker, custom_data, \
     describe_gaps, header_seq
 from suspension_sim.bag.writer import COMPRESSIONS, BagWriteError, BagWriter
-from suspension_sim.params import ParameterError, ParamSpec, config_path, load_params_file
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC,
-                                          STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
-from suspension_sim.ros.parameters import declare_specs
-from suspension_sim.ros.spin import run_node
+from suspension_common.params import ParameterError, ParamSpec, config_path, load_params_file
+from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
+from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.ros.parameters import declare_specs
+from suspension_common.ros.spin import run_node
 
 NODE_NAME = "recorder"
 DISCOVERY_PERIOD_S = 0.2

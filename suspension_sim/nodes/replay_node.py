@@ -32,11 +32,12 @@ from suspension_sim.bag import qos as qos_mod
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_sim.bag.rerun import RecordedRun
-from suspension_sim.errors import RunTimeoutError, SuspensionError
-from suspension_sim.params import ParameterError, ParamSpec, check_nonnegative, check_positive
-from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATE_TOPIC
-from suspension_sim.ros.parameters import declare_specs
-from suspension_sim.ros.spin import make_executor, run_node
+from suspension_common.errors import RunTimeoutError, SuspensionError
+from suspension_common.params import ParameterError, ParamSpec, check_nonnegative, check_positive
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS
+from suspension_common.ros.parameters import declare_specs
+from suspension_common.ros.spin import make_executor, run_node
 
 REPLAY_DEPTH = 1000  # publisher history: a slow subscriber still gets a burst at rate 10
 ACK_TIMEOUT_S = 1.0  # at the end, wait this long for reliable subscribers to acknowledge

@@ -50,13 +50,14 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, SuspensionState
 
-from suspension_sim.params import ParameterError, ParamSpec
-from suspension_sim.ros.convert import field_reader, fill_state, stamp
-from suspension_sim.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
-from suspension_sim.ros.interface import (CLOCK_QOS, CLOCK_TOPIC, COMMAND_TOPIC, HISTORY_QOS, RESET_SERVICE,
-                                          SERVICE_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC, STRESS_TOPIC)
-from suspension_sim.ros.parameters import declare_specs, descriptor, validating_callback
-from suspension_sim.ros.spin import run_node
+from suspension_common.params import ParameterError, ParamSpec
+from suspension_common.ros.fields import field_reader
+from suspension_sim.ros.convert import fill_state, stamp
+from suspension_common.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
+from suspension_common.ros.qos import CLOCK_QOS, HISTORY_QOS, SERVICE_QOS, STATUS_QOS
+from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.ros.parameters import declare_specs, descriptor, validating_callback
+from suspension_common.ros.spin import run_node
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
 from suspension_sim.simulation import Simulation, make_simulation

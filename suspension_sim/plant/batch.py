@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..params import ParameterError, check_int, check_positive
+from suspension_common.params import ParameterError, check_int, check_positive
 from . import kernel
 from .quarter_car import QuarterCarParams, road_time_grid
 

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import ParameterError, check_choice, check_finite, check_nonnegative, require
+from suspension_common.params import ParameterError, check_choice, check_finite, check_nonnegative, require
 from . import kernel
 
 MR_TERMS = ("fc", "c0", "c1", "k0", "k1")

@@ -17,7 +17,7 @@ import numpy as np
 from ..fe.damping import rayleigh_coefficients
 from ..fe.loader import load_fe_model
 from ..fe.model import FrameModel
-from ..params import ParameterError, check_choice, check_finite, check_range, require
+from suspension_common.params import ParameterError, check_choice, check_finite, check_range, require
 from ..stress.recovery import RecoveryPoint, recovery_points_from_params
 from . import kernel
 from .dampers import LinearDamper, MRDamper, damper_from_params

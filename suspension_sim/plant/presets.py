@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import ParameterError, config_names, config_path, load_params_file, resolve_config_file
+from suspension_common.params import ParameterError, config_names, config_path, load_params_file, resolve_config_file
 from .quarter_car import QuarterCarParams
 
 PRESET_DIR = config_path("presets")

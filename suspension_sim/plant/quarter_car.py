@@ -12,7 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import ParameterError, check_finite, check_positive, require
+from suspension_common.params import ParameterError, check_finite, check_positive, require
 from . import kernel
 from .dampers import LinearDamper, MRDamper, damper_from_params
 from .springs import ConstantRateSpring, EndStops, TableSpring, spring_from_params

@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import ParameterError, check_finite, check_nonnegative, check_positive, require
+from suspension_common.params import ParameterError, check_finite, check_nonnegative, check_positive, require
 from . import kernel
 
 

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import check_positive, check_range
+from suspension_common.params import check_positive, check_range
 from . import kernel
 
 

@@ -6,7 +6,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import check_finite, check_positive, require
+from suspension_common.params import check_finite, check_positive, require
 from . import kernel
 
 

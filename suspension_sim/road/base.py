@@ -5,7 +5,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..params import ParameterError
+from suspension_common.params import ParameterError
 
 
 class Road:

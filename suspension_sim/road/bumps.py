@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-from ..params import (check_choice, check_finite, check_int, check_nonnegative, check_positive, config_path,
-                      load_params_file)
+from suspension_common.params import (check_choice, check_finite, check_int, check_nonnegative, check_positive,
+                                      config_path, load_params_file)
 from .base import Road
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ..params import ParameterError, ParamSpec, check_choice, check_positive, validate_all
+from suspension_common.params import ParameterError, ParamSpec, check_choice, check_positive, validate_all
 from .base import FlatRoad, Road, RoadSequence
 from .bumps import HalfSineBump, SineBump, StepBump, standard_bump
 from .harmonic import SWEEP_LAWS, Harmonic, SineSweep, SteppedSine

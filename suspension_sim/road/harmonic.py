@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import check_choice, check_finite, check_int, check_positive
+from suspension_common.params import check_choice, check_finite, check_int, check_positive
 from .base import FlatRoad, Road, RoadSequence
 
 

@@ -19,7 +19,8 @@ import threading
 import numpy as np
 from numba import njit
 
-from ..params import ParameterError, check_choice, check_finite, check_int, check_nonnegative, check_positive
+from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
+                                      check_positive)
 from .base import Road
 
 REFERENCE_SPATIAL_FREQUENCY_CPM = 0.1

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import ParameterError, check_finite, read_numeric_csv
+from suspension_common.params import ParameterError, check_finite, read_numeric_csv
 from .base import Road
 
 #: Largest |height| accepted from a measured profile [m]. A profile is the road relative

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import ParameterError, check_finite, check_nonnegative
+from suspension_common.params import ParameterError, check_finite, check_nonnegative
 
 
 class SpeedProfile:

@@ -1,4 +1,4 @@
-"""The thin ROS 2 shell shared by every node: topic names, QoS, parameters, spinning.
+"""The simulator's ROS messages from its core samples (the shared ROS shell is :mod:`suspension_common.ros`)."""
+from .convert import fill_state, fill_timing, set_stamp, stamp
 
-Only this subpackage and the ``*_node`` modules import rclpy; the core never does.
-"""
+__all__ = ["fill_state", "fill_timing", "set_stamp", "stamp"]

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..fe.loader import build_model, read_model_file
 from ..fe.model import DIRECTIONS, FrameModel
-from ..params import ParameterError, check_choice, check_finite, require
+from suspension_common.params import ParameterError, check_choice, check_finite, require
 from .fatigue import SNCurve, sn_curve_for
 from .materials import Material, get_material
 from .recovery import StressMaps, recovery_points_from_params, stress_maps

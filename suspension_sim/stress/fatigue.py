@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import rainflow
 
-from ..params import ParameterError, check_choice, check_positive, check_range, config_path, load_params_file, require
+from suspension_common.params import (ParameterError, check_choice, check_positive, check_range, config_path,
+                                      load_params_file, require)
 from .materials import Material
 
 MEAN_STRESS = ("goodman", "none")

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import CSV_SEPARATORS, ParameterError, read_text_file
+from suspension_common.params import CSV_SEPARATORS, ParameterError, read_text_file
+from suspension_common.topics import STATE_TOPIC
 
-STATE_TOPIC = "/suspension/state"
 CSV_FORM = ("a CSV with a header row of SuspensionState field names (t_s, chassis_force_n, ...) and "
             "comma-separated rows is required")
 

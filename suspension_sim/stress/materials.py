@@ -4,7 +4,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..params import ParameterError, check_choice, check_positive, check_range, config_path, load_params_file, require
+from suspension_common.params import (ParameterError, check_choice, check_positive, check_range, config_path,
+                                      load_params_file, require)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from typing import Mapping
 import numpy as np
 
 from ..fe.newmark import NewmarkState, NewmarkStepper
-from ..params import ParameterError, check_choice, require
+from suspension_common.params import ParameterError, check_choice, require
 from .component import ComponentModel
 from .fatigue import miner_damage, rainflow_cycles
 from .recovery import STRESS_KINDS, complete_stresses

@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..fe.model import FrameModel
-from ..params import ParameterError, check_choice, check_range, require
+from suspension_common.params import ParameterError, check_choice, check_range, require
 from .equivalent import signed_von_mises, von_mises_beam
 
 STRESS_KINDS = ("axial", "bending", "shear")

@@ -14,7 +14,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..bag.completeness import add_allow_incomplete_option, require_complete
-from ..tool import tool_main
+from suspension_common.tool import tool_main
 from .component import ComponentModel, load_component
 from .history import load_history
 from .postprocess import MODES, StressResult, analyse

@@ -6,8 +6,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..params import config_names
-from ..tool import tool_main
+from suspension_common.params import config_names
+from suspension_common.tool import tool_main
 from .design import load_study
 from .execution import IN_PROCESS, LOCAL, STEPPED_CHUNK_SIM_S, run_study
 

@@ -26,8 +26,9 @@ from scipy.stats import qmc
 
 from ..analysis.scenario_matrix import bump_family
 from ..fe_simulation import plant_from_params
-from ..params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
-                      load_params_file, resolve_config_file, unflatten, unknown_names_message, validate_all)
+from suspension_common.params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
+                                      load_params_file, resolve_config_file, unflatten, unknown_names_message,
+                                      validate_all)
 from ..road.factory import ROAD_PARAMETERS
 from ..scenario import Scenario, load_scenario
 

@@ -15,7 +15,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 import pandas as pd
 from tqdm import tqdm
 
-from ..params import ParameterError, check_int, check_positive
+from suspension_common.params import ParameterError, check_int, check_positive
 from ..plant.batch import MAX_GROUP_RUNS
 from .design import RunSpec, Study
 from .runs import batch_groups, batchable, run_chunk

@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import pandas as pd
 
 from ..analysis.metrics import METRIC_INFO
-from ..params import ParameterError
+from suspension_common.params import ParameterError
 from .design import Study
 from .runs import STRESS_COLUMNS
 

@@ -19,7 +19,7 @@ import yaml
 
 from ..analysis.metrics import METRIC_INFO, compute_metrics
 from ..analysis.scenario_matrix import plant_reference
-from ..params import ParameterError, check_choice, check_int, check_positive, flatten, unflatten
+from suspension_common.params import ParameterError, check_choice, check_int, check_positive, flatten, unflatten
 from .design import (ControllerSetting, PlantVariant, RoadCase, RunSpec, _ranges, check_keys, definition_digest,
                      load_roads)
 from .runs import plant_of, run_stepped

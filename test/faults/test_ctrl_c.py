@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from suspension_sim.errors import ParameterError, SuspensionError
-from suspension_sim.tool import tool_main
+from suspension_common.errors import ParameterError, SuspensionError
+from suspension_common.tool import tool_main
 
 BIN = Path(sys.executable).parent
 

@@ -17,7 +17,7 @@ from suspension_ctrl.measurements import (CONTROL_PERIOD_RANGE_S, MODE_CONTINUOU
 from suspension_ctrl.registry import (STRATEGIES, check_params, controller_from_preset, controller_specs, law_specs,
                                       make_controller)
 from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
-from suspension_sim.params import ParameterError, ParamSpec
+from suspension_common.params import ParameterError, ParamSpec
 
 DT = 0.001
 FIELDS = ("dt_s",) + tuple(f for f in Measurements.__dataclass_fields__ if f != "dt_s")

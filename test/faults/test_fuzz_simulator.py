@@ -14,7 +14,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus
 
 from ros_helpers import Collector, spin_until
 from suspension_sim.nodes.simulator_node import NODE_PARAMETERS, SimulatorNode
-from suspension_sim.ros.interface import COMMAND_TOPIC, HISTORY_QOS, STATUS_QOS, STATUS_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS, STATUS_QOS
 from suspension_sim.scenario import SCENARIO_PARAMETERS
 from test_simulator_node import ros  # noqa: F401  (module-scoped rclpy context)
 

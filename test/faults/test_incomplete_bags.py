@@ -21,10 +21,11 @@ from suspension_sim.bag.completeness import SeqTracker, check_bag, require_compl
 from suspension_sim.bag.playback import load_messages
 from suspension_sim.bag.reader import BagSource
 from suspension_sim.bag.writer import BagWriter
-from suspension_sim.errors import BagFormatError, ParameterError
+from suspension_common.errors import BagFormatError, ParameterError
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.ros.convert import fill_state
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, STATE_TOPIC, STATUS_QOS, STATUS_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 from suspension_sim.stress import report as stress_report

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from suspension_sim.analysis import cli
-from suspension_sim.params import ParameterError, ParamSpec, load_params_file, validate_all
+from suspension_common.params import ParameterError, ParamSpec, load_params_file, validate_all
 from suspension_sim.road import MeasuredProfile
 from suspension_sim.scenario import Scenario, load_scenario
 

@@ -20,7 +20,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from ros_helpers import spin_until
 from suspension_sim.nodes.simulator_node import GRAPH_CHECK_PERIOD_S
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from test_replay import TinyLaw, _closed_loop_bag
 from test_simulator_node import final_status, graph, ros, simulator  # noqa: F401  (fixtures)
 
@@ -103,7 +104,7 @@ def test_ctrl_c_ends_a_waiting_rerun_quietly(tmp_path):
 def test_ctrl_c_while_a_node_is_still_starting_ends_quietly_with_130():
     """run_node (every node executable): Ctrl-C before the node is up (here: inside its
     constructor) is no traceback, and the status says 'interrupted' (128 + SIGINT)."""
-    code = ("import sys; from suspension_sim.ros.spin import run_node\n"
+    code = ("import sys; from suspension_common.ros.spin import run_node\n"
             "def factory():\n    raise KeyboardInterrupt\n"
             "sys.exit(run_node(factory, ['simulator']))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_S)

@@ -17,7 +17,7 @@ from suspension_msgs.msg import SimStatus
 from ros_fixtures import spin_until
 from suspension_sim.bag.completeness import END_KEY, GAPS_KEY, MISSING_KEY, RUN_ID_KEY, check_bag
 from suspension_sim.bag.reader import BagSource, read_bag
-from suspension_sim.ros.interface import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
 from test_recorder import recorder_with_fake_simulator
 
 pytestmark = pytest.mark.ros

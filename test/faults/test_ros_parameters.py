@@ -7,7 +7,7 @@ from rclpy.context import Context
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.nodes.recorder_node import RecorderNode
 from suspension_sim.nodes.simulator_node import SimulatorNode
-from suspension_sim.ros.parameters import unknown_overrides_warning
+from suspension_common.ros.parameters import unknown_overrides_warning
 
 
 @pytest.mark.parametrize("cls, given, double, typo, meant", [

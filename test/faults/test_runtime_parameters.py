@@ -14,8 +14,8 @@ from std_srvs.srv import Trigger
 from suspension_msgs.msg import SimStatus
 
 from ros_helpers import spin_until
-from suspension_sim.params import CONFIG_DIR
-from suspension_sim.ros.interface import RESET_SERVICE
+from suspension_common.params import CONFIG_DIR
+from suspension_common.topics import RESET_SERVICE
 from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.ros

@@ -23,7 +23,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 from ros_helpers import spin_until
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.nodes.simulator_node import SimulatorNode
-from suspension_sim.ros.interface import COMMAND_TOPIC, CONTROL_QOS, HISTORY_QOS, STATE_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from test_simulator_node import assert_same_as_offline, final_status, graph, offline, ros, simulator  # noqa: F401
 
 pytestmark = pytest.mark.ros
@@ -144,7 +145,7 @@ def test_simulator_in_an_enclave_refuses_to_start_on_a_middleware_without_dds_se
 @pytest.mark.parametrize("executor_type", [rclpy.executors.SingleThreadedExecutor, EventsExecutor])
 def test_commands_reach_the_lock_under_either_executor_convention(executor_type):
     """rclpy 9.1's EventsExecutor hands a (msg, info) callback one tuple, the other executors
-    two arguments (suspension_sim/ros/graph.py): the simulator steps and locks under both."""
+    two arguments (suspension_common/ros/graph.py): the simulator steps and locks under both."""
     executor = executor_type()
     sim = simulator(duration_s=0.01, wait_for_subscribers=0, command_timeout_s=60.0)
     probe = rclpy.create_node("convention_probe")

@@ -17,7 +17,8 @@ import rclpy
 from suspension_msgs.msg import SimStatus
 
 from ros_helpers import Collector, spin_until
-from suspension_sim.ros.interface import STATUS_QOS, STATUS_TOPIC
+from suspension_common.ros.qos import STATUS_QOS
+from suspension_common.topics import STATUS_TOPIC
 from suspension_sim.scenario import Scenario, load_scenario
 from suspension_sim.simulation import make_simulation
 from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)

@@ -15,9 +15,9 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.task import Future
 
-from suspension_sim.errors import SuspensionError
-from suspension_sim.ros.parameters import unknown_overrides_warning
-from suspension_sim.tool import EXIT_INTERRUPTED, report_error
+from suspension_common.errors import SuspensionError
+from suspension_common.ros.parameters import unknown_overrides_warning
+from suspension_common.tool import EXIT_INTERRUPTED, report_error
 
 
 def make_executor():

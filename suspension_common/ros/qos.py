@@ -1,4 +1,4 @@
-"""Topic names and QoS profiles of the suspension graph, in one place for every node.
+"""QoS profiles of the suspension graph (topic names: :mod:`suspension_common.topics`).
 
 QoS choice: the control loop (state -> command) is RELIABLE + VOLATILE, KEEP_LAST.
 Reliable because lockstep mode must not lose a single state or command (a lost sample
@@ -16,13 +16,6 @@ FINISHED) at once. The reset service keeps SERVICE_DEPTH requests, so every one 
 burst of reset calls is answered (the default depth of 10 drops the rest unanswered).
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-STATE_TOPIC = "/suspension/state"
-COMMAND_TOPIC = "/suspension/command"
-STATUS_TOPIC = "/suspension/status"
-STRESS_TOPIC = "/suspension/stress"
-CLOCK_TOPIC = "/clock"
-RESET_SERVICE = "/suspension/reset"
 
 
 def _loop_qos(depth: int) -> QoSProfile:

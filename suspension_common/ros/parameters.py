@@ -7,7 +7,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from suspension_sim.params import ParamSpec, ParameterError, unknown_names_message
+from suspension_common.params import ParamSpec, ParameterError, unknown_names_message
 
 
 def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
