@@ -19,7 +19,7 @@ counters differ by the step in flight.
 from __future__ import annotations
 
 from bisect import bisect_right
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -89,6 +89,10 @@ class TimingSummary:
     lateness_max_s: float       # exact
     command_age_p99_s: float    # age of the applied command, simulated seconds
     command_age_max_s: float    # exact
+
+
+#: The TimingSummary fields that SimStatus carries under the same names (it counts steps itself).
+STATUS_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(TimingSummary) if f.name != "steps")
 
 
 class TimingStats:

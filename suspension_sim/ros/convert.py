@@ -5,7 +5,6 @@ The copies are compiled by :mod:`suspension_common.ros.fields`.
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 from operator import attrgetter
 
 from builtin_interfaces.msg import Time
@@ -13,7 +12,7 @@ from suspension_msgs.msg import SimStatus, SuspensionState
 
 from suspension_common.ros.fields import field_writer
 from suspension_sim.plant.kernel import OUT, OUT_FIELDS
-from suspension_sim.timing import TimingSummary
+from suspension_sim.timing import STATUS_FIELDS, TimingSummary
 
 
 _FLAGS = ("wheel_contact", "end_stop_active")
@@ -49,10 +48,8 @@ def fill_state(msg: SuspensionState, values, plant: str) -> bool:
     return math.isfinite(sum(floats))
 
 
-#: The SimStatus fields of a TimingSummary, all but ``steps`` (the status counts steps itself).
-_TIMING_FIELDS = tuple(f.name for f in fields(TimingSummary) if f.name != "steps")
-_WRITE_TIMING = field_writer(SimStatus, _TIMING_FIELDS)
-_READ_TIMING = attrgetter(*_TIMING_FIELDS)
+_WRITE_TIMING = field_writer(SimStatus, STATUS_FIELDS)
+_READ_TIMING = attrgetter(*STATUS_FIELDS)
 
 
 def fill_timing(msg: SimStatus, summary: TimingSummary) -> None:
