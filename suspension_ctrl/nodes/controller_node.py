@@ -46,12 +46,44 @@ _WRITE_COMMAND = field_writer(DamperCommand, (
 
 
 def node_specs(default_strategy: str) -> tuple[ParamSpec, ...]:
+    """Every parameter the controller node declares, with ``default_strategy`` as the strategy's default.
+
+    Parameters
+    ----------
+    default_strategy : str
+        One of the registry's laws.
+
+    Returns
+    -------
+    tuple of ParamSpec
+        ``strategy``, ``control_period_s``, then every law parameter and measurement range.
+    """
     strategy, period = NODE_SPECS
     return (ParamSpec(strategy.name, default_strategy, strategy.description, choices=strategy.choices),
             period) + controller_specs()
 
 
 class ControllerNode(Node):
+    """One DamperCommand per SuspensionState, by the law the ``strategy`` parameter selects (see the module).
+
+    Its ROS parameters are :func:`node_specs`; each may be changed while running (an invalid
+    value or pair is refused and the old value stays).
+
+    Parameters
+    ----------
+    strategy : str, optional
+        Default of the ``strategy`` parameter.
+    node_name : str, optional
+        ROS node name.
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``, ``context``).
+
+    Raises
+    ------
+    ParameterError
+        If a parameter (or a law's cross-check of them) is refused at start-up.
+    """
+
     def __init__(self, strategy: str = "passive", node_name: str = "controller", **kwargs):
         super().__init__(node_name, **kwargs)
         self._specs = node_specs(strategy)
@@ -136,7 +168,21 @@ class ControllerNode(Node):
 
 
 def main(args=None, strategy: str = "passive") -> int:
-    """Generic ``controller`` executable (default strategy passive)."""
+    """Generic ``controller`` executable (default strategy passive).
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command line with ROS arguments (``--ros-args -p strategy:=feb``); None: ``sys.argv``.
+    strategy : str, optional
+        Default of the ``strategy`` parameter.
+
+    Returns
+    -------
+    int
+        0 after SIGINT/SIGTERM; 2 for a parameter or law set-up refused at start-up, 130 for Ctrl-C
+        during start-up (:func:`~suspension_common.ros.spin.run_node`).
+    """
     return run_node(lambda: ControllerNode(strategy), args)
 
 

@@ -330,7 +330,7 @@ def controller_map(params: QuarterCarParams, controllers: Mapping[str, Controlle
         Plant (quarter car with MR damper).
     controllers : mapping of str to (str, mapping)
         ``label -> (strategy, law params)`` (:data:`ControllerSpec`), e.g. from
-        :func:`suspension_ctrl.registry.load_preset`; every run builds a fresh controller.
+        :func:`suspension_ctrl.registry.load_controller_preset`; every run builds a fresh controller.
     grid : FrequencyGrid
         Frequencies, amplitudes and timing (its currents are not used).
     control_period_s : float, optional

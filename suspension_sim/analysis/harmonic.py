@@ -80,10 +80,8 @@ def required_duration(frequency_hz: float, settle_periods: float, settle_time_s:
         Periods allowed for the transient to die out.
     settle_time_s : float
         Least time allowed for the transient [s].
-    fit_periods : int
-        Least number of periods to fit.
-    min_fit_time_s : float
-        Least fit duration [s].
+    fit_periods, min_fit_time_s
+        As in :func:`fit_period_count`.
 
     Returns
     -------

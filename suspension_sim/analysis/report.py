@@ -157,7 +157,7 @@ def matrix_report(results, folder: str | Path,
     Returns
     -------
     (pathlib.Path, pathlib.Path)
-        The Markdown and the HTML report.
+        ``scenario_matrix.md`` and ``scenario_matrix.html``.
     """
     from . import plots
     from .metrics import METRIC_INFO
@@ -226,7 +226,7 @@ def frequency_report(folder: str | Path, current_map=None, controller_map=None, 
     Returns
     -------
     (pathlib.Path, pathlib.Path)
-        The Markdown and the HTML report.
+        ``frequency_response.md`` and ``frequency_response.html``.
 
     Raises
     ------

@@ -29,7 +29,23 @@ _FIELD_TYPE = re.compile(r"^\s*(?:([A-Za-z]\w*)/)?([A-Za-z]\w*)(?:\[[^\]]*\])?(?
 
 
 def type_name(msg_type) -> str:
-    """``'pkg/msg/Type'`` for a message class, instance or a type name (``pkg/Type`` too)."""
+    """``'pkg/msg/Type'`` for a message class, instance or a type name (``pkg/Type`` too).
+
+    Parameters
+    ----------
+    msg_type : type, message or str
+        A generated ROS 2 message class or instance, or ``'pkg/msg/Type'`` / ``'pkg/Type'``.
+
+    Returns
+    -------
+    str
+        The full type name.
+
+    Raises
+    ------
+    ParameterError
+        If the string is not a type name or the object is not a ROS 2 message.
+    """
     if isinstance(msg_type, str):
         parts = msg_type.split("/")
         if len(parts) == 2:
@@ -46,7 +62,23 @@ def type_name(msg_type) -> str:
 
 @functools.lru_cache(maxsize=None)
 def message_class(name: str):
-    """The generated Python class of a type name, e.g. ``'std_msgs/msg/Header'``."""
+    """The generated Python class of a type name, e.g. ``'std_msgs/msg/Header'``.
+
+    Parameters
+    ----------
+    name : str
+        Type name (``pkg/msg/Type`` or ``pkg/Type``).
+
+    Returns
+    -------
+    type
+        The message class (cached).
+
+    Raises
+    ------
+    ParameterError
+        If the name is malformed or the type is not installed in this environment.
+    """
     pkg, sub, cls = type_name(name).split("/")
     try:
         return getattr(importlib.import_module(f"{pkg}.{sub}"), cls)
@@ -77,7 +109,23 @@ def _interface_file(name: str, suffix: str) -> Path:
 
 @functools.lru_cache(maxsize=None)
 def msg_text(name: str) -> str:
-    """The installed ``.msg`` file of a type, verbatim."""
+    """The installed ``.msg`` file of a type, verbatim.
+
+    Parameters
+    ----------
+    name : str
+        Type name; its package's ``share/<pkg>/msg`` folder must be installed.
+
+    Returns
+    -------
+    str
+        The file's text.
+
+    Raises
+    ------
+    ParameterError
+        If no ``share/<pkg>/msg/<Type>.msg`` is found under ``AMENT_PREFIX_PATH`` or the venv.
+    """
     return _interface_file(name, ".msg").read_text()
 
 
@@ -97,7 +145,23 @@ def _dependencies(text: str, package: str) -> list[str]:
 
 @functools.lru_cache(maxsize=None)
 def definition_text(name: str) -> str:
-    """rosbag2-style ``ros2msg`` schema text: the type and all nested definitions."""
+    """rosbag2-style ``ros2msg`` schema text: the type and all nested definitions.
+
+    Parameters
+    ----------
+    name : str
+        Type name of the root message.
+
+    Returns
+    -------
+    str
+        The schema text stored in the bag (see the module).
+
+    Raises
+    ------
+    ParameterError
+        If the ``.msg`` file of the type or of a dependency is not installed.
+    """
     root = type_name(name)
     seen: set[str] = set()
 
@@ -116,7 +180,23 @@ def definition_text(name: str) -> str:
 
 @functools.lru_cache(maxsize=None)
 def type_hash(name: str) -> str:
-    """The type's ``RIHS01_...`` description hash, read from the installed ``.json``."""
+    """The type's ``RIHS01_...`` description hash, read from the installed ``.json``.
+
+    Parameters
+    ----------
+    name : str
+        Type name; its package's ``.json`` type description must be installed.
+
+    Returns
+    -------
+    str
+        The hash string, as rosbag2 writes it into metadata.yaml and the channel metadata.
+
+    Raises
+    ------
+    ParameterError
+        If the ``.json`` is not installed or holds no hash for the type.
+    """
     full = type_name(name)
     doc = json.loads(_interface_file(full, ".json").read_text())
     for entry in doc.get("type_hashes", []):

@@ -40,7 +40,27 @@ def read_bag_frames(path: str | Path, topics: Iterable[str] | None = None,
                     index: str = "stamp") -> dict[str, pd.DataFrame]:
     """Bag directory or ``.mcap`` -> ``{topic: DataFrame}`` indexed by ``index`` (see the module).
 
-    ``topics`` limits the result as in :func:`read_bag` (an unknown name is an error).
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+    topics : iterable of str, optional
+        Topics to read, as in :func:`read_bag` (an unknown name is an error); None: every
+        installed type.
+    index : str, optional
+        ``"stamp"`` (header stamp in seconds, ``stamp_s``) or ``"log_time"`` (UTC receive time).
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        One frame per topic; columns as :func:`read_bag`'s (SI units as named, times ``*_ns`` in ns).
+
+    Raises
+    ------
+    ParameterError
+        If ``index`` is unknown, a wanted topic is missing, or a topic has no stamp to index by.
+    BagFormatError
+        If the bag cannot be read.
     """
     check_choice("index", index, INDEXES)
     return {topic: pd.DataFrame(columns, index=_index(topic, columns, index))

@@ -23,7 +23,23 @@ ROS_DISTRO = "kilted"
 
 @dataclass
 class TopicRecord:
-    """One recorded topic: what rosbag2 calls ``topic_metadata`` plus its message count."""
+    """One recorded topic: what rosbag2 calls ``topic_metadata`` plus its message count.
+
+    Parameters
+    ----------
+    name : str
+        Topic name.
+    type : str
+        Message type, ``pkg/msg/Type``.
+    offered_qos_profiles : list of dict
+        Publishers' QoS in rosbag2's form (:func:`.qos.profiles_list`).
+    type_description_hash : str
+        ``RIHS01_...`` hash of the type.
+    message_count : int, optional
+        Messages written.
+    serialization_format : str, optional
+        ``"cdr"``.
+    """
 
     name: str
     type: str
@@ -35,7 +51,19 @@ class TopicRecord:
 
 @dataclass
 class BagSummary:
-    """What metadata.yaml states about a single-file bag."""
+    """What metadata.yaml states about a single-file bag.
+
+    Parameters
+    ----------
+    file_name : str
+        The MCAP file's name inside the bag directory.
+    topics : list of TopicRecord, optional
+        Recorded topics.
+    start_ns, end_ns : int or None, optional
+        First and last log time [ns since the epoch]; None before any message.
+    custom_data : dict of str to str, optional
+        rosbag2's free string map (the recorder's keys: :mod:`.completeness`).
+    """
 
     file_name: str
     topics: list[TopicRecord] = field(default_factory=list)
@@ -45,15 +73,18 @@ class BagSummary:
 
     @property
     def message_count(self) -> int:
+        """Messages of all topics."""
         return sum(t.message_count for t in self.topics)
 
     def add_time(self, log_time_ns: int) -> None:
+        """Widen the start/end span to include a message logged at ``log_time_ns`` [ns]."""
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
         if self.end_ns is None or log_time_ns > self.end_ns:
             self.end_ns = log_time_ns
 
     def as_dict(self) -> dict[str, Any]:
+        """The ``rosbag2_bagfile_information`` mapping (format version 9), durations and times in ns."""
         start = self.start_ns or 0
         duration = 0 if self.start_ns is None else self.end_ns - self.start_ns
         return {
@@ -97,6 +128,20 @@ class BagSummary:
 
 
 def write_metadata(bag_dir: str | Path, summary: BagSummary) -> Path:
+    """Write ``metadata.yaml`` into ``bag_dir`` atomically (temporary file, then rename).
+
+    Parameters
+    ----------
+    bag_dir : str or pathlib.Path
+        Existing bag directory.
+    summary : BagSummary
+        What to state.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     path = Path(bag_dir) / METADATA_FILE
     tmp = path.with_suffix(".yaml.tmp")
     text = yaml.safe_dump({"rosbag2_bagfile_information": summary.as_dict()},
@@ -107,7 +152,26 @@ def write_metadata(bag_dir: str | Path, summary: BagSummary) -> Path:
 
 
 def read_metadata(bag_dir: str | Path) -> dict[str, Any]:
-    """The ``rosbag2_bagfile_information`` mapping of a bag directory."""
+    """The ``rosbag2_bagfile_information`` mapping of a bag directory.
+
+    Parameters
+    ----------
+    bag_dir : str or pathlib.Path
+        Bag directory.
+
+    Returns
+    -------
+    dict
+        The mapping as written (times in ns, ``relative_file_paths``, ``custom_data``, ...).
+
+    Raises
+    ------
+    BagFormatError
+        If the directory has no metadata.yaml (the message names the restore command) or the
+        file has no such mapping.
+    ParameterError
+        If the file is not valid YAML.
+    """
     path = Path(bag_dir) / METADATA_FILE
     if not path.is_file():
         raise BagFormatError(f"bag {bag_dir} has no {METADATA_FILE}; "

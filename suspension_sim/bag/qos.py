@@ -33,7 +33,23 @@ def _duration(value: Any) -> dict[str, int]:
 
 
 def profile_dict(profile: Any) -> dict[str, Any]:
-    """One profile as rosbag2's dict (history, depth, reliability, ..., avoid_ros_namespace_conventions)."""
+    """One profile as rosbag2's dict (history, depth, reliability, ..., avoid_ros_namespace_conventions).
+
+    Parameters
+    ----------
+    profile : rclpy.qos.QoSProfile or dict
+        A profile object (duck-typed) or a dict with the same keys (durations as ``{sec, nsec}``).
+
+    Returns
+    -------
+    dict
+        Lower-case policy names, ``depth``, durations as ``{sec, nsec}``, in rosbag2's key order.
+
+    Raises
+    ------
+    ParameterError
+        If a policy is missing or malformed.
+    """
     get = profile.get if isinstance(profile, dict) else lambda key: getattr(profile, key)
     try:
         out: dict[str, Any] = {p: _policy_name(get(p)) for p in _POLICIES}
@@ -48,7 +64,23 @@ def profile_dict(profile: Any) -> dict[str, Any]:
 
 
 def profiles_list(qos: Any) -> list[dict[str, Any]]:
-    """None, one profile, several, or a YAML string -> list of rosbag2 profile dicts."""
+    """None, one profile, several, or a YAML string -> list of rosbag2 profile dicts.
+
+    Parameters
+    ----------
+    qos : None, profile, dict, iterable of those, or str
+        Offered QoS of a topic's publishers; a string is the YAML of a bag's channel metadata.
+
+    Returns
+    -------
+    list of dict
+        One :func:`profile_dict` per profile; empty for None or ``""``.
+
+    Raises
+    ------
+    ParameterError
+        If a profile is malformed.
+    """
     if qos is None or qos == "":
         return []
     if isinstance(qos, str):
@@ -59,5 +91,16 @@ def profiles_list(qos: Any) -> list[dict[str, Any]]:
 
 
 def profiles_yaml(profiles: list[dict[str, Any]]) -> str:
-    """The YAML string rosbag2's MCAP plugin puts in the channel metadata."""
+    """The YAML string rosbag2's MCAP plugin puts in the channel metadata.
+
+    Parameters
+    ----------
+    profiles : list of dict
+        Profiles from :func:`profiles_list`.
+
+    Returns
+    -------
+    str
+        Block-style YAML; ``""`` for no profiles.
+    """
     return yaml.safe_dump(profiles, default_flow_style=False, sort_keys=False).strip() if profiles else ""

@@ -32,6 +32,22 @@ from suspension_common.params import ParameterError
 
 @dataclass(frozen=True)
 class TopicInfo:
+    """A topic as its MCAP channel and schema describe it.
+
+    Parameters
+    ----------
+    name : str
+        Topic name of the channel.
+    type : str
+        Schema name: the message type, ``pkg/msg/Type``.
+    definition_text : str
+        The ``ros2msg`` schema text stored in the bag.
+    offered_qos_profiles : str
+        The publishers' QoS as rosbag2's YAML string (``""`` if not recorded).
+    type_hash : str
+        ``RIHS01_...`` type hash (``""`` if not recorded).
+    """
+
     name: str
     type: str
     definition_text: str
@@ -41,6 +57,20 @@ class TopicInfo:
 
 @dataclass(frozen=True)
 class RawMessage:
+    """One recorded message, still serialized.
+
+    Parameters
+    ----------
+    topic : str
+        Topic name.
+    data : bytes
+        CDR bytes.
+    log_time_ns : int
+        When the recorder received it [ns since the epoch, or simulated ns for offline bags].
+    publish_time_ns : int
+        When it was published [ns], as recorded.
+    """
+
     topic: str
     data: bytes  # CDR
     log_time_ns: int
@@ -48,7 +78,23 @@ class RawMessage:
 
 
 def check_mcap_file(path: str | Path) -> Path:
-    """``path`` if it is a file starting with the MCAP magic bytes; else a one-line error."""
+    """``path`` if it is a file starting with the MCAP magic bytes; else a one-line error.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        File to check.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    BagFormatError
+        If the file cannot be read or does not start with the MCAP magic.
+    """
     path = Path(path)
     try:
         with open(path, "rb") as fh:
@@ -66,7 +112,18 @@ _FOOTER_TAIL = len(MCAP0_MAGIC) + 1 + 8 + 20
 
 
 def ends_with_footer(path: Path) -> bool:
-    """Whether the file was closed by its writer: Footer record, then the MCAP magic."""
+    """Whether the file was closed by its writer: Footer record, then the MCAP magic.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        An MCAP file.
+
+    Returns
+    -------
+    bool
+        True if the file ends with a Footer record and the magic (a crash leaves neither).
+    """
     with open(path, "rb") as fh:
         if fh.seek(0, 2) < len(MCAP0_MAGIC) + _FOOTER_TAIL:
             return False
@@ -78,7 +135,30 @@ def ends_with_footer(path: Path) -> bool:
 class BagSource:
     """The MCAP files of a bag directory (or one bare ``.mcap``), read in order.
 
-    Every file must be MCAP (magic bytes) and lie inside the bag directory."""
+    Every file must be MCAP (magic bytes) and lie inside the bag directory. A directory
+    without metadata.yaml (an interrupted recording) is read from its ``*.mcap`` files.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+
+    Attributes
+    ----------
+    files : list of pathlib.Path
+        The MCAP files, in order.
+    topics : dict of str to TopicInfo
+        Topics seen so far; filled by :meth:`messages`.
+    complete : bool
+        Every file ends with its footer; after a full :meth:`messages` pass also no torn chunk.
+
+    Raises
+    ------
+    ParameterError
+        If the path does not exist or the directory holds no ``.mcap`` file.
+    BagFormatError
+        If a file is not MCAP or metadata.yaml lists a file outside the directory.
+    """
 
     def __init__(self, path: str | Path):
         path = Path(path)
@@ -101,7 +181,26 @@ class BagSource:
         self.complete = all(map(ends_with_footer, self.files))
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
-        """Every message in file order; ``topics`` filters by name. Fills :attr:`topics`."""
+        """Every message in file order; ``topics`` filters by name. Fills :attr:`topics`.
+
+        A torn chunk at the end of an interrupted file ends that file's messages (the prefix is
+        valid) and clears :attr:`complete`.
+
+        Parameters
+        ----------
+        topics : iterable of str, optional
+            Topic names to yield; None: all.
+
+        Yields
+        ------
+        RawMessage
+            Each message, in file order.
+
+        Raises
+        ------
+        BagFormatError
+            If a channel has no schema (not a ROS 2 bag).
+        """
         wanted = None if topics is None else set(topics)
         for file in self.files:
             schemas: dict[int, Schema] = {}
@@ -127,7 +226,18 @@ class BagSource:
                 self.complete &= footer
 
     def check_topics(self, topics: Iterable[str] | None) -> None:
-        """Raise if a wanted topic is not in the bag (call after reading :meth:`messages`)."""
+        """Raise if a wanted topic is not in the bag (call after reading :meth:`messages`).
+
+        Parameters
+        ----------
+        topics : iterable of str or None
+            Wanted topics; None wants none in particular.
+
+        Raises
+        ------
+        ParameterError
+            If a wanted topic is missing; the message lists the bag's topics.
+        """
         missing = sorted(set(topics or ()) - set(self.topics))
         if missing:
             raise ParameterError(f"topics = {missing} are not in bag '{self.path}'; it has: {', '.join(self.topics)}")
@@ -198,8 +308,26 @@ def _object_array(values: list) -> np.ndarray:
 def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Bag directory or ``.mcap`` -> ``{topic: {field: array, 'log_time_ns': ..., 'publish_time_ns': ...}}``.
 
-    ``topics`` limits the result (an unknown name is an error, naming what the bag has).
-    Topics whose type is not installed are skipped unless asked for explicitly.
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+    topics : iterable of str, optional
+        Topics to read (an unknown name is an error, naming what the bag has); None: every
+        topic whose type is installed (the others are skipped).
+
+    Returns
+    -------
+    dict of str to dict of str to numpy.ndarray
+        Per topic, one array per flattened field (see the module; SI units as the field names
+        say), plus ``log_time_ns`` and ``publish_time_ns`` (int64 ns), in file order.
+
+    Raises
+    ------
+    ParameterError
+        If a wanted topic is missing or its type is not installed, or the path holds no bag.
+    BagFormatError
+        If a file is not MCAP or a topic has no schema.
     """
     from rclpy.serialization import deserialize_message  # works without rclpy.init
 

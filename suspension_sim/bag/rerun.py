@@ -28,6 +28,20 @@ COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
 
 @dataclass
 class RerunReport:
+    """How a re-run's commands compare with the recorded ones.
+
+    Parameters
+    ----------
+    compared : int
+        States that had a recorded command to compare with.
+    max_abs_diff_a : float
+        Largest finite |re-run - recorded| current [A]; NaN if none.
+    mismatched_seqs : list of int, optional
+        Seqs whose difference exceeds the tolerance (or that got no re-run output).
+    unanswered_seqs : list of int, optional
+        Seqs of states without a recorded command.
+    """
+
     compared: int
     max_abs_diff_a: float
     mismatched_seqs: list[int] = field(default_factory=list)  # |difference| > tolerance
@@ -35,9 +49,11 @@ class RerunReport:
 
     @property
     def reproduced(self) -> bool:
+        """Whether at least one command was compared and none mismatched."""
         return self.compared > 0 and not self.mismatched_seqs
 
     def text(self) -> str:
+        """Several lines for the terminal, ending with ``REPRODUCED`` or ``DIFFERENT``."""
         lines = [f"compared {self.compared} commands; max |difference| = {self.max_abs_diff_a:.6g} A",
                  f"mismatching seqs: {len(self.mismatched_seqs)}" + _preview(self.mismatched_seqs)]
         if self.unanswered_seqs:
@@ -65,12 +81,42 @@ def _topic_of_type(source: BagSource, msg_type: str, given: str | None) -> str:
 
 @dataclass
 class RecordedRun:
+    """A recorded run's states and the commands that answered them.
+
+    Parameters
+    ----------
+    states : list
+        SuspensionState messages in seq order.
+    commands_a : dict of int to float
+        seq -> recorded ``current_a`` [A] of the first command answering it (the one applied).
+    """
+
     states: list  # SuspensionState messages in seq order
     commands_a: dict[int, float]  # seq -> recorded current_a (the first answer: the one applied)
 
 
 def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | None = None) -> RecordedRun:
-    """The states and recorded commands of a bag (topics found by type unless named)."""
+    """The states and recorded commands of a bag (topics found by type unless named).
+
+    Parameters
+    ----------
+    bag_path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+    state_topic, command_topic : str, optional
+        Topic names; None: the one topic of type SuspensionState / DamperCommand.
+
+    Returns
+    -------
+    RecordedRun
+        States sorted by seq, and the first command per seq.
+
+    Raises
+    ------
+    ParameterError
+        If a named topic is missing, or a type has not exactly one topic and none is named.
+    BagFormatError
+        If the bag cannot be read.
+    """
     from rclpy.serialization import deserialize_message  # works without rclpy.init
 
     source = BagSource(bag_path)
@@ -89,7 +135,27 @@ def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | N
 
 
 def compare(run: RecordedRun, outputs_a: dict[int, float], tolerance_a: float = 0.0) -> RerunReport:
-    """Compare a controller's ``{seq: current_a}`` with the recorded commands."""
+    """Compare a controller's ``{seq: current_a}`` with the recorded commands.
+
+    Parameters
+    ----------
+    run : RecordedRun
+        The recording.
+    outputs_a : dict of int to float
+        seq -> current [A] the controller answered; a missing seq counts as a mismatch.
+    tolerance_a : float, optional
+        Largest allowed |difference| [A], >= 0 (0: exact).
+
+    Returns
+    -------
+    RerunReport
+        Commands compared, largest difference, mismatched and unanswered seqs.
+
+    Raises
+    ------
+    ParameterError
+        If ``tolerance_a`` is negative.
+    """
     tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
     diffs, mismatched, unanswered = [], [], []
     for state in run.states:
@@ -107,7 +173,29 @@ def compare(run: RecordedRun, outputs_a: dict[int, float], tolerance_a: float = 
 
 def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 0.0,
           state_topic: str | None = None, command_topic: str | None = None) -> RerunReport:
-    """Feed the bag's states to ``controller`` (in-process) and compare with the recorded commands."""
+    """Feed the bag's states to ``controller`` (in-process) and compare with the recorded commands.
+
+    Parameters
+    ----------
+    bag_path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+    controller : callable
+        ``controller(state) -> current_a`` [A], given SuspensionState messages in seq order.
+    tolerance_a : float, optional
+        Largest allowed |difference| [A], >= 0.
+    state_topic, command_topic : str, optional
+        As in :func:`load_run`.
+
+    Returns
+    -------
+    RerunReport
+        The re-run against the recording (:func:`compare`).
+
+    Raises
+    ------
+    ParameterError
+        As :func:`load_run` and :func:`compare`.
+    """
     tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
     run = load_run(bag_path, state_topic=state_topic, command_topic=command_topic)
     return compare(run, {state.seq: float(controller(state)) for state in run.states}, tolerance_a)
@@ -115,6 +203,19 @@ def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 
 
 @tool_main("suspension_rerun")
 def main(argv: list[str] | None = None) -> int:
+    """Run ``suspension_rerun``: re-run a bag's states through a controller preset or the ROS graph.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``suspension_rerun`` arguments (bag, preset or ``--ros``, options); None: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 reproduced, 1 different; 2 for bad input, 130 for Ctrl-C,
+        as every tool (:func:`~suspension_common.tool.tool_main`).
+    """
     parser = argparse.ArgumentParser(prog="suspension_rerun", description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory or .mcap with states and commands")
     parser.add_argument("controller", nargs="?", help="controller preset name (config/controllers/<name>.yaml) "

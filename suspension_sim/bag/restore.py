@@ -27,8 +27,26 @@ INTERRUPTED_SUFFIX = ".interrupted"
 def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
     """Restore the bag at ``path`` (its directory or its .mcap) in place.
 
-    Returns ``(bag dir, messages in the restored bag, whether anything had to be done)``;
-    a bag that is already complete is left as it is.
+    A bag that is already complete is left as it is.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory, or its ``<dir>_0.mcap`` file.
+
+    Returns
+    -------
+    (pathlib.Path, int, bool)
+        Bag directory, messages in the restored bag, and whether anything had to be done.
+
+    Raises
+    ------
+    ParameterError
+        If the directory holds no or several ``.mcap`` files, or the file is not its directory's bag file.
+    BagFormatError
+        If the file is not MCAP.
+    BagWriteError
+        If writing the restored bag fails (the original file is kept).
     """
     path = Path(path)
     bag_dir = path.parent if path.is_file() else path
@@ -87,6 +105,19 @@ def _add_topic(out: BagWriter, info) -> None:
 
 @tool_main(RESTORE_COMMAND)
 def main(argv: list[str] | None = None) -> int:
+    """Run ``suspension_bag_restore``: restore an interrupted recording in place.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``suspension_bag_restore`` arguments (the bag); None: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 restored or already complete; 2 for bad input, 130 for Ctrl-C,
+        as every tool (:func:`~suspension_common.tool.tool_main`).
+    """
     parser = argparse.ArgumentParser(prog=RESTORE_COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("bag", help="bag directory (or its .mcap file) left by an interrupted recording")
     args = parser.parse_args(argv)

@@ -30,8 +30,10 @@ LIBRARY = "semiactive_suspension bag writer"
 
 
 class _WriteThrough:
-    """File sink that hands every write to the OS at once (the mcap writer would wrap a
-    raw file in a BufferedWriter that it never flushes before a crash)."""
+    """File sink that hands every write to the OS at once.
+
+    The mcap writer would wrap a raw file in a BufferedWriter that it never flushes before a crash.
+    """
 
     def __init__(self, fd: int):
         self._fd = fd
@@ -55,11 +57,28 @@ class _WriteThrough:
 
 
 def bag_file_name(bag_dir: Path) -> str:
+    """The MCAP file name rosbag2 gives the first file of ``bag_dir``: ``<dir name>_0.mcap``."""
     return f"{bag_dir.name}_0.mcap"
 
 
 class BagWriter:
     """Write ROS 2 messages (or their CDR bytes) into a new bag directory.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory to create; it must not exist, its parent must.
+    compression : str, optional
+        Chunk compression: ``"zstd"``, ``"lz4"`` or ``"none"``.
+    chunk_size_bytes : int, optional
+        Uncompressed chunk size [bytes], >= 1024; a crash loses at most the chunk in progress.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` exists, its parent does not, or an option is out of range.
+    BagWriteError
+        If the directory or file cannot be created.
 
     >>> with BagWriter("run1") as bag:
     ...     bag.add_topic("/suspension/state", SuspensionState, CONTROL_QOS)
@@ -93,9 +112,26 @@ class BagWriter:
     # -- topics and messages -------------------------------------------------
     def add_topic(self, name: str, msg_type: Any, qos: Any = None, *, type_hash: str | None = None,
                   definition_text: str | None = None) -> None:
-        """Register a topic: type as class or ``'pkg/msg/Type'``; offered QoS as rclpy
-        profile(s), rosbag2 dicts or YAML. ``type_hash``/``definition_text`` override the
-        installed interface (used when copying a bag whose types are not installed)."""
+        """Register a topic (a schema per type, a channel per topic).
+
+        Parameters
+        ----------
+        name : str
+            Topic name, new to this bag.
+        msg_type : type or str
+            Message class or ``'pkg/msg/Type'``.
+        qos : optional
+            Offered QoS: rclpy profile(s), rosbag2 dicts or their YAML string; None: not recorded.
+        type_hash, definition_text : str, optional
+            Override the installed interface's (used when copying a bag whose types are not installed).
+
+        Raises
+        ------
+        ParameterError
+            If the topic was already added, the type is unknown or not installed, or a QoS profile is malformed.
+        BagWriteError
+            If writing fails.
+        """
         if name in self._channels:
             raise ParameterError(f"topic = '{name}' was already added to bag '{self.path}'")
         full = definition.type_name(msg_type)
@@ -116,10 +152,30 @@ class BagWriter:
 
     @property
     def topics(self) -> list[str]:
+        """Names of the topics added so far."""
         return list(self._channels)
 
     def write(self, topic: str, msg: Any, log_time_ns: int, publish_time_ns: int | None = None) -> None:
-        """Append one message (a message object or its CDR bytes) at ``log_time_ns``."""
+        """Append one message (a message object or its CDR bytes) at ``log_time_ns``.
+
+        Parameters
+        ----------
+        topic : str
+            An added topic.
+        msg : message or bytes
+            The message, or its CDR bytes (written as they are).
+        log_time_ns : int
+            Log (receive) time [ns]; also the publish time unless given.
+        publish_time_ns : int, optional
+            Publish time [ns].
+
+        Raises
+        ------
+        ParameterError
+            If the topic was not added.
+        BagWriteError
+            If writing fails now or failed before (the bag keeps what was written until then).
+        """
         try:
             channel_id, record = self._channels[topic]
         except KeyError:
@@ -142,6 +198,7 @@ class BagWriter:
 
     @property
     def message_count(self) -> int:
+        """Messages written so far, all topics."""
         return self._summary.message_count
 
     @property
@@ -155,8 +212,15 @@ class BagWriter:
 
     # -- lifecycle -----------------------------------------------------------
     def close(self) -> None:
-        """Write the index/summary and metadata.yaml. Safe to call twice; after a write
-        failure it only closes the file (what is on disk stays as it is)."""
+        """Write the index/summary and metadata.yaml.
+
+        Safe to call twice; after a write failure it only closes the file (what is on disk stays as it is).
+
+        Raises
+        ------
+        BagWriteError
+            If writing the summary or metadata.yaml fails.
+        """
         if self._closed:
             return
         self._closed = True

@@ -49,6 +49,31 @@ DECIMATION = ParamSpec("decimation", 1, "Forward the state, command and stress o
 
 
 class LiveViewNode(Node):
+    """Forward the loop's topics to Foxglove clients over a WebSocket server (see the module).
+
+    Its ROS parameters are :data:`PARAMETERS` (read-only) and :data:`DECIMATION` (may be
+    changed while running).
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``, ``context``).
+
+    Attributes
+    ----------
+    decimation : int
+        Forward the per-step topics at every N-th seq.
+    server : foxglove.WebSocketServer
+        The running server.
+    channels : dict of str to foxglove.Channel
+        One channel per topic of :data:`TOPICS`.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is refused or the server cannot bind to ``host``/``port``.
+    """
+
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         cfg = declare_specs(self, PARAMETERS, read_only=True)
@@ -94,6 +119,7 @@ class LiveViewNode(Node):
         self.get_logger().info(f"decimation {self.decimation}")
 
     def destroy_node(self) -> None:
+        """Stop the server and close the channels, then destroy the node."""
         self.server.stop()
         for channel in self.channels.values():
             channel.close()
@@ -101,4 +127,17 @@ class LiveViewNode(Node):
 
 
 def main(args=None) -> int:
+    """Run the ``live_view`` executable until a signal stops it.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command line with ROS arguments (``--ros-args -p port:=8765``); None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        0 after SIGINT/SIGTERM; 2 for a refused parameter or a port it cannot bind, 130 for Ctrl-C
+        during start-up (:func:`~suspension_common.ros.spin.run_node`).
+    """
     return run_node(LiveViewNode, args)

@@ -1,5 +1,7 @@
-"""ROS 2 replay node: publish a bag's topics with their recorded timing, like ``ros2 bag play``;
-and the ROS mode of ``suspension_rerun``: recorded states through a running controller node.
+"""ROS 2 replay node: a bag's topics with their recorded timing, and the ROS mode of ``suspension_rerun``.
+
+The replay node publishes like ``ros2 bag play``; :func:`rerun_through_ros` sends recorded
+states through a running controller node.
 
 The CDR bytes are republished as recorded (never deserialised), each topic with the
 reliability/durability its publishers offered when it was recorded. Timing is done by
@@ -55,8 +57,20 @@ PARAMETERS = [
 
 
 def publisher_qos(offered_yaml: str) -> QoSProfile:
-    """The recorded publishers' reliability and durability (rosbag2's play behaviour);
-    reliable + volatile when the bag recorded no profile."""
+    """The recorded publishers' reliability and durability (rosbag2's play behaviour).
+
+    Parameters
+    ----------
+    offered_yaml : str
+        The topic's ``offered_qos_profiles`` as stored in the bag (YAML; ``""`` if none).
+
+    Returns
+    -------
+    rclpy.qos.QoSProfile
+        Keep-last :data:`REPLAY_DEPTH`; reliable unless a recorded publisher was best effort,
+        transient-local only if every recorded publisher was; reliable + volatile when the bag
+        recorded no profile.
+    """
     offered = qos_mod.profiles_list(offered_yaml)
     reliable = all(p["reliability"] == "reliable" for p in offered)
     latched = bool(offered) and all(p["durability"] == "transient_local" for p in offered)
@@ -66,6 +80,30 @@ def publisher_qos(offered_yaml: str) -> QoSProfile:
 
 
 class ReplayNode(Node):
+    """Publish a bag's topics with their recorded timing from a thread (see the module).
+
+    Its ROS parameters (read-only) are :data:`PARAMETERS`.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``, ``context``).
+
+    Attributes
+    ----------
+    published : int
+        Messages published so far.
+    finished : threading.Event
+        Set when playback has ended and reliable subscribers had :data:`ACK_TIMEOUT_S` to acknowledge.
+
+    Raises
+    ------
+    ParameterError
+        If ``bag`` is empty, a parameter is refused, or a wanted topic is not in the bag.
+    BagFormatError
+        If the bag cannot be read.
+    """
+
     def __init__(self, **kwargs):
         super().__init__("replay", **kwargs)
         cfg = declare_specs(self, PARAMETERS, read_only=True)
@@ -105,6 +143,7 @@ class ReplayNode(Node):
             self.context.try_shutdown()
 
     def on_shutdown(self) -> None:
+        """Stop the playback thread (waits up to 2 s for it)."""
         self._stop.set()
         self._thread.join(timeout=2.0)
 
@@ -118,6 +157,33 @@ class RerunClient(Node):
     so the controller's side of the match is complete too. With nothing subscribed to
     the states for ``connect_timeout_s`` (no controller started, or it left), ``done``
     fails with a TimeoutError that says so, instead of waiting forever.
+
+    Parameters
+    ----------
+    run : RecordedRun
+        The recorded states (seq order).
+    timeout_s : float, optional
+        Wait per state for its command [s], > 0.
+    start_delay_s : float, optional
+        Wait after a controller subscribed before the first state [s], >= 0.
+    connect_timeout_s : float, optional
+        Give up after this long [s] with nothing subscribed to the states, > 0.
+    **kwargs
+        Passed to :class:`rclpy.node.Node`.
+
+    Attributes
+    ----------
+    outputs_a : dict of int to float
+        seq -> commanded current [A] of each answered state.
+    timed_out : list of int
+        Seqs not answered within ``timeout_s``.
+    done : rclpy.task.Future
+        Result True at the end; exception :class:`RunTimeoutError` without a controller.
+
+    Raises
+    ------
+    ParameterError
+        If a timeout is out of range.
     """
 
     def __init__(self, run: RecordedRun, *, timeout_s: float = 1.0, start_delay_s: float = 0.5,
@@ -180,9 +246,32 @@ class RerunClient(Node):
 
 def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0,
                       connect_timeout_s: float = 10.0) -> tuple[dict[int, float], list[int]]:
-    """Run ``run``'s states through the controller node on the ROS graph; ``(outputs, timed-out seqs)``.
-    TimeoutError when no controller is on the graph (see RerunClient); Ctrl-C raises
-    KeyboardInterrupt (rclpy's signal handlers are not installed: the caller ends quietly)."""
+    """Run ``run``'s states through the controller node on the ROS graph, in lockstep (:class:`RerunClient`).
+
+    Initialises and shuts down rclpy itself; Ctrl-C raises KeyboardInterrupt (rclpy's signal
+    handlers are not installed: the caller ends quietly).
+
+    Parameters
+    ----------
+    run : RecordedRun
+        The recorded states.
+    timeout_s : float, optional
+        Wait per state for its command [s].
+    connect_timeout_s : float, optional
+        Give up after this long [s] with no controller subscribed to the states.
+
+    Returns
+    -------
+    (dict of int to float, list of int)
+        seq -> commanded current [A], and the seqs that got no answer in time.
+
+    Raises
+    ------
+    RunTimeoutError
+        If no controller is on the graph (a TimeoutError).
+    ParameterError
+        If a timeout is out of range.
+    """
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
         client = RerunClient(run, timeout_s=timeout_s, connect_timeout_s=connect_timeout_s)
@@ -198,6 +287,19 @@ def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0,
 
 
 def main(args=None) -> int:
+    """Run the ``replay`` executable until playback ends (``exit_on_end``) or a signal stops it.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command line with ROS arguments (``--ros-args -p bag:=runs/run1``); None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        0 after playback or a signal; 2 for a refused parameter or an unreadable bag, 130 for
+        Ctrl-C during start-up (:func:`~suspension_common.ros.spin.run_node`).
+    """
     return run_node(ReplayNode, args)
 
 

@@ -21,6 +21,19 @@ tcp://10.0.0.5:8786 (started with `dask scheduler` and `dask worker ADDRESS`).""
 
 @tool_main("suspension_study")
 def main(argv: list[str] | None = None) -> int:
+    """Run ``suspension_study``: load a study file, run (and resume) it, write results and report.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``suspension_study`` arguments (study, ``--out``, options); None: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 once results (and report) are written; 2 for bad input, as every tool
+        (:func:`~suspension_common.tool.tool_main`); 130 for Ctrl-C (finished runs are kept; the same command resumes).
+    """
     ap = argparse.ArgumentParser(prog="suspension_study", description=__doc__, epilog=EPILOG,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", help="study name (config/studies) or path to a study YAML")

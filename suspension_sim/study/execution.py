@@ -1,6 +1,7 @@
-"""Where a study's runs execute: this process, an embedded Dask LocalCluster, or any Dask
-cluster by address. The only difference between them is the executor; chunks, rows and
-files are the same, so moving a study to a cluster changes an address and nothing else.
+"""Where a study's runs execute: this process, an embedded Dask LocalCluster, or any Dask cluster.
+
+A cluster is given by address. The only difference between them is the executor; chunks,
+rows and files are the same, so moving a study to a cluster changes an address and nothing else.
 """
 from __future__ import annotations
 
@@ -34,18 +35,29 @@ MIN_BATCH_RUNS = 8
 
 class InProcessExecutor:
     """Runs every task here, one after the other (reference, debugging, tests)."""
+
     address = IN_PROCESS
     n_workers = 1
 
     def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
+        """``fn(item)`` for every item, lazily (in order here; callers must not rely on the order)."""
         return map(fn, items)
 
     def map(self, fn: Callable, items: Iterable) -> list:
+        """``fn(item)`` for every item, in order."""
         return list(map(fn, items))
 
 
 class DaskExecutor:
-    """Tasks on a Dask cluster through a ``distributed.Client``."""
+    """Tasks on a Dask cluster through a ``distributed.Client``.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        Connected client; the executor does not close it.
+    address : str
+        What to call the cluster in log lines.
+    """
 
     def __init__(self, client, address: str):
         self.client = client
@@ -53,9 +65,14 @@ class DaskExecutor:
 
     @property
     def n_workers(self) -> int:
+        """Workers the scheduler knows now (at least 1)."""
         return max(1, len(self.client.scheduler_info()["workers"]))
 
     def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
+        """``fn(item)`` for every item, as tasks finish (each retried twice if its worker dies).
+
+        Closing the iterator early cancels the tasks not yet finished.
+        """
         from distributed import as_completed
 
         futures = [self.client.submit(fn, item, pure=False, retries=2) for item in items]
@@ -67,14 +84,34 @@ class DaskExecutor:
             self.client.cancel(futures)
 
     def map(self, fn: Callable, items: Iterable) -> list:
+        """``fn(item)`` for every item, in order (each task retried twice if its worker dies)."""
         return self.client.gather(self.client.map(fn, list(items), pure=False, retries=2))
 
 
 @contextmanager
 def open_executor(scheduler: str = LOCAL, workers: int | None = None):
-    """The executor for ``--scheduler``: ``local`` (an embedded LocalCluster of ``workers``
-    processes, default one per core), ``inprocess``, or a scheduler address
-    (``tcp://host:8786``) of a running cluster."""
+    """The executor for ``--scheduler``, as a context manager that shuts down what it started.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        :data:`LOCAL` (an embedded LocalCluster of ``workers`` processes, one thread each),
+        :data:`IN_PROCESS` (this process, no Dask), or the address of a running scheduler
+        (``tcp://host:8786``).
+    workers : int, optional
+        Processes of the embedded LocalCluster, 1 to 4096; None: one per core. Not allowed with an address.
+
+    Yields
+    ------
+    InProcessExecutor or DaskExecutor
+        The executor, with ``address``, ``n_workers``, ``map`` and ``map_unordered``.
+
+    Raises
+    ------
+    ParameterError
+        If ``workers`` is out of range or given with an address, the scheduler is neither a
+        keyword nor an address, or no scheduler answers at the address within 15 s.
+    """
     if workers is not None:
         workers = check_int("--workers", workers, 1, 4096)
     if scheduler == IN_PROCESS:
@@ -110,9 +147,25 @@ def open_executor(scheduler: str = LOCAL, workers: int | None = None):
 
 def plan_chunks(runs: Sequence[RunSpec], n_workers: int,
                 chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> list[list[RunSpec]]:
-    """Tasks: the constant-current runs in batched groups, the other runs in chunks of at most
-    ``chunk_sim_s`` simulated seconds; each kind in at least TASKS_PER_WORKER tasks per worker
-    where it has enough runs."""
+    """Split runs into tasks: constant-current runs in batched groups, the others in chunks.
+
+    Each kind is split into at least :data:`TASKS_PER_WORKER` tasks per worker where it has
+    enough runs.
+
+    Parameters
+    ----------
+    runs : sequence of RunSpec
+        The runs to do.
+    n_workers : int
+        Workers of the executor.
+    chunk_sim_s : float, optional
+        Most simulated seconds [s] of stepped runs per task (at least one run per task).
+
+    Returns
+    -------
+    list of list of RunSpec
+        The tasks: batched groups first (one plant and timing each), then the chunks of stepped runs.
+    """
     constant = [run for run in runs if batchable(run)]
     stepped = [run for run in runs if not batchable(run)]
     tasks = TASKS_PER_WORKER * n_workers
@@ -127,8 +180,33 @@ def plan_chunks(runs: Sequence[RunSpec], n_workers: int,
 
 def execute_study(study: Study, out_dir: str | Path, executor, progress: bool = False,
                   log: Callable[[str], Any] = print, chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> pd.DataFrame:
-    """Run every run of ``study`` not yet in ``out_dir``; rows stream to disk; returns the
-    consolidated results."""
+    """Run every run of ``study`` not yet in ``out_dir``; rows stream to disk as chunks finish.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    out_dir : str or pathlib.Path
+        Output folder; runs whose keys are already in its chunks are skipped (resume).
+    executor : InProcessExecutor or DaskExecutor
+        Where the tasks run (:func:`open_executor`).
+    progress : bool, optional
+        Show a progress bar.
+    log : callable, optional
+        Called with each log line.
+    chunk_sim_s : float, optional
+        Most simulated seconds [s] of stepped runs per task, > 0.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The consolidated results (:meth:`.store.ResultStore.consolidate`), one row per run, study order.
+
+    Raises
+    ------
+    ParameterError
+        If ``out_dir`` cannot be created or ``chunk_sim_s`` is not positive.
+    """
     store = ResultStore(out_dir)
     if study.path is not None and study.path.resolve() != (store.dir / "study.yaml").resolve():
         shutil.copyfile(study.path, store.dir / "study.yaml")     # what produced these rows
@@ -161,9 +239,38 @@ def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers
               log: Callable[[str], Any] = print, chunk_sim_s: float = STEPPED_CHUNK_SIM_S) -> pd.DataFrame:
     """Tune (with ``optimize`` and an ``optimize`` section), run and report a study.
 
-    Returns the results table (one row per run, study order), also written to
-    ``out_dir/results.parquet`` and ``.csv``; the report goes to ``out_dir/report.md``
-    and ``.html``.
+    Parameters
+    ----------
+    study : Study
+        The study (:func:`.design.load_study`).
+    out_dir : str or pathlib.Path
+        Output folder: ``results.parquet``/``.csv``, ``chunks/``, ``report.md``/``.html`` and
+        ``figures/``, and with ``optimize`` ``tuning.json`` and ``tuned_<preset>.yaml``.
+    scheduler : str, optional
+        As in :func:`open_executor`.
+    workers : int, optional
+        As in :func:`open_executor`.
+    optimize : bool, optional
+        First tune the controller of the study's ``optimize`` section and add the tuned setting.
+    report : bool, optional
+        Write the report.
+    progress : bool, optional
+        Show a progress bar.
+    log : callable, optional
+        Called with each log line.
+    chunk_sim_s : float, optional
+        Most simulated seconds [s] of stepped runs per task.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The results table, one row per run in study order, as written to ``out_dir/results.parquet``.
+
+    Raises
+    ------
+    ParameterError
+        If ``optimize`` is asked of a study without an ``optimize`` section, or as
+        :func:`open_executor` and :func:`execute_study`.
     """
     out = Path(out_dir)
     if optimize and study.optimize is None:

@@ -38,8 +38,22 @@ def _styles(settings: list[str]) -> dict[str, tuple]:
 
 
 def plot_tradeoff(group: pd.DataFrame, title: str, path: Path) -> Path:
-    """Comfort vs road holding and vs stroke usage: the passive curve, each setting a point,
-    the Pareto front of comfort vs road holding dashed."""
+    """Comfort vs road holding and vs stroke usage: the passive curve, each setting a point, the Pareto front dashed.
+
+    Parameters
+    ----------
+    group : pandas.DataFrame
+        Standing of one (plant, road group) (:func:`.tradeoff.classify`).
+    title : str
+        Figure title.
+    path : pathlib.Path
+        PNG file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The trade-off figure.
+    """
     passive = group[group["strategy"] == "constant"].sort_values("current_a")
     active = group[group["strategy"] != "constant"]
     styles = _styles(list(active["controller"]))
@@ -66,7 +80,24 @@ def plot_tradeoff(group: pd.DataFrame, title: str, path: Path) -> Path:
 
 
 def plot_population(table: pd.DataFrame, group: str, metric: str, path: Path) -> Path:
-    """Box plots of ``metric`` over the roads of a population, one box per setting."""
+    """Box plots of ``metric`` over the roads of a population, one box per setting.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Results table.
+    group : str
+        Road group (population) to plot.
+    metric : str
+        Key of :data:`.metrics.METRIC_INFO`.
+    path : pathlib.Path
+        PNG file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The box-plot figure.
+    """
     rows = table[table["road_group"] == group]
     order = list(dict.fromkeys(rows["controller"]))
     data = [rows.loc[rows["controller"] == c, metric].to_numpy() for c in order]
@@ -80,7 +111,22 @@ def plot_population(table: pd.DataFrame, group: str, metric: str, path: Path) ->
 
 
 def plot_fatigue(means: pd.DataFrame, component: str, path: Path) -> Path:
-    """Mean fatigue damage per km per setting, one bar group per road group."""
+    """Mean fatigue damage per km per setting, one bar group per road group.
+
+    Parameters
+    ----------
+    means : pandas.DataFrame
+        Population means (:func:`.tradeoff.population_means`).
+    component : str
+        Stress component name, for the title.
+    path : pathlib.Path
+        PNG file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written (Miner damage per km [1/km], log scale).
+    """
     pivot = means.pivot_table(index="controller", columns="road_group", values="fatigue_damage_per_km",
                               sort=False)
     fig, ax = plt.subplots(figsize=(max(8.0, 0.5 * len(pivot) + 3), 4.8))
@@ -98,7 +144,18 @@ def plot_fatigue(means: pd.DataFrame, component: str, path: Path) -> Path:
 
 
 def focus_statements(standing: pd.DataFrame) -> list[str]:
-    """For FEB and Mix-1 at their preset values: beyond the passive curve or not, per group."""
+    """For FEB and Mix-1 at their preset values: beyond the passive curve or not, per group.
+
+    Parameters
+    ----------
+    standing : pandas.DataFrame
+        Standings (:func:`.tradeoff.classify`).
+
+    Returns
+    -------
+    list of str
+        One Markdown bullet per (law, road group); empty if neither law is in the study.
+    """
     lines = []
     for law in FOCUS_LAWS:
         rows = standing[standing["controller"] == law]
@@ -114,6 +171,22 @@ def focus_statements(standing: pd.DataFrame) -> list[str]:
 
 
 def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path:
+    """Write the study report: trade-off plots and standings per group, populations, fatigue.
+
+    Parameters
+    ----------
+    study : Study
+        The study (design, description, stress settings).
+    table : pandas.DataFrame
+        Its results table.
+    out_dir : str or pathlib.Path
+        Output folder: ``report.md``, ``report.html`` and ``figures/``.
+
+    Returns
+    -------
+    pathlib.Path
+        The Markdown report (the HTML lies beside it).
+    """
     out = Path(out_dir)
     figures = out / "figures"
     means = population_means(table)

@@ -29,7 +29,18 @@ _plants: dict[str, Any] = {}
 
 
 def plant_of(run: RunSpec):
-    """The run's plant, built once per process (an FE corner takes a moment to assemble)."""
+    """The run's plant, built once per process (an FE corner takes a moment to assemble).
+
+    Parameters
+    ----------
+    run : RunSpec
+        Any run; its plant definition is the cache key.
+
+    Returns
+    -------
+    QuarterCarParams or FE corner parameters
+        The built plant, shared by every run of the same plant definition in this process.
+    """
     key = definition_digest(run.plant.definition())
     if key not in _plants:
         _plants[key] = run.plant.build()
@@ -44,13 +55,37 @@ def _component(name: str):
 
 
 def batchable(run: RunSpec) -> bool:
-    """A constant current on a quarter car: the batched plant can run it."""
+    """A constant current on a quarter car: the batched plant can run it.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run to route.
+
+    Returns
+    -------
+    bool
+        Whether :func:`run_constant_group` can run it.
+    """
     return run.controller.is_constant and isinstance(plant_of(run), QuarterCarParams)
 
 
 def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
-    """Trajectories of constant-current runs of one quarter-car plant and one timing, as
-    lanes of the batched plant. Lanes on the same road share its heights."""
+    """Trajectories of constant-current runs of one quarter-car plant and one timing, as lanes of the batched plant.
+
+    Lanes on the same road share its heights. The numbers equal those of :func:`run_stepped`, bit for bit.
+
+    Parameters
+    ----------
+    runs : sequence of RunSpec
+        Batchable runs (:func:`batchable`) of one plant, control period, substep count and
+        duration, as :func:`batch_groups` forms them.
+
+    Returns
+    -------
+    list of Trajectory
+        One per run, in order, from the sample at rest to the last period.
+    """
     params = plant_of(runs[0])
     sc = runs[0].scenario
     n, dt, substeps = sc.n_steps, sc.control_period_s, sc.substeps
@@ -85,7 +120,18 @@ def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
 
 
 def run_stepped(run: RunSpec) -> Trajectory:
-    """A run through the stepped loop (a control law, or any run of an FE plant)."""
+    """A run through the stepped loop (a control law, or any run of an FE plant).
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run; a law is built fresh from its setting.
+
+    Returns
+    -------
+    Trajectory
+        The run's trajectory (:func:`suspension_sim.runner.run_offline`).
+    """
     from suspension_ctrl.registry import make_controller
 
     c = run.controller
@@ -98,7 +144,25 @@ def run_stepped(run: RunSpec) -> Trajectory:
 
 
 def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, Any]:
-    """The run's factors, every metric of :func:`compute_metrics` and the stress summary."""
+    """The run's factors, every metric of :func:`compute_metrics` and the stress summary.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run.
+    traj : Trajectory
+        Its trajectory.
+    stress : StressSpec
+        Component and mode of the stress summary.
+
+    Returns
+    -------
+    dict of str to object
+        One result row: the factor columns of :data:`.store.FACTOR_COLUMNS` (``speed_kph`` in km/h),
+        ``ctrl.*`` and ``scale.*`` factors, the metrics of :data:`.metrics.METRIC_INFO`,
+        ``stress_component`` and :data:`STRESS_COLUMNS` (``peak_von_mises_pa`` in Pa,
+        ``fatigue_damage_per_km`` in 1/km, the others dimensionless).
+    """
     from ..stress.postprocess import analyse
 
     params = plant_of(run)
@@ -131,7 +195,20 @@ def _scalar(value: Any) -> Any:
 
 
 def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any]]:
-    """Result rows of a chunk of runs, in the chunk's order."""
+    """Result rows of a chunk of runs, in the chunk's order.
+
+    Parameters
+    ----------
+    runs : sequence of RunSpec
+        The chunk; its batchable runs go through the batched plant, the others through the stepped loop.
+    stress : StressSpec
+        Component and mode of the stress summary.
+
+    Returns
+    -------
+    list of dict
+        One :func:`result_row` per run.
+    """
     trajectories: dict[int, Trajectory] = {}
     constant = [run for run in runs if batchable(run)]
     for group in batch_groups(constant):
@@ -143,7 +220,20 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
 
 
 def batch_groups(runs: Iterable[RunSpec], size: int = MAX_GROUP_RUNS) -> list[list[RunSpec]]:
-    """Runs that can share one batched call: same plant and timing, at most ``size``."""
+    """Runs that can share one batched call: same plant and timing, at most ``size``.
+
+    Parameters
+    ----------
+    runs : iterable of RunSpec
+        Batchable runs.
+    size : int, optional
+        Most runs per group.
+
+    Returns
+    -------
+    list of list of RunSpec
+        Groups of one plant definition, control period, substep count and step count, runs in input order.
+    """
     groups: dict[tuple, list[RunSpec]] = {}
     for run in runs:
         sc = run.scenario

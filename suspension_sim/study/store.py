@@ -27,11 +27,38 @@ RESULT_COLUMNS = (*METRIC_INFO, "stress_component", *STRESS_COLUMNS)
 
 
 def column_order(columns: Sequence[str]) -> list[str]:
+    """Table column order: :data:`FACTOR_COLUMNS`, the ``ctrl.*``/``scale.*`` columns of ``columns`` sorted, results.
+
+    Parameters
+    ----------
+    columns : sequence of str
+        Columns of the table (only the varied-factor ones are taken from it).
+
+    Returns
+    -------
+    list of str
+        Every column of a results table, in order.
+    """
     varied = sorted(c for c in columns if c.startswith(("ctrl.", "scale.")))
     return [*FACTOR_COLUMNS, *varied, *RESULT_COLUMNS]
 
 
 class ResultStore:
+    """A study's output folder: chunk files as runs finish, then the consolidated table.
+
+    Creating it creates ``out_dir/chunks`` and removes any ``*.tmp`` left by an interrupted write.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder.
+
+    Raises
+    ------
+    ParameterError
+        If the folder cannot be created.
+    """
+
     def __init__(self, out_dir: str | Path):
         self.dir = Path(out_dir)
         self.chunks_dir = self.dir / "chunks"
@@ -46,12 +73,25 @@ class ResultStore:
         return sorted(self.chunks_dir.glob("*.parquet"))
 
     def finished_keys(self) -> set[str]:
+        """Run keys of every row already on disk (the runs a resumed study skips)."""
         keys: set[str] = set()
         for path in self._chunk_files():
             keys.update(pd.read_parquet(path, columns=["run_key"])["run_key"])
         return keys
 
     def write_chunk(self, rows: Sequence[dict[str, Any]]) -> Path:
+        """Write one finished chunk's rows atomically (temporary name, then rename).
+
+        Parameters
+        ----------
+        rows : sequence of dict
+            Result rows (:func:`.runs.run_chunk`), at least one.
+
+        Returns
+        -------
+        pathlib.Path
+            The chunk's Parquet file, ``chunks/<first run key>-<rows>.parquet``.
+        """
         frame = pd.DataFrame(rows)
         path = self.chunks_dir / f"{rows[0]['run_key']}-{len(rows)}.parquet"
         tmp = path.with_name(path.name + ".tmp")
@@ -60,7 +100,23 @@ class ResultStore:
         return path
 
     def consolidate(self, study: Study) -> pd.DataFrame:
-        """The study's rows (each run once, study order) -> results.parquet and .csv."""
+        """The study's rows (each run once, study order) -> results.parquet and .csv.
+
+        Parameters
+        ----------
+        study : Study
+            The study whose runs the table must hold (rows of other runs in the folder are left out).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table as read back from ``results.parquet``, columns in :func:`column_order`.
+
+        Raises
+        ------
+        ParameterError
+            If a run of ``study`` has no row yet.
+        """
         index = {run.key: run.index for run in study.runs}
         frames = [pd.read_parquet(p) for p in self._chunk_files()]
         table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["run_key"])
@@ -77,7 +133,17 @@ class ResultStore:
 
 
 def write_table(table: pd.DataFrame, stem: Path) -> None:
-    """``stem``.parquet and ``stem``.csv (floats with 17 digits: they read back exactly)."""
+    """``stem``.parquet and ``stem``.csv (floats with 17 digits: they read back exactly).
+
+    Each file is written to a temporary name and renamed, so it is either complete or absent.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table.
+    stem : pathlib.Path
+        Path without suffix.
+    """
     for suffix, write in ((".parquet", lambda p: table.to_parquet(p, index=False)),
                           (".csv", lambda p: table.to_csv(p, index=False, float_format="%.17g"))):
         path = stem.with_suffix(suffix)
@@ -87,7 +153,24 @@ def write_table(table: pd.DataFrame, stem: Path) -> None:
 
 
 def load_results(out_dir: str | Path) -> pd.DataFrame:
-    """The results table of a finished study folder as a DataFrame."""
+    """The results table of a finished study folder as a DataFrame.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The study's ``--out`` folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, study order; columns in :func:`column_order` (metrics in the units of
+        :data:`.metrics.METRIC_INFO`).
+
+    Raises
+    ------
+    ParameterError
+        If the folder has no ``results.parquet``.
+    """
     path = Path(out_dir) / "results.parquet"
     if not path.is_file():
         raise ParameterError(f"{out_dir}: no results.parquet; run suspension_study with --out {out_dir} first")

@@ -20,8 +20,19 @@ SUMMARY = (COMFORT, HOLDING, STROKE, "a_s_peak_mps2", "lift_off_time_s", "peak_v
 
 
 def population_means(table: pd.DataFrame) -> pd.DataFrame:
-    """Mean of :data:`SUMMARY` per (plant, road group, controller setting), with the run
-    count; settings in study order."""
+    """Mean of :data:`SUMMARY` per (plant, road group, controller setting), with the run count.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Results table (:func:`.store.load_results`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (plant, road_group, controller), settings in study order: the means (units of
+        the metrics), ``runs``, ``strategy`` and ``current_a``.
+    """
     keys = ["plant", "road_group", "controller"]
     grouped = table.groupby(keys, sort=False)
     means = grouped[list(SUMMARY)].mean()
@@ -31,7 +42,18 @@ def population_means(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def pareto_mask(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """True for points that no other point dominates (<= in both, < in one)."""
+    """True for points that no other point dominates (<= in both, < in one).
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray
+        The two lower-is-better objectives, one value per point.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean mask of the Pareto front (equal points are all on it).
+    """
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     le = (x[:, None] <= x[None, :]) & (y[:, None] <= y[None, :])
     lt = (x[:, None] < x[None, :]) | (y[:, None] < y[None, :])
@@ -40,7 +62,20 @@ def pareto_mask(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def weakly_dominated_by_polyline(px: float, py: float, cx: np.ndarray, cy: np.ndarray) -> bool:
-    """Whether some point of the polyline (cx, cy) is <= (px, py) in both coordinates."""
+    """Whether some point of the polyline (cx, cy) is <= (px, py) in both coordinates.
+
+    Parameters
+    ----------
+    px, py : float
+        The point.
+    cx, cy : numpy.ndarray
+        Vertices of the polyline, in order (segments between them count, not only the vertices).
+
+    Returns
+    -------
+    bool
+        True if a vertex or a point on a segment is at least as good in both coordinates.
+    """
     cx, cy = np.asarray(cx, dtype=float), np.asarray(cy, dtype=float)
     if np.any((cx <= px) & (cy <= py)):
         return True
@@ -61,11 +96,22 @@ def weakly_dominated_by_polyline(px: float, py: float, cx: np.ndarray, cy: np.nd
 
 
 def classify(means: pd.DataFrame) -> pd.DataFrame:
-    """Per (plant, road group): each setting's standing against the passive family and on
-    the Pareto front of all settings. Adds ``beyond_passive_curve`` (comfort vs road
-    holding), ``beyond_passive_curve_stroke`` (comfort vs stroke usage, the trade-off a
-    firmer damper buys when it costs both comfort and road holding),
-    ``dominates_every_passive`` and ``pareto`` (comfort vs road holding); passive rows False."""
+    """Per (plant, road group): each setting's standing against the passive family and on the Pareto front.
+
+    Parameters
+    ----------
+    means : pandas.DataFrame
+        Population means (:func:`population_means`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``means`` with boolean columns ``beyond_passive_curve`` (comfort vs road holding),
+        ``beyond_passive_curve_stroke`` (comfort vs stroke usage, the trade-off a firmer damper
+        buys when it costs both comfort and road holding) and ``dominates_every_passive``, all
+        three False for passive rows and in a group without passive settings, and ``pareto``
+        (comfort vs road holding, over all settings of the group).
+    """
     out = []
     for _, g in means.groupby(["plant", "road_group"], sort=False):
         g = g.copy()

@@ -31,6 +31,24 @@ STROKE_PENALTY = 10.0
 
 @dataclass
 class TuningSpec:
+    """The parsed ``optimize`` section of a study.
+
+    Parameters
+    ----------
+    base : ControllerSetting
+        The preset's setting the search starts from.
+    ranges : dict of str to (float, float)
+        Law parameter -> [min, max] searched (units of the parameter).
+    weights : dict of str to float
+        Metric (:data:`.metrics.METRIC_INFO` key) -> weight of its normalised population mean in the cost.
+    stroke_usage_max : float
+        Mean stroke usage [-] above which the cost is penalised.
+    maxiter, popsize, seed : int
+        Differential-evolution generations, population size factor and seed.
+    roads : list of RoadCase or None
+        The population tuned on; None: the study's roads.
+    """
+
     base: ControllerSetting            # the preset's setting the search starts from
     ranges: dict[str, tuple[float, float]]
     weights: dict[str, float]
@@ -41,12 +59,37 @@ class TuningSpec:
     roads: list[RoadCase] | None       # None: the study's roads
 
     def digest(self) -> str:
+        """Hash of the whole search (a ``tuning.json`` with the same digest is reused)."""
         return definition_digest({"base": self.base.definition(), "ranges": self.ranges, "weights": self.weights,
                                   "stroke": self.stroke_usage_max, "de": [self.maxiter, self.popsize, self.seed],
                                   "roads": None if self.roads is None else [r.definition() for r in self.roads]})
 
 
 def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str) -> TuningSpec:
+    """Validate a study's ``optimize`` section.
+
+    Parameters
+    ----------
+    d : object
+        The section: ``preset``, ``ranges``, and optionally ``weights`` (default comfort and road
+        holding, 1 each), ``stroke_usage_max`` (default 1), ``maxiter`` (10), ``popsize`` (8),
+        ``seed`` (0) and ``roads`` (a roads section; default the study's).
+    controllers : sequence of ControllerSetting
+        The study's settings; ``preset`` must be one of their presets at its own values.
+    where : str
+        Name of the section in error messages.
+
+    Returns
+    -------
+    TuningSpec
+        The search.
+
+    Raises
+    ------
+    ParameterError
+        If ``d`` is not a mapping, has an unknown key, names a preset not in the study, a range of
+        a non-numeric or unknown parameter, an unknown metric, or a value out of range.
+    """
     if not isinstance(d, Mapping):
         raise ParameterError(f"{where} = {d!r} must be a mapping with keys {', '.join(OPTIMIZE_KEYS)}")
     check_keys(d, OPTIMIZE_KEYS, where)
@@ -74,7 +117,27 @@ def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str)
 
 
 def setting_with(base: ControllerSetting, values: Mapping[str, float], label: str) -> ControllerSetting:
-    """``base`` with some law parameters replaced (validated by building the law)."""
+    """``base`` with some law parameters replaced (validated by building the law).
+
+    Parameters
+    ----------
+    base : ControllerSetting
+        The setting to start from.
+    values : mapping of str to float
+        Law parameters to replace (units of each parameter).
+    label : str
+        Label of the new setting.
+
+    Returns
+    -------
+    ControllerSetting
+        The new setting; its ``factors`` are ``values``.
+
+    Raises
+    ------
+    ParameterError
+        If the law refuses the values.
+    """
     from suspension_ctrl.registry import make_controller
 
     params = {**dict(base.params), **values}
@@ -83,13 +146,24 @@ def setting_with(base: ControllerSetting, values: Mapping[str, float], label: st
 
 
 class Objective:
-    """Population means of the metrics of one setting: the task one evaluation runs."""
+    """Population means of the metrics of one setting: the task one evaluation runs.
+
+    Parameters
+    ----------
+    spec : TuningSpec
+        The search.
+    plant : PlantVariant
+        The plant every evaluation runs on.
+    roads : sequence of RoadCase
+        The population.
+    """
 
     def __init__(self, spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase]):
         self.spec, self.plant, self.roads = spec, plant, list(roads)
         self.names = sorted(spec.ranges)
 
     def means(self, setting: ControllerSetting) -> dict[str, float]:
+        """Population means of the weighted metrics and of ``stroke_usage`` for ``setting`` (metric units)."""
         runs = [RunSpec(0, "", setting, self.plant, road) for road in self.roads]
         static_load_n, stroke_m = plant_reference(plant_of(runs[0]))     # one plant for the population
         rows = [compute_metrics(run_stepped(run).columns, static_load_n=static_load_n, stroke_m=stroke_m)
@@ -97,9 +171,24 @@ class Objective:
         return {m: float(np.mean([r[m] for r in rows])) for m in (*self.spec.weights, "stroke_usage")}
 
     def __call__(self, x: np.ndarray) -> dict[str, float]:
+        """:meth:`means` of the base setting with the searched parameters (sorted names) set to ``x``."""
         return self.means(setting_with(self.spec.base, dict(zip(self.names, map(float, x))), "candidate"))
 
     def cost(self, means: Mapping[str, float], reference: Mapping[str, float]) -> float:
+        """Weighted sum of ``means / reference`` plus the stroke penalty.
+
+        Parameters
+        ----------
+        means : mapping of str to float
+            Population means of a candidate (:meth:`means`).
+        reference : mapping of str to float
+            The same means of the preset at its own values.
+
+        Returns
+        -------
+        float
+            Cost [-]; ``sum(weights)`` is as good as the preset, lower is better.
+        """
         value = math.fsum(w * means[m] / reference[m] for m, w in self.spec.weights.items())
         limit = self.spec.stroke_usage_max
         return value + STROKE_PENALTY * max(0.0, means["stroke_usage"] - limit) / limit
@@ -107,8 +196,28 @@ class Objective:
 
 def tune(spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase], executor, out_dir: Path,
          log=print) -> ControllerSetting:
-    """Run (or reuse, when the same search already ran into ``out_dir``) the search; writes
-    ``tuned_<preset>.yaml`` and ``tuning.json``; returns the tuned setting."""
+    """Run (or reuse, when the same search already ran into ``out_dir``) the search.
+
+    Parameters
+    ----------
+    spec : TuningSpec
+        The search.
+    plant : PlantVariant
+        The plant to tune on (the study's first).
+    roads : sequence of RoadCase
+        The population when ``spec.roads`` is None.
+    executor : InProcessExecutor or DaskExecutor
+        Where the evaluations run (one task per candidate).
+    out_dir : pathlib.Path
+        Existing output folder; gets ``tuning.json`` and ``tuned_<preset>.yaml``.
+    log : callable, optional
+        Called with each log line.
+
+    Returns
+    -------
+    ControllerSetting
+        The tuned setting, labelled ``"<preset> (tuned)"``.
+    """
     from scipy.optimize import differential_evolution
 
     roads = spec.roads if spec.roads is not None else list(roads)
@@ -142,17 +251,41 @@ def tune(spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase], execu
 
 
 class Cost:
-    """The cost of one parameter vector (a task: DE maps it over the executor)."""
+    """The cost of one parameter vector (a task: DE maps it over the executor).
+
+    Parameters
+    ----------
+    objective : Objective
+        Evaluates a parameter vector.
+    reference : mapping of str to float
+        Population means of the preset at its own values.
+    """
 
     def __init__(self, objective: Objective, reference: Mapping[str, float]):
         self.objective, self.reference = objective, dict(reference)
 
     def __call__(self, x: np.ndarray) -> float:
+        """Cost [-] of the searched parameters (sorted names) set to ``x``."""
         return self.objective.cost(self.objective(x), self.reference)
 
 
 def write_preset(setting: ControllerSetting, path: Path, record: Mapping[str, Any]) -> Path:
-    """A controller preset file (config/controllers form) of ``setting``."""
+    """A controller preset file (config/controllers form) of ``setting``.
+
+    Parameters
+    ----------
+    setting : ControllerSetting
+        The (tuned) setting.
+    path : pathlib.Path
+        YAML file to write.
+    record : mapping
+        The ``tuning.json`` record (roads, plant, cost, weights) for the header comment.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written, usable as a controller preset.
+    """
     body = {"strategy": setting.strategy, "control_period_s": setting.control_period_s,
             **unflatten({k: list(v) if isinstance(v, tuple) else v for k, v in setting.params})}
     header = (f"# Tuned by suspension_study --optimize: {setting.preset} over {record['roads']} roads on "
