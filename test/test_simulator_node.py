@@ -26,6 +26,7 @@ from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import STATE_FIELDS
 
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 FINISHED = SimStatus.STATE_FINISHED
 NUMERIC = [f for f in STATE_FIELDS if f != "plant"]
 
@@ -35,27 +36,6 @@ def ros():
     rclpy.init()
     yield
     rclpy.shutdown()
-
-
-@pytest.fixture
-def graph():
-    """An executor plus a probe node collecting states and status; everything is torn down after."""
-    executor = EventsExecutor()
-    nodes = []
-
-    def add(node):
-        nodes.append(node)
-        executor.add_node(node)
-        return node
-
-    probe = add(rclpy.create_node("probe"))
-    states = Collector(probe, SuspensionState, STATE_TOPIC, HISTORY_QOS)
-    statuses = Collector(probe, SimStatus, STATUS_TOPIC, STATUS_QOS)
-    yield executor, add, probe, states, statuses
-    for node in nodes:
-        executor.remove_node(node)
-        node.destroy_node()
-    executor.shutdown()   # releases the nodes' handles: their endpoints leave the graph
 
 
 def simulator(duration_s=1.0, **params):

@@ -21,7 +21,9 @@ from suspension_common.ros.qos import STATUS_QOS
 from suspension_common.topics import STATUS_TOPIC
 from suspension_sim.scenario import Scenario, load_scenario
 from suspension_sim.simulation import make_simulation
-from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)
+from test_simulator_node import ros, simulator  # noqa: F401  (fixtures)
+
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.prefix) / "bin"
