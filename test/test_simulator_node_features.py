@@ -27,7 +27,9 @@ from suspension_sim.nodes import recorder_node, replay_node, simulator_node
 from suspension_common.params import ParamSpec, config_path
 from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, HISTORY_QOS
 from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC
-from test_simulator_node import FINISHED, final_status, graph, ros, simulator  # noqa: F401 (fixtures)
+from test_simulator_node import FINISHED, final_status, ros, simulator  # noqa: F401 (fixtures)
+
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 
 DT_S = 0.001   # control period of the default scenario (mr_test1_bump)
 

@@ -23,7 +23,9 @@ from suspension_sim.nodes.simulator_node import GRAPH_CHECK_PERIOD_S
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
 from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from test_replay import TinyLaw, _closed_loop_bag
-from test_simulator_node import final_status, graph, ros, simulator  # noqa: F401  (fixtures)
+from test_simulator_node import final_status, ros, simulator  # noqa: F401  (fixtures)
+
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 
 pytestmark = pytest.mark.ros
 HANG_S = 90.0   # only bounds a hang

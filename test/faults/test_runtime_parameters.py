@@ -16,7 +16,9 @@ from suspension_msgs.msg import SimStatus
 from ros_helpers import spin_until
 from suspension_common.params import CONFIG_DIR
 from suspension_common.topics import RESET_SERVICE
-from test_simulator_node import graph, ros, simulator  # noqa: F401  (fixtures)
+from test_simulator_node import ros, simulator  # noqa: F401  (fixtures)
+
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 
 pytestmark = pytest.mark.ros
 HANG_S = 30.0   # only bounds a hang

@@ -25,7 +25,9 @@ from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.nodes.simulator_node import SimulatorNode
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
 from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
-from test_simulator_node import assert_same_as_offline, final_status, graph, offline, ros, simulator  # noqa: F401
+from test_simulator_node import assert_same_as_offline, final_status, offline, ros, simulator  # noqa: F401
+
+pytest_plugins = ["ros_fixtures"]   # the graph fixture
 
 pytestmark = pytest.mark.ros
 HANG_S = 60.0   # only bounds a hang
