@@ -84,12 +84,41 @@ class FrequencyGrid:
         check_nonnegative("min_fit_time_s", self.min_fit_time_s, "s")
 
     def duration_s(self, frequency_hz: float) -> float:
-        """Shortest run [s] at ``frequency_hz`` [Hz]: transient and fit window (:func:`.harmonic.required_duration`)."""
+        """Shortest run at a frequency: transient and fit window (:func:`.harmonic.required_duration`).
+
+        Parameters
+        ----------
+        frequency_hz : float
+            Excitation frequency [Hz], > 0.
+
+        Returns
+        -------
+        float
+            Duration [s].
+        """
         return required_duration(frequency_hz, self.settle_periods, self.settle_time_s, self.fit_periods,
                                  self.min_fit_time_s)
 
     def window(self, duration_s: float, frequency_hz: float) -> tuple[float, float]:
-        """``(start_s, end_s)`` of the fit window of a run of ``duration_s`` [s] at ``frequency_hz`` [Hz]."""
+        """The fit window of a run (:func:`.harmonic.steady_window`).
+
+        Parameters
+        ----------
+        duration_s : float
+            Run duration [s], at least :meth:`duration_s`.
+        frequency_hz : float
+            Excitation frequency [Hz].
+
+        Returns
+        -------
+        (float, float)
+            ``(start_s, end_s)`` [s].
+
+        Raises
+        ------
+        ParameterError
+            If the run is too short.
+        """
         return steady_window(duration_s, frequency_hz, self.settle_periods, self.settle_time_s,
                              self.fit_periods, self.min_fit_time_s)
 
@@ -215,7 +244,18 @@ class GainMap:
 
 
 def current_label(current_a: float) -> str:
-    """Label of a constant-current curve, e.g. ``"0.5 A"`` for ``current_a`` [A]."""
+    """Label of a constant-current curve.
+
+    Parameters
+    ----------
+    current_a : float
+        The current [A].
+
+    Returns
+    -------
+    str
+        E.g. ``"0.5 A"``.
+    """
     return f"{current_a:g} A"
 
 

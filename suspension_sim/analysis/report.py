@@ -31,7 +31,15 @@ class Report:
     blocks: list[tuple[str, object]] = field(default_factory=list)
 
     def heading(self, text: str, level: int = 2) -> None:
-        """Add a heading of ``level`` (2 for sections, 3 for subsections)."""
+        """Add a heading.
+
+        Parameters
+        ----------
+        text : str
+            Heading text.
+        level : int, optional
+            2 for sections, 3 for subsections.
+        """
         self.blocks.append(("heading", (level, text)))
 
     def paragraph(self, text: str) -> None:
@@ -59,11 +67,30 @@ class Report:
         self.blocks.append(("table", (list(header), [list(r) for r in rows])))
 
     def image(self, path: str | Path, caption: str) -> None:
-        """Add an image (embedded by its path relative to the report's folder) with a caption."""
+        """Add an image with a caption.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The image file, embedded by its path relative to the report's folder.
+        caption : str
+            Caption (also the HTML ``alt`` text).
+        """
         self.blocks.append(("image", (Path(path), caption)))
 
     def to_markdown(self, folder: Path) -> str:
-        """Render as Markdown, with image paths relative to ``folder`` (where the page will lie)."""
+        """Render as Markdown.
+
+        Parameters
+        ----------
+        folder : pathlib.Path
+            Where the page will lie; image paths are made relative to it.
+
+        Returns
+        -------
+        str
+            The Markdown text.
+        """
         out = [f"# {self.title}", ""]
         for kind, value in self.blocks:
             if kind == "heading":
@@ -83,7 +110,7 @@ class Report:
         return "\n".join(out)
 
     def to_html(self, folder: Path) -> str:
-        """Render as a self-contained HTML page, with image paths relative to ``folder``."""
+        """Render as a self-contained HTML page (styles inline, images linked), as :meth:`to_markdown`."""
         esc = html.escape
         out = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'>", f"<title>{esc(self.title)}</title>",
                "<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
@@ -131,7 +158,18 @@ class Report:
 
 
 def format_cell(value: object) -> str:
-    """Numbers to 4 significant digits; everything else as text."""
+    """Numbers to 4 significant digits; everything else as text.
+
+    Parameters
+    ----------
+    value : object
+        A table cell.
+
+    Returns
+    -------
+    str
+        ``f"{value:.4g}"`` for a float, ``str(value)`` otherwise.
+    """
     if isinstance(value, float):
         return f"{value:.4g}"
     return str(value)

@@ -77,7 +77,13 @@ class BagSummary:
         return sum(t.message_count for t in self.topics)
 
     def add_time(self, log_time_ns: int) -> None:
-        """Widen the start/end span to include a message logged at ``log_time_ns`` [ns]."""
+        """Widen the start/end span to include a message.
+
+        Parameters
+        ----------
+        log_time_ns : int
+            The message's log time [ns].
+        """
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
         if self.end_ns is None or log_time_ns > self.end_ns:

@@ -57,7 +57,18 @@ class _WriteThrough:
 
 
 def bag_file_name(bag_dir: Path) -> str:
-    """The MCAP file name rosbag2 gives the first file of ``bag_dir``: ``<dir name>_0.mcap``."""
+    """The MCAP file name rosbag2 gives the first file of a bag directory.
+
+    Parameters
+    ----------
+    bag_dir : pathlib.Path
+        The bag directory.
+
+    Returns
+    -------
+    str
+        ``<dir name>_0.mcap``.
+    """
     return f"{bag_dir.name}_0.mcap"
 
 

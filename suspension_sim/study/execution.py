@@ -40,11 +40,30 @@ class InProcessExecutor:
     n_workers = 1
 
     def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
-        """``fn(item)`` for every item, lazily (in order here; callers must not rely on the order)."""
+        """``fn(item)`` for every item, lazily (in order here; callers must not rely on the order).
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable callable of one item (it may run in another process).
+        items : iterable
+            The items.
+
+        Returns
+        -------
+        iterator
+            The results, as they are done.
+        """
         return map(fn, items)
 
     def map(self, fn: Callable, items: Iterable) -> list:
-        """``fn(item)`` for every item, in order."""
+        """``fn(item)`` for every item, in order; arguments as :meth:`map_unordered`.
+
+        Returns
+        -------
+        list
+            The results, in the order of ``items``.
+        """
         return list(map(fn, items))
 
 
@@ -69,7 +88,7 @@ class DaskExecutor:
         return max(1, len(self.client.scheduler_info()["workers"]))
 
     def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
-        """``fn(item)`` for every item, as tasks finish (each retried twice if its worker dies).
+        """As :meth:`InProcessExecutor.map_unordered`, as tasks finish (each retried twice if its worker dies).
 
         Closing the iterator early cancels the tasks not yet finished.
         """
@@ -84,7 +103,7 @@ class DaskExecutor:
             self.client.cancel(futures)
 
     def map(self, fn: Callable, items: Iterable) -> list:
-        """``fn(item)`` for every item, in order (each task retried twice if its worker dies)."""
+        """As :meth:`InProcessExecutor.map`, on the cluster (each task retried twice if its worker dies)."""
         return self.client.gather(self.client.map(fn, list(items), pure=False, retries=2))
 
 

@@ -163,7 +163,18 @@ class Objective:
         self.names = sorted(spec.ranges)
 
     def means(self, setting: ControllerSetting) -> dict[str, float]:
-        """Population means of the weighted metrics and of ``stroke_usage`` for ``setting`` (metric units)."""
+        """Population means of the weighted metrics and of ``stroke_usage`` for one setting.
+
+        Parameters
+        ----------
+        setting : ControllerSetting
+            The candidate (or the preset), run on every road of the population.
+
+        Returns
+        -------
+        dict of str to float
+            Mean per metric, in the metric's unit (:data:`.metrics.METRIC_INFO`).
+        """
         runs = [RunSpec(0, "", setting, self.plant, road) for road in self.roads]
         static_load_n, stroke_m = plant_reference(plant_of(runs[0]))     # one plant for the population
         rows = [compute_metrics(run_stepped(run).columns, static_load_n=static_load_n, stroke_m=stroke_m)
