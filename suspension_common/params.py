@@ -55,6 +55,17 @@ def check_finite(name: str, value: Any) -> float:
 
 
 def check_positive(name: str, value: Any, unit: str = "") -> float:
+    """Return ``value`` as float if it is finite and > 0, else a ParameterError naming it and its ``unit``.
+
+    Examples
+    --------
+    >>> check_positive("sprung_mass_kg", 400, "kg")
+    400.0
+    >>> check_positive("sprung_mass_kg", -1.0, "kg")
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: sprung_mass_kg = -1.0 kg is not allowed; it must be > 0
+    """
     x = check_finite(name, value)
     if x <= 0.0:
         raise ParameterError(f"{name} = {_describe(value)}{' ' + unit if unit else ''} is not allowed; it must be > 0")
@@ -62,6 +73,7 @@ def check_positive(name: str, value: Any, unit: str = "") -> float:
 
 
 def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
+    """Return ``value`` as float if it is finite and >= 0, else a ParameterError naming it and its ``unit``."""
     x = check_finite(name, value)
     if x < 0.0:
         raise ParameterError(f"{name} = {_describe(value)}{' ' + unit if unit else ''} is not allowed; it must be >= 0")
@@ -69,7 +81,17 @@ def check_nonnegative(name: str, value: Any, unit: str = "") -> float:
 
 
 def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
-    """Closed interval check ``lo <= value <= hi``."""
+    """Return ``value`` as float if ``lo <= value <= hi`` (closed interval), else a ParameterError.
+
+    Examples
+    --------
+    >>> check_range("nu", 0.3, 0.0, 0.5)
+    0.3
+    >>> check_range("nu", 0.6, 0.0, 0.5)
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: nu = 0.6 is out of range; allowed is [0.0, 0.5]
+    """
     x = check_finite(name, value)
     if not lo <= x <= hi:
         raise ParameterError(
@@ -79,6 +101,17 @@ def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> 
 
 
 def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """Return ``value`` as int if it is integral (``2.0`` is, ``2.5`` and booleans are not) and in ``[lo, hi]``.
+
+    Examples
+    --------
+    >>> check_int("substeps", 4.0, 1)
+    4
+    >>> check_int("substeps", 2.5, 1)
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: substeps = 2.5 is not an integer
+    """
     if (isinstance(value, bool) or not isinstance(value, (int, float))
             or isinstance(value, float) and not value.is_integer()):  # NaN and inf are no integers either
         raise ParameterError(f"{name} = {_describe(value)} is not an integer")
@@ -90,6 +123,15 @@ def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
 
 
 def check_choice(name: str, value: Any, allowed: Iterable[str]) -> str:
+    """Return ``value`` if it is one of ``allowed``, else a ParameterError listing them.
+
+    Examples
+    --------
+    >>> check_choice("mode", "lockstp", ["free", "lockstep", "realtime"])
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: mode = 'lockstp' is unknown; allowed: free, lockstep, realtime
+    """
     allowed = list(allowed)
     if value not in allowed:
         raise ParameterError(f"{name} = {_describe(value)} is unknown; allowed: {', '.join(map(str, allowed))}")
@@ -126,6 +168,7 @@ class ParamsFile(dict):
         self.lines = dict(lines)
 
     def where(self, name: str | None = None) -> str:
+        """``"file:line: "`` of ``name`` (``"file: "`` where its line is not known)."""
         line = self.lines.get(name) if name is not None else None
         return f"{self.path}:{line}: " if line else f"{self.path}: "
 
@@ -135,8 +178,10 @@ class ParamsFile(dict):
 
     @contextmanager
     def errors(self, name: str | None = None) -> Iterator[None]:
-        """Prefix ParameterErrors raised while interpreting these values (or the value of
-        ``name``) with the file name (and that name's line)."""
+        """Prefix ParameterErrors raised inside the block with the file name and line.
+
+        The line is that of ``name`` where given; errors already naming the file are left as they are.
+        """
         try:
             yield
         except ParameterError as exc:
@@ -150,8 +195,10 @@ def _where(values: Mapping[str, Any], name: str | None = None) -> str:
 
 
 def read_text_file(path: str | Path, form: str) -> str:
-    """A file as UTF-8 text, or a one-line error naming the line of the first bad byte;
-    ``form`` says what is allowed."""
+    """A file as UTF-8 text, or a one-line error naming the line of the first bad byte.
+
+    ``form`` says what is allowed; it ends every error message.
+    """
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -166,8 +213,11 @@ def read_text_file(path: str | Path, form: str) -> str:
 
 
 def read_yaml_file(path: str | Path, form: str = PARAMS_FILE_FORM) -> tuple[Any, yaml.Node | None]:
-    """(document, its node tree) of a one-document UTF-8 YAML file; every fault in one line
-    with file:line:column where the parser knows it, and ``form`` (what is allowed)."""
+    """(document, its node tree) of a one-document UTF-8 YAML file.
+
+    Every fault is one line with file:line:column where the parser knows it, and ``form``
+    (what is allowed).
+    """
     path = Path(path)
     text = read_text_file(path, form)
     loader = None
@@ -340,8 +390,13 @@ def load_params_file(path: str | Path, node: str | None = None) -> ParamsFile:
 
 
 def flatten(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dict -> ROS dotted parameter names (``{'a': {'b': 1}} -> {'a.b': 1}``);
-    a :class:`ParamsFile` stays one (with its lines)."""
+    """Nested dict -> ROS dotted parameter names; a :class:`ParamsFile` stays one (with its lines).
+
+    Examples
+    --------
+    >>> flatten({"road": {"type": "bump", "bump": {"height_m": 0.05}}, "seed": 1})
+    {'road.type': 'bump', 'road.bump.height_m': 0.05, 'seed': 1}
+    """
     out: dict[str, Any] = {}
     for key, value in params.items():
         name = f"{prefix}.{key}" if prefix else str(key)
@@ -353,7 +408,13 @@ def flatten(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def unflatten(params: Mapping[str, Any]) -> dict[str, Any]:
-    """ROS dotted parameter names -> nested dict (inverse of :func:`flatten`)."""
+    """ROS dotted parameter names -> nested dict (inverse of :func:`flatten`).
+
+    Examples
+    --------
+    >>> unflatten({"road.type": "bump", "road.bump.height_m": 0.05, "seed": 1})
+    {'road': {'type': 'bump', 'bump': {'height_m': 0.05}}, 'seed': 1}
+    """
     out: dict[str, Any] = {}
     for name, value in params.items():
         node = out
@@ -457,8 +518,11 @@ def unknown_names_message(unknown: Iterable[str], known: Iterable[str], what: st
 
 
 def validate_all(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Any]:
-    """Defaults overlaid with ``values`` and validated; unknown names are an error naming
-    the closest known ones. Values from a :class:`ParamsFile` get its file:line in errors."""
+    """Defaults overlaid with ``values`` and validated.
+
+    Unknown names are an error naming the closest known ones. Values from a
+    :class:`ParamsFile` get its file:line in errors.
+    """
     specs = list(specs)
     known = {s.name: s for s in specs}
     unknown = sorted(set(values) - set(known), key=str)
