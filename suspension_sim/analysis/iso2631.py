@@ -45,6 +45,13 @@ def wk_gain(frequency_hz: np.ndarray | float) -> np.ndarray:
     -------
     numpy.ndarray
         Gain magnitude [-] per frequency (a 0-d array for a scalar input).
+
+    Examples
+    --------
+    ISO 2631-1:1997 Table 3 gives Wk = 0.482 at 1 Hz, 0.967 at 4 Hz and 1.036 at 8 Hz:
+
+    >>> wk_gain([1.0, 4.0, 8.0]).round(3).tolist()
+    [0.482, 0.967, 1.036]
     """
     f = np.asarray(frequency_hz, dtype=float)
     s = 2j * np.pi * f

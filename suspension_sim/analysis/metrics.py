@@ -84,6 +84,13 @@ def switching_rate(t_s: np.ndarray, command: np.ndarray, tol: float = 1e-9) -> f
     -------
     float
         Changes per second [1/s] over ``t_s[-1] - t_s[0]``.
+
+    Examples
+    --------
+    Two changes (0 -> 1 A, then 1 -> 0 A) in 2 s:
+
+    >>> print(switching_rate(np.array([0.0, 0.5, 1.0, 1.5, 2.0]), np.array([0.0, 1.0, 1.0, 0.0, 0.0])))
+    1.0
     """
     changes = np.count_nonzero(np.abs(np.diff(np.asarray(command, dtype=float))) > tol)
     return changes / float(t_s[-1] - t_s[0])

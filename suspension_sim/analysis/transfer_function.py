@@ -47,6 +47,14 @@ def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float,
     ------
     ParameterError
         If a mass or stiffness is not positive or ``c_s_nspm`` is negative.
+
+    Examples
+    --------
+    At 0 Hz the body follows the road: gain 1, no suspension or tire deflection, no acceleration.
+
+    >>> h = quarter_car_response(np.array([0.0]), 400.0, 40.0, 2.0e4, 2.0e5, 1500.0)
+    >>> {name: abs(complex(gain[0])) for name, gain in h.items()}
+    {'a_s_mps2': 0.0, 'z_s_m': 1.0, 'z_def_m': 0.0, 'z_t_m': 0.0}
     """
     m_s = check_positive("m_s_kg", m_s_kg, "kg")
     m_u = check_positive("m_u_kg", m_u_kg, "kg")

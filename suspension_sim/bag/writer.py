@@ -91,9 +91,13 @@ class BagWriter:
     BagWriteError
         If the directory or file cannot be created.
 
-    >>> with BagWriter("run1") as bag:
-    ...     bag.add_topic("/suspension/state", SuspensionState, CONTROL_QOS)
-    ...     bag.write("/suspension/state", msg, log_time_ns)
+    Examples
+    --------
+    A usage sketch (``msg`` a SuspensionState, ``log_time_ns`` its receive time)::
+
+        with BagWriter("run1") as bag:
+            bag.add_topic("/suspension/state", SuspensionState, CONTROL_QOS)
+            bag.write("/suspension/state", msg, log_time_ns)
     """
 
     def __init__(self, path: str | Path, *, compression: str = "zstd", chunk_size_bytes: int = 1 << 20):
