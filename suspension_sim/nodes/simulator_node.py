@@ -46,6 +46,9 @@ from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, SuspensionState
@@ -60,9 +63,9 @@ from suspension_common.ros.parameters import declare_specs, descriptor, validati
 from suspension_common.ros.spin import run_node
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
-from suspension_sim.simulation import Simulation, make_simulation
-
-MODES = ("lockstep", "realtime", "free")
+from suspension_sim.simulation import Simulation
+from suspension_sim.plant_factory import make_simulation
+from suspension_sim.supervisor import MODES, Command, Supervisor, Verdict
 
 NODE_PARAMETERS = [
     ParamSpec("mode", "lockstep",
@@ -110,6 +113,12 @@ _READ_COMMAND = field_reader(DamperCommand, ("seq", "current_a", "controller"))
 
 
 class SimulatorNode(Node):
+    """The plant in the loop (see the module docstring).
+
+    Wires a :class:`Simulation` and a :class:`Supervisor` to the topics, the reset service,
+    the parameters and the timers.
+    """
+
     def __init__(self, **kwargs):
         super().__init__("simulator", **kwargs)
         scenario_spec = ParamSpec("scenario", "mr_test1_bump",
@@ -117,47 +126,51 @@ class SimulatorNode(Node):
                                   "defaults of the scenario parameters below")
         self.declare_parameter("scenario", scenario_spec.default, descriptor(scenario_spec, read_only=True))
         base = load_scenario(self.get_parameter("scenario").value).to_params()
-        self._scenario_specs = [s.with_default(base[s.name]) if s.name in base else s for s in SCENARIO_PARAMETERS]
-        self._scenario_values = declare_specs(self, self._scenario_specs)
-        self._cfg = declare_specs(self, NODE_PARAMETERS)
+        self._scenario_specs: list[ParamSpec] = [s.with_default(base[s.name]) if s.name in base else s
+                                                 for s in SCENARIO_PARAMETERS]
+        self._scenario_values: dict[str, Any] = declare_specs(self, self._scenario_specs)
+        self._cfg: dict[str, Any] = declare_specs(self, NODE_PARAMETERS)
         self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
         self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
 
-        self._state_pub = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
-        self._status_pub = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
-        self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-        self._command_sub = self.create_subscription(DamperCommand, COMMAND_TOPIC,
-                                                     with_message_info(self._on_command), HISTORY_QOS)
+        self._sim: Simulation = make_simulation(Scenario.from_params(self._scenario_values))
+        self._supervisor: Supervisor = Supervisor(
+            time.monotonic, command_timeout_s=self._cfg["command_timeout_s"],
+            failsafe_wait_s=self._cfg["failsafe_wait_s"], failsafe_current_a=self._cfg["failsafe_current_a"],
+            on_failsafe=self._on_failsafe)
+        self._state_pub: Publisher = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
+        self._status_pub: Publisher = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
+        self._clock_pub: Publisher = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self._stress_pub: Publisher | None = None
+        self._add_stress_publisher()
+        self._command_sub: Subscription = self.create_subscription(
+            DamperCommand, COMMAND_TOPIC, with_message_info(self._on_command), HISTORY_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset, qos_profile=SERVICE_QOS)
 
-        self._state_msg = SuspensionState()
-        self._clock_msg = Clock()
-        self._status = SimStatus()
+        self._state_msg: SuspensionState = SuspensionState()
+        self._stress_msg: ComponentStress = ComponentStress()
+        self._clock_msg: Clock = Clock()
+        self._clock_wanted: bool = False
+        self._status: SimStatus = SimStatus()
         self._status.run_id = 0
-        self._commands_accepted = 0
-        self._controller_name = ""
-        self._failsafe_active = False
-        self._controller_gid = None
-        self._sim = make_simulation(Scenario.from_params(self._scenario_values))
-        self._stress_msg = ComponentStress()
-        self._stress_pub = None
-        self._add_stress_publisher()
-        self._run_state = IDLE
-        self._wall_start = time.monotonic()
-        self._loop_timer = None
-        self._status_timer = None
-        self._ready_since = None
-        self._wait_log_at = time.monotonic() + WAIT_LOG_PERIOD_S
-        self._start_timer = self.create_timer(0.05, self._try_start)
-        self._reset_rejections()
-        self._relock_checked_at = -math.inf
+        self._run_state: int = IDLE
+        self._current_range_a: tuple[float, float] = self._sim.params.current_range_a
+        self._plant_name: str = self._sim.params.name
+        self._wall_start: float = time.monotonic()
+        self._loop_timer: Timer | None = None
+        self._status_timer: Timer | None = None
+        self._shutdown_timer: Timer | None = None
+        self._rt_origin: tuple[float, int] = (self._wall_start, 0)   # realtime: (wall time, step) of the schedule
+        self._ready_since: float | None = None
+        self._wait_log_at: float = time.monotonic() + WAIT_LOG_PERIOD_S
+        self._relock_checked_at: float = -math.inf
+        self._start_timer: Timer = self.create_timer(0.05, self._try_start)
         self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_graph)
         self._publish_status()
 
     # --- parameters ---------------------------------------------------------------------
     def _on_scenario_change(self, values: dict) -> None:
-        """Scenario parameters are checked now, by building what they describe, and take
-        effect at the next reset."""
+        """Check scenario parameters now, by building what they describe; they apply at the next reset."""
         build_simulation({**self._scenario_values, **values})
         self._scenario_values.update(values)
         self.get_logger().info(f"scenario parameters {sorted(values)} changed: they apply at the next reset")
@@ -165,9 +178,14 @@ class SimulatorNode(Node):
     def _on_node_change(self, values: dict) -> None:
         mode_changed = "mode" in values and values["mode"] != self._cfg["mode"]
         self._cfg.update(values)
+        sup = self._supervisor
+        sup.command_timeout_s = self._cfg["command_timeout_s"]
+        sup.failsafe_wait_s = self._cfg["failsafe_wait_s"]
+        sup.failsafe_current_a = self._cfg["failsafe_current_a"]
         if self._run_state != RUNNING:
             return
         if mode_changed:
+            sup.set_mode(self._cfg["mode"])
             self._arm_loop()
             self.get_logger().info(f"mode -> {self._cfg['mode']}")
         if "status_period_s" in values:
@@ -203,8 +221,10 @@ class SimulatorNode(Node):
         self._start()
 
     def _graph_occupied(self) -> str:
-        """Why this graph is not this simulator's alone ('' when it is, or when shared
-        graphs are allowed); updates other_state_publishers."""
+        """Why this graph is not this simulator's alone ('' when it is, or shared graphs are allowed).
+
+        Updates other_state_publishers.
+        """
         others = max(0, self.count_publishers(STATE_TOPIC) - 1)
         if others != self._status.other_state_publishers:
             self._status.other_state_publishers = others
@@ -223,27 +243,14 @@ class SimulatorNode(Node):
         self._sim.reset()
         self._current_range_a = self._sim.params.current_range_a
         self._plant_name = self._sim.params.name
-        s = self._status
-        s.step = 0
-        s.commands_rejected_invalid = s.commands_rejected_seq = s.commands_rejected_foreign = 0
-        self._controller_gid = None
-        self._reset_rejections()
-        self._range_warned = False
-        # per-command bookkeeping in plain attributes, copied into the status when it is published
-        self._commands_accepted = 0
-        self._controller_name = ""
-        self._failsafe_active = False
-        s.command_timeouts = s.current_clamps = s.deadline_misses = 0
-        s.command_age_max_s = 0.0
-        s.message = ""
-        self._latest_current_a = None
-        self._latest_seq = -1
+        self._status.message = ""
+        self._status.deadline_misses = 0
+        self._supervisor.start_run(self._cfg["mode"], self._current_range_a, self._sim.step_index)
         self._wall_start = time.monotonic()
-        self._waiting_since = self._latest_wall = self._wall_start   # the command timeout runs from the start
         self._run_state = RUNNING
         sc = self._sim.scenario
-        self.get_logger().info(f"run {s.run_id}: scenario '{sc.name}' on plant '{sc.plant}', {self._cfg['mode']} "
-                               f"mode, {sc.duration_s:g} s at dt {sc.control_period_s:g} s")
+        self.get_logger().info(f"run {self._status.run_id}: scenario '{sc.name}' on plant '{sc.plant}', "
+                               f"{self._cfg['mode']} mode, {sc.duration_s:g} s at dt {sc.control_period_s:g} s")
         self._publish_status()
         self._publish_state()
         self._arm_loop()
@@ -254,7 +261,7 @@ class SimulatorNode(Node):
         if self._stress_pub is None and self._sim.stresses() is not None:
             self._stress_pub = self.create_publisher(ComponentStress, STRESS_TOPIC, HISTORY_QOS)
 
-    def _replace_timer(self, timer, period_s: float, callback):
+    def _replace_timer(self, timer: Timer | None, period_s: float, callback) -> Timer:
         """A new timer in place of ``timer`` (None: there was none)."""
         if timer is not None:
             self.destroy_timer(timer)
@@ -263,12 +270,7 @@ class SimulatorNode(Node):
     def _arm_loop(self) -> None:
         mode = self._cfg["mode"]
         if mode == "lockstep":
-            # A quarter of the wait that is being timed: coarse while commands flow (no
-            # per-step timer cost), fine while the fail-safe is stepping the plant.
-            wait = self._cfg["failsafe_wait_s"] if self._failsafe_active else self._cfg["command_timeout_s"]
-            period, tick = max(1e-4, wait / 4), self._lockstep_watchdog
-            self._watchdog_period_s = period
-            self._last_watchdog = time.monotonic()
+            period, tick = self._supervisor.arm_watchdog(), self._lockstep_watchdog
         elif mode == "realtime":
             self._rt_origin = (time.monotonic(), self._sim.step_index)
             period, tick = self._sim.scenario.control_period_s / self._cfg["real_time_factor"], self._realtime_tick
@@ -277,8 +279,11 @@ class SimulatorNode(Node):
         self._loop_timer = self._replace_timer(self._loop_timer, period, tick)
 
     def _arm_status_timer(self) -> None:
-        """The periodic status runs on the wall clock, not per step: a stalled loop still
-        reports, and a loop far faster than real time does not spend its time on status."""
+        """Run the periodic status on the wall clock, not per step.
+
+        A stalled loop still reports, and a loop far faster than real time does not spend
+        its time on status.
+        """
         self._status_timer = self._replace_timer(self._status_timer, self._cfg["status_period_s"],
                                                  self._publish_status)
 
@@ -290,12 +295,10 @@ class SimulatorNode(Node):
                 self.destroy_timer(timer)
         self._loop_timer = self._status_timer = None
         self._report_rejections()
-        s = self._status
+        s, counts = self._status, self._supervisor.counters
         s.message = message or s.message
         summary = (f"{self._sim.step_index} steps, {self._sim.t_s:g} s simulated, RTF {self._rtf():.2f}, "
-                   f"{s.command_timeouts} fail-safe engagements, "
-                   f"{s.commands_rejected_invalid + s.commands_rejected_seq + s.commands_rejected_foreign} "
-                   "commands rejected")
+                   f"{counts.command_timeouts} fail-safe engagements, {counts.rejected} commands rejected")
         if state == FINISHED:
             self.get_logger().info(f"run {s.run_id} finished: {summary}")
         else:
@@ -315,8 +318,11 @@ class SimulatorNode(Node):
                              f"(t = {self._sim.t_s:g} s): {', '.join(bad)}; the run is stopped")
 
     def on_shutdown(self, reason: str = "shutdown") -> None:
-        """The node is going down (run_node calls this with the signal): a run that has not
-        ended is ABORTED, and the latched status reaches the subscribers before exit."""
+        """End a run that has not ended as ABORTED: the node is going down.
+
+        run_node calls this with the signal's name; the latched status reaches the
+        subscribers before exit.
+        """
         if self._run_state in (IDLE, RUNNING):
             where = (f"at seq {self._sim.step_index} of {self._sim.n_steps}" if self._run_state == RUNNING
                      else "before the run started")
@@ -325,10 +331,13 @@ class SimulatorNode(Node):
             self._status_pub.wait_for_all_acked(Duration(seconds=ABORT_ACK_TIMEOUT_S))
 
     def _shutdown_when_delivered(self) -> None:
-        """Exit only once every subscriber has acknowledged the last states and the
-        FINISHED status (or SHUTDOWN_ACK_TIMEOUT_S passed): a reliable sample lost on the
+        """Shut down once every subscriber has acknowledged the last samples.
+
+        That is the last states and the FINISHED status (or SHUTDOWN_ACK_TIMEOUT_S
+        passed): a reliable sample lost on the
         wire is sent again only while this writer lives, so exiting at once can lose the
-        end of a recording."""
+        end of a recording.
+        """
         self.destroy_timer(self._shutdown_timer)
         deadline = time.monotonic() + SHUTDOWN_ACK_TIMEOUT_S      # one budget for all publishers
         for pub in (self._state_pub, self._stress_pub, self._status_pub):
@@ -339,8 +348,11 @@ class SimulatorNode(Node):
         self.context.try_shutdown()
 
     def _on_reset(self, request, response):
-        """Never raises: a scenario that cannot be built, or a graph that is not free,
-        answers success=false with the reason and the previous scenario stays."""
+        """Start a new run of the scenario parameters; never raises.
+
+        A scenario that cannot be built, or a graph that is not free, answers
+        success=false with the reason and the previous scenario stays.
+        """
         try:
             occupied = self._graph_occupied()
             if occupied:
@@ -360,179 +372,110 @@ class SimulatorNode(Node):
 
     # --- commands -----------------------------------------------------------------------
     def _on_command(self, msg: DamperCommand, message_info: dict) -> None:
-        seq, current_a, controller = _READ_COMMAND(msg)
         if self._run_state != RUNNING:
             return
-        lockstep = self._cfg["mode"] == "lockstep"
-        gid = message_info["publisher_gid"]
-        if lockstep and gid != self._controller_gid and self._controller_gid is not None:
-            self._reject_foreign(gid)
-            return
-        lo, hi = self._current_range_a
-        if not lo <= current_a <= hi:           # also false for NaN, and the range is finite
-            self._status.commands_rejected_invalid += 1
-            self._last_invalid = (seq, current_a, controller)
-            if not self._range_warned and math.isfinite(current_a):
-                self._warn_range_mismatch(seq, current_a, controller)
-            return
-        k = self._sim.step_index
-        if lockstep:
-            if seq != k:
-                self._status.commands_rejected_seq += 1
-                self._last_bad_seq = (seq, k, controller)
-                return
-            if self._controller_gid is None:
-                self._lock_onto(gid, controller)
-            self._accept(seq, controller)
-            self._step(current_a)
-        elif seq > k:
-            self._status.commands_rejected_seq += 1
-            self._last_bad_seq = (seq, k, controller)
-        elif seq >= self._latest_seq:
-            self._accept(seq, controller)
-            self._latest_current_a, self._latest_seq, self._latest_wall = current_a, seq, time.monotonic()
-
-    def _warn_range_mismatch(self, seq: int, current_a: float, controller: str) -> None:
-        """Once per run, at the first finite command outside the damper's range: the
-        controller's current range exceeds the plant's (the reports then count the rest)."""
-        self._range_warned = True
-        lo, hi = self._current_range_a
-        self.get_logger().warning(
-            f"controller '{controller}' commands {current_a!r} A at seq {seq}, outside the damper's {lo:g}-{hi:g} A "
-            f"of plant '{self._plant_name}': its current range exceeds the plant's; such commands are rejected")
-
-    def _lock_onto(self, gid: dict, controller: str) -> None:
-        self._controller_gid = gid
-        log = self.get_logger()
-        log.info(f"run {self._status.run_id} locked onto controller '{controller}', "
-                 f"{describe_publisher(self, COMMAND_TOPIC, gid_bytes(gid))}")
-        publishers = publisher_nodes(self, COMMAND_TOPIC)
-        if len(publishers) > 1:
-            nodes = ", ".join(sorted(publishers.values()))
-            log.warning(f"{len(publishers)} publishers on {COMMAND_TOPIC} (nodes {nodes}): the others' commands "
-                        "are rejected in this run")
-
-    def _reject_foreign(self, gid: dict | None) -> None:
-        self._status.commands_rejected_foreign += 1
-        key = gid_bytes(gid)
-        self._foreign[key] = self._foreign.get(key, 0) + 1
-        if self._failsafe_active:
+        command = Command(*_READ_COMMAND(msg))
+        gid = gid_bytes(message_info["publisher_gid"])
+        sup = self._supervisor
+        locked = sup.locked_publisher
+        verdict = sup.check(command, gid)
+        if verdict is Verdict.ACCEPTED and self._cfg["mode"] == "lockstep":
+            if locked is None:
+                self._log_lock(gid, command.controller)
+            self._step(command.current_a)
+        elif verdict is Verdict.INVALID and sup.first_out_of_range(command):
+            lo, hi = self._current_range_a
+            self.get_logger().warning(
+                f"controller '{command.controller}' commands {command.current_a!r} A at seq {command.seq}, outside "
+                f"the damper's {lo:g}-{hi:g} A of plant '{self._plant_name}': its current range exceeds the "
+                "plant's; such commands are rejected")
+        elif verdict is Verdict.FOREIGN and sup.failsafe_active:
             # the locked controller is silent: a restarted one may be knocking
             now = time.monotonic()
             if now - self._relock_checked_at >= RELOCK_CHECK_PERIOD_S:
                 self._relock_checked_at = now
                 self._release_lock_if_gone()
 
+    def _log_lock(self, gid: bytes, controller: str) -> None:
+        log = self.get_logger()
+        log.info(f"run {self._status.run_id} locked onto controller '{controller}', "
+                 f"{describe_publisher(self, COMMAND_TOPIC, gid)}")
+        publishers = publisher_nodes(self, COMMAND_TOPIC)
+        if len(publishers) > 1:
+            nodes = ", ".join(sorted(publishers.values()))
+            log.warning(f"{len(publishers)} publishers on {COMMAND_TOPIC} (nodes {nodes}): the others' commands "
+                        "are rejected in this run")
+
     def _release_lock_if_gone(self) -> None:
         """The locked controller has left the graph: the next valid command's publisher is locked onto."""
-        locked = gid_bytes(self._controller_gid)
-        if locked not in publisher_nodes(self, COMMAND_TOPIC):
-            self._controller_gid = None
+        locked = self._supervisor.locked_publisher
+        if locked is not None and locked not in publisher_nodes(self, COMMAND_TOPIC):
+            self._supervisor.release_lock()
             self.get_logger().warning(f"the controller this run locked onto (publisher {gid_text(locked)}) has "
                                       "left the graph: the next valid command's publisher takes over")
 
-    def _reset_rejections(self) -> None:
-        """Rejections since the last report: the last invalid and wrong-seq command, foreign counts by GID."""
-        self._last_invalid: tuple[int, float, str] | None = None
-        self._last_bad_seq: tuple[int, int, str] | None = None
-        self._foreign: dict[bytes, int] = {}
-        self._reported = (0, 0)
-
     def _report_rejections(self) -> None:
         """Log what was rejected since the last report, with the reasons (rate-limited by the caller)."""
-        s, log = self._status, self.get_logger()
-        invalid, bad_seq = s.commands_rejected_invalid - self._reported[0], s.commands_rejected_seq - self._reported[1]
-        self._reported = (s.commands_rejected_invalid, s.commands_rejected_seq)
-        if invalid and self._last_invalid is not None:
-            seq, current_a, controller = self._last_invalid
+        r, s, log = self._supervisor.take_rejections(), self._status, self.get_logger()
+        if r.invalid and r.last_invalid is not None:
+            c = r.last_invalid
             lo, hi = self._current_range_a
-            why = ("is not a finite current" if not math.isfinite(current_a)
+            why = ("is not a finite current" if not math.isfinite(c.current_a)
                    else f"outside the damper's {lo:g}-{hi:g} A of plant '{self._plant_name}'")
-            s.message = (f"rejected {invalid} command(s) with an invalid current, the last from controller "
-                         f"'{controller}' at seq {seq}: {current_a!r} A {why}")
+            s.message = (f"rejected {r.invalid} command(s) with an invalid current, the last from controller "
+                         f"'{c.controller}' at seq {c.seq}: {c.current_a!r} A {why}")
             log.warning(s.message)
-        if bad_seq and self._last_bad_seq is not None:
-            seq, k, controller = self._last_bad_seq
-            log.warning(f"rejected {bad_seq} command(s) with a wrong seq, the last from controller '{controller}': "
-                        f"seq {seq} while the newest state is seq {k}")
-        if self._foreign:
-            locked = describe_publisher(self, COMMAND_TOPIC, gid_bytes(self._controller_gid))
-            for gid, n in self._foreign.items():
+        if r.seq and r.last_seq is not None:
+            c, k = r.last_seq
+            log.warning(f"rejected {r.seq} command(s) with a wrong seq, the last from controller '{c.controller}': "
+                        f"seq {c.seq} while the newest state is seq {k}")
+        if r.foreign:
+            locked = describe_publisher(self, COMMAND_TOPIC, self._supervisor.locked_publisher or b"")
+            for gid, n in r.foreign.items():
                 s.message = (f"rejected {n} command(s) from {describe_publisher(self, COMMAND_TOPIC, gid)}: not the "
                              f"controller this run locked onto ({locked})")
                 log.warning(s.message)
-            self._foreign = {}
 
     def _check_graph(self) -> None:
         """Slow timer: other state publishers, the locked controller still there, rejection reports."""
         self._graph_occupied()
         if self._run_state != RUNNING:
             return
-        if self._controller_gid is not None and self._cfg["mode"] == "lockstep":
+        if self._cfg["mode"] == "lockstep":
             self._release_lock_if_gone()
         self._report_rejections()
 
-    def _accept(self, seq: int, controller: str) -> None:
-        self._commands_accepted += 1
-        self._controller_name = controller
-        if self._failsafe_active:
-            self.get_logger().info(f"commands resumed at seq {seq}: fail-safe released")
-            self._set_failsafe(False)
+    def _on_failsafe(self, active: bool, why: str) -> None:
+        """Log a fail-safe engagement or release of the supervisor; every change goes out in a status.
 
-    def _set_failsafe(self, active: bool) -> None:
-        """Every change goes out in a status. Lockstep re-arms its watchdog: the wait it
-        times depends on the fail-safe."""
-        self._failsafe_active = active
+        Lockstep re-arms its watchdog: the wait it times depends on it.
+        """
+        if active:
+            self._status.message = why
+            self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
+        else:
+            self.get_logger().info(why)
         if self._cfg["mode"] == "lockstep":
             self._arm_loop()
         self._publish_status()
-
-    def _engage_failsafe(self, why: str) -> float:
-        s = self._status
-        if not self._failsafe_active:
-            s.command_timeouts += 1
-            s.message = why
-            self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
-            self._set_failsafe(True)
-        return self._cfg["failsafe_current_a"]
 
     # --- loops --------------------------------------------------------------------------
     def _step(self, current_a: float) -> None:
         sim = self._sim
         sim.advance(current_a)
-        self._waiting_since = time.monotonic()
-        if not self._publish_state():
+        finite = self._publish_state()
+        if not finite:
             self._fault()
         elif sim.finished:
             self._finish()
 
     def _lockstep_watchdog(self) -> None:
-        now = time.monotonic()
-        starved_s = now - self._last_watchdog - 2.0 * self._watchdog_period_s
-        self._last_watchdog = now
-        if starved_s > 0.0:
-            # This process itself was not scheduled (a loaded machine): that time is not the
-            # controller's fault, so it does not count towards the command timeout.
-            self._waiting_since += starved_s
-        if self._run_state != RUNNING:
-            return
-        limit = self._cfg["failsafe_wait_s"] if self._failsafe_active else self._cfg["command_timeout_s"]
-        if now - self._waiting_since >= limit:
+        if self._supervisor.watchdog_expired() and self._run_state == RUNNING:
             why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
-            self._step(self._engage_failsafe(why))
+            self._step(self._supervisor.engage(why))
 
     def _held_current(self) -> float:
-        """Zero-order hold of the latest command, or the fail-safe once it is too old. Before
-        the first command (free mode's first batch runs before any controller can answer)
-        the fail-safe current applies, but only command_timeout_s without one is a timeout."""
-        now = time.monotonic()
-        if now - self._latest_wall > self._cfg["command_timeout_s"]:
-            return self._engage_failsafe(f"no command for {self._cfg['command_timeout_s']:g} s")
-        if self._latest_current_a is None:
-            return self._cfg["failsafe_current_a"]
-        age_s = (self._sim.step_index - self._latest_seq) * self._sim.scenario.control_period_s
-        self._status.command_age_max_s = max(self._status.command_age_max_s, age_s)
-        return self._latest_current_a
+        return self._supervisor.held_current(self._sim.step_index, self._sim.scenario.control_period_s)
 
     def _realtime_tick(self) -> None:
         wall0, k0 = self._rt_origin
@@ -552,10 +495,13 @@ class SimulatorNode(Node):
 
     # --- publishing ---------------------------------------------------------------------
     def _publish_state(self) -> bool:
-        """Publish the current sample (also a non-finite one: the recording shows the blow-up);
-        False when it is not finite."""
+        """Publish the current sample; False when it is not finite.
+
+        A non-finite one is published too: the recording shows the blow-up.
+        """
         finite = fill_state(self._state_msg, self._sim.values, self._plant_name)
         self._state_pub.publish(self._state_msg)
+        self._supervisor.state_published(self._state_msg.seq)
         stresses = self._sim.stresses() if self._stress_pub is not None else None
         if stresses is not None:
             m = self._stress_msg
@@ -576,7 +522,8 @@ class SimulatorNode(Node):
         # /clock costs a serialisation per step: publish it only while someone listens
         # (checked here, at the status rate, not every step).
         self._clock_wanted = self._cfg["publish_clock"] and self._clock_pub.get_subscription_count() > 0
-        s = self._status
+        s, sup = self._status, self._supervisor
+        counts = sup.counters
         s.header.stamp = stamp(self._sim.t_s)
         s.state = self._run_state
         s.scenario = self._sim.scenario.name
@@ -586,9 +533,14 @@ class SimulatorNode(Node):
         s.t_s = self._sim.t_s
         s.duration_s = self._sim.scenario.duration_s
         s.current_clamps = self._sim.clamp_count
-        s.commands_accepted = self._commands_accepted
-        s.controller = self._controller_name
-        s.failsafe_active = self._failsafe_active
+        s.commands_accepted = counts.accepted
+        s.commands_rejected_invalid = counts.rejected_invalid
+        s.commands_rejected_seq = counts.rejected_seq
+        s.commands_rejected_foreign = counts.rejected_foreign
+        s.command_timeouts = counts.command_timeouts
+        s.command_age_max_s = counts.command_age_max_s
+        s.controller = sup.controller
+        s.failsafe_active = sup.failsafe_active
         s.real_time_factor = self._rtf()
         self._status_pub.publish(s)
 
@@ -599,6 +551,7 @@ class SimulatorNode(Node):
 
     @property
     def run_state(self) -> int:
+        """IDLE, RUNNING, FINISHED, ABORTED or FAULT (SimStatus.STATE_*)."""
         return self._run_state
 
     @property
@@ -608,9 +561,11 @@ class SimulatorNode(Node):
 
 
 def build_simulation(scenario_values: dict[str, Any]) -> Simulation:
-    """The simulation the scenario parameters describe (plant preset, road, the files they
-    name), or a ParameterError with the one-line reason whatever failed (a preset file that
-    does not parse, a missing road file, ...): nothing a parameter names may crash the node."""
+    """Build the simulation the scenario parameters describe (plant preset, road, the files they name).
+
+    Whatever fails (a preset file that does not parse, a missing road file, ...) is a
+    ParameterError with the one-line reason: nothing a parameter names may crash the node.
+    """
     try:
         return make_simulation(Scenario.from_params(scenario_values))
     except ParameterError:
@@ -622,6 +577,7 @@ def build_simulation(scenario_values: dict[str, Any]) -> Simulation:
 
 
 def main(args=None) -> int:
+    """``simulator`` executable: exit status 0, or 2 for a parameter it refuses at start-up."""
     return run_node(SimulatorNode, args)
 
 

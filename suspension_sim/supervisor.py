@@ -1,0 +1,305 @@
+"""Run supervision of the simulator, without ROS, on an injected clock.
+
+Command validation and the fail-safe watchdog (as :mod:`suspension_ctrl.failsafe` guards
+the controller).
+
+The simulator node hands every received command to :meth:`Supervisor.check` and asks it,
+step by step, which current to apply; the supervisor counts what it saw and decides when
+the fail-safe engages and is released. It never steps the plant or touches ROS.
+
+Checks, in order, each command counted in exactly one counter:
+
+1. lockstep: from the publisher (an opaque key, the DataWriter GID) this run locked onto
+   (``rejected_foreign``); the first accepted command's publisher is locked onto;
+2. a finite current inside the damper's range (``rejected_invalid``);
+3. ``seq`` answers the newest state: in lockstep ``seq == k``; in realtime and free mode
+   ``seq <= k`` (the latest command is held). A seq ahead of the newest state that the run
+   before the last reset did publish answers that run (``previous_run``, not a fault of
+   the controller); any other wrong seq is ``rejected_seq``;
+4. otherwise ``accepted``. (Realtime/free: a command older than the one held is ignored.)
+
+Fail-safe: the fail-safe engages (``command_timeouts`` + 1) only when ``command_timeout_s``
+passes without a valid command, counted from the start of the run (the state published
+first) or from the last valid command; it is released by the next valid command. Lockstep
+waits that long for each step's command (``failsafe_wait_s`` while the fail-safe is
+active) and does not count time in which its own process was not scheduled (a watchdog
+tick more than two periods late). Realtime and free mode apply the fail-safe current to
+steps before the first command without counting a timeout.
+
+Threads: a realtime run checks commands in the executor thread and asks for the held
+current in the stepping thread; one lock makes each of those calls atomic, so a command
+accepted while the stepping thread engages the fail-safe cannot leave it engaged.
+"""
+from __future__ import annotations
+
+import enum
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Hashable
+
+MODES = ("lockstep", "realtime", "free")
+
+
+class Verdict(enum.Enum):
+    """What :meth:`Supervisor.check` made of a command."""
+
+    ACCEPTED = "accepted"
+    FOREIGN = "rejected_foreign"
+    INVALID = "rejected_invalid"
+    SEQ = "rejected_seq"
+    PREVIOUS_RUN = "previous_run"
+    SUPERSEDED = "superseded"   # realtime/free: older than the command held (not counted)
+
+
+@dataclass(frozen=True)
+class Command:
+    """One command as received: the controller's answer to state ``seq``."""
+
+    seq: int
+    current_a: float
+    controller: str
+
+
+@dataclass
+class Rejections:
+    """What was rejected since the last report, for the node's rate-limited log lines.
+
+    The last invalid and wrong-seq command, and the foreign commands per publisher.
+    """
+
+    invalid: int = 0
+    seq: int = 0
+    last_invalid: Command | None = None
+    last_seq: tuple[Command, int] | None = None   # (command, newest state seq then)
+    foreign: dict[Hashable, int] | None = None
+
+
+@dataclass
+class Counters:
+    """Per-run counts, as SimStatus reports them."""
+
+    accepted: int = 0
+    rejected_invalid: int = 0
+    rejected_seq: int = 0
+    rejected_foreign: int = 0
+    previous_run: int = 0
+    command_timeouts: int = 0
+    command_age_max_s: float = 0.0
+
+    @property
+    def rejected(self) -> int:
+        """Commands rejected as faults (answers to the previous run are not)."""
+        return self.rejected_invalid + self.rejected_seq + self.rejected_foreign
+
+
+class Supervisor:
+    """Command validation and the fail-safe watchdog of one simulator.
+
+    ``clock() -> s`` is monotonic wall time (injected: tests drive a fake one).
+    ``on_failsafe(active, why)`` is called on every engagement and release, outside the
+    lock, from the thread that caused it.
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic, *, command_timeout_s: float,
+                 failsafe_wait_s: float, failsafe_current_a: float,
+                 on_failsafe: Callable[[bool, str], None] | None = None):
+        self._clock: Callable[[], float] = clock
+        self._on_failsafe: Callable[[bool, str], None] | None = on_failsafe
+        self._lock: threading.Lock = threading.Lock()
+        self.command_timeout_s: float = command_timeout_s
+        self.failsafe_wait_s: float = failsafe_wait_s
+        self.failsafe_current_a: float = failsafe_current_a
+        self.counters: Counters = Counters()
+        self.failsafe_active: bool = False
+        self.failsafe_reason: str = ""
+        self.controller: str = ""
+        self.locked_publisher: Hashable | None = None
+        self._lockstep: bool = True
+        self._range_a: tuple[float, float] = (0.0, 0.0)
+        self._previous_last_seq: int = -1
+        self._last_seq: int = -1              # newest state seq of this run (published)
+        self._rejections: Rejections = Rejections(foreign={})
+        self._range_warned: bool = False
+        # the latest accepted command (current, seq), swapped as one tuple: realtime/free hold it
+        self._held: tuple[float, int] | None = None
+        self._valid_at_s: float = 0.0         # wall time of the last valid command (or the run start)
+        # lockstep watchdog
+        self._waiting_since_s: float = 0.0    # wall time the pending state went out
+        self._tick_period_s: float = 0.0
+        self._last_tick_s: float = 0.0
+
+    # --- run control --------------------------------------------------------------------
+    def start_run(self, mode: str, current_range_a: tuple[float, float], first_seq: int = 0) -> None:
+        """Start a new run whose state ``first_seq`` goes out now.
+
+        The previous run's newest state bounds which early answers count as ``previous_run``.
+        """
+        with self._lock:
+            self._previous_last_seq = self._last_seq
+            self._last_seq = first_seq
+            self._lockstep = mode == "lockstep"
+            self._range_a = current_range_a
+            self.counters = Counters()
+            self.failsafe_active, self.failsafe_reason, self.controller = False, "", ""
+            self.locked_publisher = None
+            self._rejections = Rejections(foreign={})
+            self._range_warned = False
+            self._held = None
+            self._valid_at_s = self._waiting_since_s = self._clock()
+
+    def set_mode(self, mode: str) -> float | None:
+        """Change the mode while running.
+
+        Into lockstep: the current of a command that already answered the newest state (the
+        node steps with it at once, instead of waiting for an answer that came before the
+        switch); None when there is none.
+        """
+        with self._lock:
+            self._lockstep = mode == "lockstep"
+            held = self._held
+            if self._lockstep and held is not None and held[1] == self._last_seq:
+                return held[0]
+            return None
+
+    # --- commands (executor thread) -----------------------------------------------------
+    def check(self, command: Command, publisher: Hashable) -> Verdict:
+        """Validate one command against the newest published state; count it."""
+        changed = None
+        with self._lock:
+            verdict = self._check(command, publisher)
+            if verdict is Verdict.ACCEPTED:
+                self.counters.accepted += 1
+                self.controller = command.controller
+                self._valid_at_s = self._clock()
+                if self.failsafe_active:
+                    changed = f"commands resumed at seq {command.seq}: fail-safe released"
+                    self.failsafe_active, self.failsafe_reason = False, ""
+        if changed and self._on_failsafe is not None:
+            self._on_failsafe(False, changed)
+        return verdict
+
+    def _check(self, c: Command, publisher: Hashable) -> Verdict:
+        counters, r = self.counters, self._rejections
+        if self._lockstep and self.locked_publisher is not None and publisher != self.locked_publisher:
+            counters.rejected_foreign += 1
+            r.foreign[publisher] = r.foreign.get(publisher, 0) + 1
+            return Verdict.FOREIGN
+        lo, hi = self._range_a
+        if not lo <= c.current_a <= hi:           # also false for NaN, and the range is finite
+            counters.rejected_invalid += 1
+            r.invalid += 1
+            r.last_invalid = c
+            return Verdict.INVALID
+        k = self._last_seq
+        if c.seq > k or (self._lockstep and c.seq != k):
+            if k < c.seq <= self._previous_last_seq:
+                counters.previous_run += 1
+                return Verdict.PREVIOUS_RUN
+            counters.rejected_seq += 1
+            r.seq += 1
+            r.last_seq = (c, k)
+            return Verdict.SEQ
+        held = self._held
+        if self._lockstep:
+            if self.locked_publisher is None:
+                self.locked_publisher = publisher
+        elif held is not None and c.seq < held[1]:
+            return Verdict.SUPERSEDED
+        self._held = (c.current_a, c.seq)
+        return Verdict.ACCEPTED
+
+    def first_out_of_range(self, command: Command) -> bool:
+        """Tell whether ``command`` is the run's first finite one outside the damper's range.
+
+        True once per run: the controller's current range exceeds the plant's, worth a
+        warning at once.
+        """
+        if self._range_warned or not math.isfinite(command.current_a):
+            return False
+        lo, hi = self._range_a
+        if lo <= command.current_a <= hi:
+            return False
+        self._range_warned = True
+        return True
+
+    def release_lock(self) -> None:
+        """The locked publisher left the graph: the next valid command's publisher takes over."""
+        self.locked_publisher = None
+
+    def take_rejections(self) -> Rejections:
+        """The rejections since the last call (reported by the node, rate-limited)."""
+        with self._lock:
+            out, self._rejections = self._rejections, Rejections(foreign={})
+        return out
+
+    # --- steps ----------------------------------------------------------------------------
+    def state_published(self, seq: int) -> None:
+        """State ``seq`` went out: commands are checked against it; lockstep times its wait."""
+        self._last_seq = seq
+        if self._lockstep:
+            self._waiting_since_s = self._clock()
+
+    def held_current(self, step: int, control_period_s: float) -> float:
+        """Realtime/free: the current for step ``step``.
+
+        The latest command (zero-order hold; its age in simulated seconds is recorded), the
+        fail-safe current before the first command, or the fail-safe once
+        command_timeout_s passed without one.
+        """
+        with self._lock:
+            if self._clock() - self._valid_at_s > self.command_timeout_s:
+                why = self._engage(f"no command for {self.command_timeout_s:g} s")
+            else:
+                why, held = None, self._held
+                if held is not None:
+                    age_s = (step - held[1]) * control_period_s
+                    if age_s > self.counters.command_age_max_s:
+                        self.counters.command_age_max_s = age_s
+                    return held[0]
+        if why and self._on_failsafe is not None:
+            self._on_failsafe(True, why)
+        return self.failsafe_current_a
+
+    def engage(self, why: str) -> float:
+        """Lockstep: the step's command did not come: the fail-safe current.
+
+        Engaged and counted once, until a valid command releases it.
+        """
+        with self._lock:
+            why = self._engage(why)
+        if why and self._on_failsafe is not None:
+            self._on_failsafe(True, why)
+        return self.failsafe_current_a
+
+    def _engage(self, why: str) -> str | None:
+        if self.failsafe_active:
+            return None
+        self.counters.command_timeouts += 1
+        self.failsafe_active, self.failsafe_reason = True, why
+        return why
+
+    # --- lockstep watchdog ----------------------------------------------------------------
+    def arm_watchdog(self) -> float:
+        """The period of the lockstep watchdog tick from now.
+
+        A quarter of the wait being timed: coarse while commands flow, fine while the
+        fail-safe steps the plant.
+        """
+        wait = self.failsafe_wait_s if self.failsafe_active else self.command_timeout_s
+        self._tick_period_s = max(1e-4, wait / 4)
+        self._last_tick_s = self._clock()
+        return self._tick_period_s
+
+    def watchdog_expired(self) -> bool:
+        """One watchdog tick: True when the pending state waited its limit for a command."""
+        now = self._clock()
+        starved_s = now - self._last_tick_s - 2.0 * self._tick_period_s
+        self._last_tick_s = now
+        if starved_s > 0.0:
+            # This process itself was not scheduled (a loaded machine): that time is not the
+            # controller's fault, so it does not count towards the command timeout.
+            self._waiting_since_s += starved_s
+        limit = self.failsafe_wait_s if self.failsafe_active else self.command_timeout_s
+        return now - self._waiting_since_s >= limit
