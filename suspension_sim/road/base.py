@@ -12,6 +12,7 @@ class Road:
     """Road height z_r [m] as a function of distance travelled x [m]."""
 
     def height_m(self, x_m: np.ndarray) -> np.ndarray:
+        """Road height z_r [m] at each distance of ``x_m`` [m] (an array of the same shape)."""
         raise NotImplementedError
 
     @staticmethod
@@ -20,14 +21,19 @@ class Road:
 
 
 class FlatRoad(Road):
+    """A flat road: z_r = 0 everywhere."""
+
     def height_m(self, x_m):
+        """Zero at every distance."""
         return np.zeros_like(self._as_array(x_m))
 
 
 class RoadSequence(Road):
-    """Segments one after another: segment i covers [s_i, s_i + length_i) and sees the
-    local distance x - s_i. Beyond the last segment the road is flat (0), unless the
-    last length is infinite."""
+    """Segments one after another, each seeing its own local distance.
+
+    Segment i covers [s_i, s_i + length_i) and sees the local distance x - s_i. Beyond
+    the last segment the road is flat (0), unless the last length is infinite.
+    """
 
     def __init__(self, segments: Sequence[tuple[Road, float]]):
         if not segments:
@@ -42,6 +48,7 @@ class RoadSequence(Road):
         self.ends_m = self.starts_m + np.asarray(lengths)
 
     def height_m(self, x_m):
+        """Height of the segment each distance falls in, at its local distance."""
         x = self._as_array(x_m)
         z = np.zeros_like(x)
         for road, start, end in zip(self.roads, self.starts_m, self.ends_m):

@@ -63,7 +63,8 @@ def standard_bumps() -> dict[str, dict]:
     """Named standard bumps: {name: {chord_m, height_m, ...}} from the YAML table.
 
     Circular bumps are given by radius and chord; their height is the sagitta
-    R - sqrt(R^2 - (c/2)^2), and they are modelled as half-sines of that chord."""
+    R - sqrt(R^2 - (c/2)^2), and they are modelled as half-sines of that chord.
+    """
     table = load_params_file(config_path("roads", "standard_bumps.yaml"))["bumps"]
     out = {}
     for name, b in table.items():
@@ -76,6 +77,7 @@ def standard_bumps() -> dict[str, dict]:
 
 
 def standard_bump(name: str, start_m: float = 0.0, count: int = 1, gap_m: float = 0.0) -> HalfSineBump:
+    """The named bump of :func:`standard_bumps` as a half-sine, ``count`` times ``gap_m`` apart from ``start_m``."""
     table = standard_bumps()
     b = table[check_choice("road.standard_bump", name, table)]
     return HalfSineBump(b["height_m"], b["chord_m"], start_m, count, gap_m)

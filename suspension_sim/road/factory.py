@@ -74,7 +74,8 @@ def _parse_segment(seg: Any, i: int) -> dict:
 def make_road(spec: Mapping[str, Any], speed_mps: float | None = None, seed: int = 0) -> Road:
     """Road from a flat spec (keys of ROAD_PARAMETERS, ``road.`` prefix optional).
 
-    ``speed_mps`` is needed for the time-based types; ``seed`` seeds the ISO road."""
+    ``speed_mps`` is needed for the time-based types; ``seed`` seeds the ISO road.
+    """
     spec = {k.removeprefix("road."): v for k, v in spec.items()}
     seg_specs = spec.pop("segments", None)
     spec.pop("segment_length_m", None)  # consumed by the enclosing sequence

@@ -20,6 +20,15 @@ class Harmonic(Road):
         self.start = check_finite("road.start_m", start_m)
 
     def height_m(self, x_m):
+        """The sine's height at each distance, 0 before ``start_m``.
+
+        Examples
+        --------
+        A quarter wavelength after the start the road is at its crest:
+
+        >>> Harmonic(amplitude_m=0.01, wavelength_m=2.0).height_m([-1.0, 0.5]).tolist()
+        [0.0, 0.01]
+        """
         x = self._as_array(x_m) - self.start
         return np.where(x >= 0.0, self.amplitude * np.sin(2.0 * np.pi * x / self.wavelength), 0.0)
 
@@ -28,8 +37,10 @@ SWEEP_LAWS = ("linear", "log")
 
 
 class SineSweep(Road):
-    """Sine whose spatial frequency goes from n_start to n_end over length_m, linearly
-    or geometrically in distance (= in time at constant speed); flat outside."""
+    """Sine whose spatial frequency goes from n_start to n_end over length_m; flat outside.
+
+    The frequency changes linearly or geometrically in distance (= in time at constant speed).
+    """
 
     def __init__(self, amplitude_m: float, n_start_cpm: float, n_end_cpm: float, length_m: float,
                  start_m: float = 0.0, law: str = "linear"):
@@ -48,6 +59,7 @@ class SineSweep(Road):
         return 2.0 * np.pi * self.n0 * np.expm1(r * xi) / r
 
     def height_m(self, x_m):
+        """The sweep's height at each distance, 0 outside [start_m, start_m + length_m]."""
         xi = self._as_array(x_m) - self.start
         on = (xi >= 0.0) & (xi <= self.length)
         z = np.zeros_like(xi)
@@ -56,8 +68,10 @@ class SineSweep(Road):
 
 
 class SteppedSine(RoadSequence):
-    """Dwell of a whole number of cycles at each spatial frequency in turn (each segment
-    starts and ends at zero height, so the road is continuous)."""
+    """Dwell of a whole number of cycles at each spatial frequency in turn.
+
+    Each segment starts and ends at zero height, so the road is continuous.
+    """
 
     def __init__(self, amplitude_m: float, wavenumbers_cpm, cycles_per_step: int = 10, start_m: float = 0.0):
         n = [check_positive(f"wavenumbers_cpm[{i}]", v, "cycles/m") for i, v in enumerate(wavenumbers_cpm)]

@@ -33,9 +33,11 @@ _CACHE_CHUNKS = 256
 
 @njit(cache=True)
 def _chunk_nodes(cos_offset, sin_offset, a_cos, a_sin):
-    """sum_i a_cos_i cos(offset_ij) - a_sin_i sin(offset_ij) for every node j, summed over
-    i in ascending order. The nodes are the inner loop: independent sums, so it vectorises
-    and each node still adds its terms in the same order."""
+    """The sum over i of a_cos_i cos(offset_ij) - a_sin_i sin(offset_ij) for every node j.
+
+    Summed over i in ascending order. The nodes are the inner loop: independent sums, so
+    it vectorises and each node still adds its terms in the same order.
+    """
     out = np.zeros(cos_offset.shape[1])
     for i in range(cos_offset.shape[0]):
         for j in range(cos_offset.shape[1]):
@@ -44,6 +46,21 @@ def _chunk_nodes(cos_offset, sin_offset, a_cos, a_sin):
 
 
 class ISO8608Road(Road):
+    """ISO 8608 class road (see the module docstring), seeded, from ``start_m`` on.
+
+    Examples
+    --------
+    The class lines Gd(n0) at n0 = 0.1 cycles/m, ISO 8608 geometric means in 1e-6 m^3:
+
+    >>> {c: round(gd * 1e6) for c, gd in CLASS_GD_N0_M3.items()}
+    {'A': 16, 'B': 64, 'C': 256, 'D': 1024, 'E': 4096, 'F': 16384, 'G': 65536, 'H': 262144}
+
+    Gd falls with n^-2: a class C road at twice n0 has a quarter of Gd(n0):
+
+    >>> print(ISO8608Road("C", seed=1).gd_m3(0.2) / CLASS_GD_N0_M3["C"])
+    0.25
+    """
+
     def __init__(self, iso_class: str, seed: int, n_min_cpm: float = 0.011, n_max_cpm: float = 2.83,
                  n_components: int = 1000, start_m: float = 0.0, fade_in_m: float = 0.0,
                  grid_step_m: float = 0.01):
@@ -69,6 +86,7 @@ class ISO8608Road(Road):
 
     @property
     def gd_n0_m3(self) -> float:
+        """Gd(n0) [m^3] of this road's class."""
         return CLASS_GD_N0_M3[self.iso_class]
 
     def gd_m3(self, n_cpm) -> np.ndarray:
@@ -93,6 +111,7 @@ class ISO8608Road(Road):
             return nodes
 
     def height_m(self, x_m):
+        """The synthesised profile at each distance (0 before ``start_m``, faded in over ``fade_in_m``)."""
         x = self._as_array(x_m)
         xi = x - self.start
         z = np.zeros_like(x)

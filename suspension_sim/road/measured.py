@@ -21,7 +21,9 @@ CSV_FORM = (f"a CSV of distance_m,height_m rows is required (comma-separated num
 
 class MeasuredProfile(Road):
     """Linear interpolation of the measured points; the end heights hold outside them.
-    A header line is allowed; distances must be strictly increasing."""
+
+    A header line is allowed; distances must be strictly increasing.
+    """
 
     def __init__(self, csv_path: str | Path, start_m: float = 0.0):
         path = Path(csv_path)
@@ -53,4 +55,5 @@ class MeasuredProfile(Road):
         self.start = check_finite("road.start_m", start_m)
 
     def height_m(self, x_m):
+        """The profile interpolated at each distance from ``start_m``."""
         return np.interp(self._as_array(x_m) - self.start, self.distance_m, self.profile_m)

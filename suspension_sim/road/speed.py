@@ -12,6 +12,19 @@ from suspension_common.params import ParameterError, check_finite, check_nonnega
 
 
 class SpeedProfile:
+    """Piecewise linear speed through (``times_s``, ``speeds_mps``) knots, the first at t = 0.
+
+    Examples
+    --------
+    From rest to 20 m/s in 10 s (a = 2 m/s^2): x = a t^2 / 2, then the speed holds:
+
+    >>> profile = SpeedProfile([0.0, 10.0], [0.0, 20.0])
+    >>> profile.distance_m([5.0, 10.0, 12.0]).tolist()
+    [25.0, 100.0, 140.0]
+    >>> profile.speed_mps([5.0, 12.0]).tolist()
+    [10.0, 20.0]
+    """
+
     def __init__(self, times_s, speeds_mps):
         t = [check_finite(f"speed_profile time[{i}]", v) for i, v in enumerate(times_s)]
         v = [check_nonnegative(f"speed_profile speed[{i}]", s, "m/s") for i, s in enumerate(speeds_mps)]
@@ -47,6 +60,7 @@ class SpeedProfile:
 
     @property
     def is_constant(self) -> bool:
+        """Whether this is a constant speed (one knot)."""
         return len(self.times_s) == 1
 
     def _segments(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -56,12 +70,14 @@ class SpeedProfile:
         return i, t - self._t0[i]
 
     def distance_m(self, t_s: np.ndarray) -> np.ndarray:
+        """Distance travelled [m] at each time [s] (exact: the integral of the piecewise linear speed)."""
         if self.is_constant:     # the general formula gives exactly this, at a tenth of the cost
             return self._v0[0] * np.asarray(t_s, dtype=float)
         i, tau = self._segments(t_s)
         return self._x0[i] + self._v0[i] * tau + 0.5 * self._a[i] * tau * tau
 
     def speed_mps(self, t_s: np.ndarray) -> np.ndarray:
+        """Speed [m/s] at each time [s]."""
         if self.is_constant:
             return np.full(np.shape(t_s), self._v0[0])
         i, tau = self._segments(t_s)
