@@ -26,6 +26,7 @@ class Wiechert:
         return self.E_inf_pa + sum(self.E_terms_pa)
 
     def relaxation_modulus(self, t_s: np.ndarray | float) -> np.ndarray:
+        """E(t) [Pa] at each time [s] after a unit step of strain."""
         t = np.asarray(t_s, dtype=float)
         return self.E_inf_pa + sum(E * np.exp(-t / tau) for E, tau in zip(self.E_terms_pa, self.tau_terms_s))
 
@@ -66,6 +67,7 @@ def rayleigh_coefficients(ratio: float, f1_hz: float, f2_hz: float) -> tuple[flo
 
 
 def rayleigh_matrix(M: sp.spmatrix, K: sp.spmatrix, alpha: float, beta: float) -> sp.csr_matrix:
+    """Rayleigh damping C = alpha M + beta K."""
     return sp.csr_matrix(alpha * M + beta * K)
 
 

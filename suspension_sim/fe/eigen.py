@@ -11,6 +11,7 @@ from suspension_common.params import ParameterError
 
 
 def dense(A: Any) -> np.ndarray:
+    """``A`` as a dense float array (sparse matrices are expanded)."""
     return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
 

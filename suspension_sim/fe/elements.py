@@ -40,6 +40,7 @@ class ElementMaterial:
 
     @property
     def G_pa(self) -> float:
+        """Shear modulus G = E / (2 (1 + nu)) [Pa]."""
         return self.E_pa / (2.0 * (1.0 + self.nu))
 
 
@@ -49,11 +50,12 @@ def shear_parameter(E_pa: float, G_pa: float, section: Section, length_m: float)
 
 
 def element_shear_parameter(E_pa: float, G_pa: float, section: Section, length_m: float, theory: str) -> float:
-    """phi of an element of ``theory``: 0 for Euler-Bernoulli (no shear strain)."""
+    """The shear parameter phi of an element of ``theory``: 0 for Euler-Bernoulli (no shear strain)."""
     return shear_parameter(E_pa, G_pa, section, length_m) if theory == "timoshenko" else 0.0
 
 
 def stiffness_local(E_pa: float, G_pa: float, section: Section, length_m: float, theory: str) -> np.ndarray:
+    """6x6 local stiffness (u, v, theta at both ends) of a Timoshenko or Euler-Bernoulli element."""
     L = length_m
     phi = element_shear_parameter(E_pa, G_pa, section, L, theory)
     k = np.zeros((6, 6))
@@ -71,8 +73,10 @@ def stiffness_local(E_pa: float, G_pa: float, section: Section, length_m: float,
 
 def mass_local(rho_kgpm3: float, section: Section, length_m: float, phi: float, lumped: bool,
                rotary_inertia: bool) -> np.ndarray:
-    """Consistent mass of the element's shapes at shear parameter ``phi`` (phi = 0: cubic
-    Hermite), or HRZ-lumped; optionally with rotary inertia rho I on the section rotation."""
+    """6x6 local mass: consistent for the element's shapes at shear parameter ``phi``, or HRZ-lumped.
+
+    phi = 0 gives the cubic Hermite shapes; ``rotary_inertia`` adds rho I on the section rotation.
+    """
     L = length_m
     m = rho_kgpm3 * section.area_m2 * L
     translational = _translational_mass(m, phi, L)
@@ -92,7 +96,7 @@ def mass_local(rho_kgpm3: float, section: Section, length_m: float, phi: float, 
 
 
 def _translational_mass(m: float, phi: float, L: float) -> np.ndarray:
-    """rho A int N_w^T N_w dx of the deflection shapes (m = rho A L; Friedman & Kosmatka 1993)."""
+    """The integral rho A int N_w^T N_w dx of the deflection shapes (m = rho A L; Friedman & Kosmatka 1993)."""
     a, c = 156.0 + 294.0 * phi + 140.0 * phi ** 2, 54.0 + 126.0 * phi + 70.0 * phi ** 2
     b, d = (22.0 + 38.5 * phi + 17.5 * phi ** 2) * L, (13.0 + 31.5 * phi + 17.5 * phi ** 2) * L
     e, f = (4.0 + 7.0 * phi + 3.5 * phi ** 2) * L * L, (3.0 + 7.0 * phi + 3.5 * phi ** 2) * L * L
@@ -105,7 +109,7 @@ def _translational_mass(m: float, phi: float, L: float) -> np.ndarray:
 
 
 def _rotary_shape(phi: float, L: float) -> np.ndarray:
-    """int N_psi^T N_psi dx of the section-rotation shapes (times rho I: rotary inertia).
+    """The integral int N_psi^T N_psi dx of the section-rotation shapes (times rho I: rotary inertia).
 
     At phi = 0 psi is the Hermite slope, and this is int N'^T N' dx, the shape of the
     geometric stiffness.
@@ -121,8 +125,10 @@ def _rotary_shape(phi: float, L: float) -> np.ndarray:
 
 
 def geometric_local(axial_force_n: float, length_m: float) -> np.ndarray:
-    """Consistent geometric (stress-stiffening) matrix P int N'^T N' dx of the cubic
-    Hermite shapes, for both theories; tension positive stiffens."""
+    """Consistent geometric (stress-stiffening) matrix P int N'^T N' dx of the cubic Hermite shapes.
+
+    The same for both theories; tension positive stiffens.
+    """
     kg = np.zeros((6, 6))
     kg[np.ix_(_BENDING, _BENDING)] = axial_force_n * _rotary_shape(0.0, length_m)
     return kg
@@ -152,15 +158,18 @@ class FrameElement:
 
     @property
     def length_m(self) -> float:
+        """Distance between the end nodes [m]."""
         return float(np.hypot(self.xy_j[0] - self.xy_i[0], self.xy_j[1] - self.xy_i[1]))
 
     @property
     def T(self) -> np.ndarray:
+        """6x6 rotation from global to local element DOFs."""
         L = self.length_m
         return rotation((self.xy_j[0] - self.xy_i[0]) / L, (self.xy_j[1] - self.xy_i[1]) / L)
 
     @property
     def dofs(self) -> np.ndarray:
+        """Global DOFs of node i, then node j."""
         return np.r_[3 * self.i:3 * self.i + 3, 3 * self.j:3 * self.j + 3]
 
     def stiffness_local(self, E_pa: float | None = None) -> np.ndarray:
@@ -169,21 +178,24 @@ class FrameElement:
         return stiffness_local(E, E / (2.0 * (1.0 + self.material.nu)), self.section, self.length_m, self.theory)
 
     def stiffness(self, E_pa: float | None = None) -> np.ndarray:
+        """Global-axis stiffness at modulus ``E_pa`` (default the material's E)."""
         T = self.T
         return T.T @ self.stiffness_local(E_pa) @ T
 
     @property
     def shear_parameter(self) -> float:
-        """phi of the element (0 for Euler-Bernoulli); depends on E only through E/G = 2 (1 + nu)."""
+        """The element's shear parameter phi (0 for Euler-Bernoulli); E enters only through E/G = 2 (1 + nu)."""
         return element_shear_parameter(self.material.E_pa, self.material.G_pa, self.section, self.length_m,
                                        self.theory)
 
     def mass(self, lumped: bool = False, rotary_inertia: bool = True) -> np.ndarray:
+        """Global-axis mass (consistent or HRZ-lumped, optionally with rotary inertia)."""
         T = self.T
         return T.T @ mass_local(self.material.rho_kgpm3, self.section, self.length_m, self.shear_parameter,
                                 lumped, rotary_inertia) @ T
 
     def geometric(self, axial_force_n: float) -> np.ndarray:
+        """Global-axis geometric stiffness at ``axial_force_n`` [N] (tension positive)."""
         T = self.T
         return T.T @ geometric_local(axial_force_n, self.length_m) @ T
 

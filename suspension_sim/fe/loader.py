@@ -30,8 +30,11 @@ def resolve_model_path(name_or_path: str | Path) -> Path:
 
 
 def read_model_file(name_or_path: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
-    """The model document; ``fe_model.base: <model>`` starts from another model and
-    overrides its mappings key by key (lists are replaced whole)."""
+    """The model document, with its ``base`` model (if any) merged in.
+
+    ``fe_model.base: <model>`` starts from another model and overrides its mappings key
+    by key (lists are replaced whole).
+    """
     path = resolve_model_path(name_or_path)
     if path in _seen:
         raise ParameterError(f"{path}: 'base' chain loops back to itself")
@@ -53,6 +56,7 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def load_fe_model(name_or_path: str | Path) -> FrameModel:
+    """The FE model of a file or of a name under ``config/fe/``."""
     return build_model(read_model_file(name_or_path)["fe_model"])
 
 
@@ -84,6 +88,7 @@ def _flag(p: Mapping[str, Any], key: str, default: bool, where: str) -> bool:
 
 
 def build_model(p: Mapping[str, Any]) -> FrameModel:
+    """A :class:`FrameModel` from the ``fe_model`` mapping of a model file, every value checked."""
     name = str(p.get("name", "fe_model"))
     w = f"fe_model '{name}'"
     materials = {k: _material(v, f"{w}.materials.{k}") for k, v in (p.get("materials") or {}).items()}

@@ -18,6 +18,8 @@ DENSE_LIMIT = 1500
 
 @dataclass
 class ModalResult:
+    """Natural frequencies, mass-normalised mode shapes and effective modal masses of a model."""
+
     frequencies_hz: np.ndarray       # (n_modes,)
     shapes: np.ndarray               # (n_dof, n_modes), mass-normalised, zero at supports
     participation: dict[str, np.ndarray]    # direction -> Gamma_i = phi_i^T M r

@@ -20,6 +20,7 @@ from .model import FrameModel
 
 
 def plot_mode_shapes(model: FrameModel, result: ModalResult, path: str | Path, n: int | None = None) -> Path:
+    """Plot the first ``n`` (default all) mode shapes over the undeformed frame into ``path``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -60,6 +61,7 @@ def _pct(x: float) -> str:
 
 
 def modal_table(result: ModalResult) -> list[str]:
+    """Markdown table lines: frequency and effective mass fractions (u, v, cumulative v) per mode."""
     fu, fv = (100 * result.effective_mass_fraction(d) for d in ("u", "v"))
     lines = ["| mode | f [Hz] | eff. mass u [%] | eff. mass v [%] | cumulative v [%] |", "|---|---|---|---|---|"]
     lines += [f"| {k + 1} | {f:.4g} | {_pct(a)} | {_pct(b)} | {_pct(c)} |"
@@ -68,6 +70,7 @@ def modal_table(result: ModalResult) -> list[str]:
 
 
 def write_modal_report(model_name: str, out_dir: str | Path, n_modes: int = 6, compare: str | None = None) -> Path:
+    """Write ``<model>_modal.md`` (and the mode-shape PNG) into ``out_dir``; ``compare`` adds a second model."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     model = load_fe_model(model_name)
@@ -94,6 +97,7 @@ def write_modal_report(model_name: str, out_dir: str | Path, n_modes: int = 6, c
 
 @tool_main("suspension_fe_modal")
 def main(argv: Sequence[str] | None = None) -> int:
+    """Console script ``suspension_fe_modal``: the modal report of an FE model."""
     ap = argparse.ArgumentParser(
         prog="suspension_fe_modal",
         description="Natural frequencies, effective modal masses and mode-shape plots of an FE model.")

@@ -24,6 +24,8 @@ MODULI = ("instantaneous", "relaxed")
 
 @dataclass
 class FrameModel:
+    """A plane frame: nodes with 3 DOFs (u, v, theta), beam elements, springs, point masses, supports."""
+
     name: str
     node_names: list[str]
     xy_m: np.ndarray                      # (n_nodes, 2)
@@ -46,18 +48,22 @@ class FrameModel:
     # --- DOF bookkeeping -------------------------------------------------
     @property
     def n_dof(self) -> int:
+        """Number of DOFs, supported ones included (3 per node)."""
         return 3 * len(self.node_names)
 
     def node(self, name: str) -> int:
+        """Index of the node called ``name``."""
         if name not in self._index:
             raise ParameterError(f"{self.name}: node '{name}' is unknown; nodes: {', '.join(self.node_names)}")
         return self._index[name]
 
     def dof(self, node: str, direction: str) -> int:
+        """Global index of a node's DOF in ``direction`` (u, v or theta)."""
         return 3 * self.node(node) + DIRECTIONS.index(check_choice("direction", direction, DIRECTIONS))
 
     @property
     def free_dofs(self) -> np.ndarray:
+        """Indices of the unsupported DOFs, ascending."""
         return np.setdiff1d(np.arange(self.n_dof), np.fromiter(self.fixed_dofs, int, len(self.fixed_dofs)))
 
     def expand(self, u_free: np.ndarray) -> np.ndarray:
@@ -68,6 +74,7 @@ class FrameModel:
         return out
 
     def reduce(self, A: sp.spmatrix) -> sp.csc_matrix:
+        """The free-DOF rows and columns of a global matrix."""
         f = self.free_dofs
         return sp.csc_matrix(A)[f][:, f].tocsc()
 
@@ -111,6 +118,7 @@ class FrameModel:
         return [(self._assemble(blocks), taus[key]) for key, blocks in by_branch.items()]
 
     def mass(self) -> sp.csr_matrix:
+        """Global mass matrix: the elements' (consistent or lumped) plus the point masses."""
         blocks = [(e.dofs, e.mass(self.lumped_mass, self.rotary_inertia)) for e in self.elements]
         M = self._assemble(blocks)
         return (M + sp.diags(self.nodal_mass.ravel())).tocsr()
@@ -130,6 +138,7 @@ class FrameModel:
         return sp.csc_matrix(C)
 
     def geometric(self, axial_forces_n: Sequence[float]) -> sp.csr_matrix:
+        """Global geometric stiffness for one axial force [N] per element (tension positive)."""
         if len(axial_forces_n) != len(self.elements):
             raise ParameterError(f"axial_forces_n has {len(axial_forces_n)} entries; "
                                  f"one per element ({len(self.elements)}) is required")
@@ -142,6 +151,7 @@ class FrameModel:
         return float(r @ (self.mass() @ r))
 
     def rigid_body_vector(self, direction: str) -> np.ndarray:
+        """Unit rigid-body translation r in ``direction`` (u or v) over all DOFs."""
         if check_choice("direction", direction, ("u", "v")) == "u":
             r = np.tile([1.0, 0.0, 0.0], len(self.node_names))
         else:
@@ -180,6 +190,7 @@ class FrameModel:
         return self.expand(u_free.T).T if u_free.ndim == 2 else self.expand(u_free)
 
     def factorize_stiffness(self, modulus: str = "instantaneous"):
+        """Sparse LU of the free-DOF stiffness; a singular one (a mechanism) is a ParameterError."""
         K = self.reduce(self.stiffness(modulus))
         try:
             lu = spla.splu(K)

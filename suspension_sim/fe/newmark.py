@@ -48,15 +48,18 @@ class NewmarkState:
     q: np.ndarray  # (n_branches, n): viscoelastic branch forces
 
     def to_dict(self) -> dict[str, Any]:
+        """The state as plain lists (JSON-serialisable)."""
         return {"t_s": self.t_s, "u": self.u.tolist(), "v": self.v.tolist(), "a": self.a.tolist(), "q": self.q.tolist()}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "NewmarkState":
+        """The state :meth:`to_dict` wrote."""
         n = len(d["u"])
         return cls(float(d["t_s"]), np.asarray(d["u"], float), np.asarray(d["v"], float),
                    np.asarray(d["a"], float), np.asarray(d["q"], float).reshape(-1, n))
 
     def copy(self) -> "NewmarkState":
+        """An independent copy (arrays copied)."""
         return NewmarkState(self.t_s, self.u.copy(), self.v.copy(), self.a.copy(), self.q.copy())
 
 
@@ -99,10 +102,12 @@ class NewmarkStepper:
                    dt_s, viscoelastic=ve, **kwargs)
 
     def rest_state(self) -> NewmarkState:
+        """Everything zero at t = 0."""
         z = np.zeros(self.n)
         return NewmarkState(0.0, z, z.copy(), z.copy(), np.zeros((len(self._K_branch), self.n)))
 
     def reset(self, state: NewmarkState | None = None) -> None:
+        """Continue from (a copy of) ``state``, or from rest."""
         self.state = state.copy() if state is not None else self.rest_state()
 
     def step(self, f_ext: np.ndarray) -> NewmarkState:
@@ -126,6 +131,7 @@ class NewmarkStepper:
     # --- the step as a linear map, for long runs -----------------------------
     @property
     def n_state(self) -> int:
+        """Length of the packed state x = [u, v, a, q...]."""
         return (3 + len(self._K_branch)) * self.n
 
     def _pack(self, s: NewmarkState) -> np.ndarray:
@@ -137,8 +143,11 @@ class NewmarkStepper:
                             x[3 * n:].reshape(-1, n).copy())
 
     def transition_matrices(self) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) with x_{k+1} = A x_k + B f_{k+1}, x = [u, v, a, q...]: :meth:`step` applied
-        to unit states and unit forces, so both paths share one set of formulas."""
+        """(A, B) with x_{k+1} = A x_k + B f_{k+1}, x = [u, v, a, q...].
+
+        Built by :meth:`step` applied to unit states and unit forces, so both paths share
+        one set of formulas.
+        """
         if self._AB is None:
             saved, eye_x, zero_f = self.state, np.eye(self.n_state), np.zeros(self.n)
             A = np.empty((self.n_state, self.n_state))

@@ -41,6 +41,14 @@ def section_from_params(p: Mapping[str, Any], name: str = "section") -> Section:
 
     Any computed property may be overridden by giving it explicitly (``kappa``,
     ``shear_stress_factor``), e.g. the SPEC's kappa = 0.8333 for its validation beam.
+
+    Examples
+    --------
+    A 0.2 m x 0.4 m rectangle: A = b h = 0.08 m^2, I = b h^3 / 12 = 1.0667e-3 m^4, kappa = 5/6:
+
+    >>> s = section_from_params({"type": "rectangle", "b_m": 0.2, "h_m": 0.4})
+    >>> print(f"{s.area_m2:.6g} {s.inertia_m4:.6g} {s.fibre_m:.6g} {s.kappa:.6g}")
+    0.08 0.00106667 0.2 0.833333
     """
     kind = check_choice(f"{name}.type", p.get("type", "generic"), SECTION_TYPES)
     if kind == "rectangle":

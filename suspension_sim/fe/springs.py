@@ -14,6 +14,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Spring:
+    """A 3x3 stiffness and damping block on the relative motion of two nodes (or a node and ground)."""
+
     name: str
     i: int
     j: int | None          # None: node i to ground
@@ -22,6 +24,7 @@ class Spring:
 
     @property
     def dofs(self) -> np.ndarray:
+        """Global DOFs the spring acts on: node i's, then node j's (if not ground)."""
         di = np.arange(3 * self.i, 3 * self.i + 3)
         return di if self.j is None else np.r_[di, 3 * self.j:3 * self.j + 3]
 
@@ -31,9 +34,11 @@ class Spring:
         return np.block([[block, -block], [-block, block]])
 
     def stiffness_matrix(self) -> np.ndarray:
+        """Stiffness on :attr:`dofs` (3x3 to ground, 6x6 between nodes)."""
         return self._expand(self.stiffness)
 
     def damping_matrix(self) -> np.ndarray:
+        """Viscous damping on :attr:`dofs` (3x3 to ground, 6x6 between nodes)."""
         return self._expand(self.damping)
 
 
