@@ -1,6 +1,7 @@
 """Recorder node: bags readable by independent tools, stop conditions, crash safety."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -23,6 +24,8 @@ from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, Suspe
 
 from ros_fixtures import make_executor, ros_context, spin_until
 from suspension_sim.bag import restore
+from suspension_sim.bag.completeness import TIMING_KEY
+from suspension_sim.bag.metadata import read_metadata
 from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.rerun import rerun
 from suspension_sim.nodes import recorder_node
@@ -72,17 +75,21 @@ def recorder_with_fake_simulator(tmp_path, extra=(), grace_s=0.2):
         yield out, rec, sim, executor
 
 
-def record_in_process(tmp_path, n, *, extra=(), before=None, finish=True, timeout_s=10.0):
-    """Run a recorder and a fake simulator in one executor; returns (bag path, recorder)."""
+def record_in_process(tmp_path, n, *, extra=(), before=None, finish=True, timeout_s=10.0, statuses=({}, {})):
+    """Run a recorder and a fake simulator in one executor; returns (bag path, recorder).
+
+    ``statuses``: more fields of the RUNNING and the FINISHED status.
+    """
+    running, finished = statuses
     with recorder_with_fake_simulator(tmp_path, extra) as (out, rec, sim, executor):
         if before is not None:
             before(sim, executor)
-        sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, scenario="test"))
+        sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, scenario="test", **running))
         for i in range(n):
             sim.step(i)
             executor.spin_once(timeout_sec=0.001)
         if finish:
-            sim.status.publish(SimStatus(state=SimStatus.STATE_FINISHED, scenario="test"))
+            sim.status.publish(SimStatus(state=SimStatus.STATE_FINISHED, scenario="test", **finished))
         spin_until(executor, lambda: rec.writer is None, timeout_s)
         rec.on_shutdown()
     return out, rec
@@ -171,6 +178,19 @@ def test_stop_on_finished_can_be_disabled(tmp_path):
     out, rec = record_in_process(tmp_path, 5, timeout_s=0.5, extra=[Parameter("stop_on_finished", value=False)])
     assert rec.writer is None  # closed by on_shutdown, not by FINISHED
     assert len(read_bag(out)[STATE_TOPIC]["seq"]) == 5
+
+
+@pytest.mark.parametrize("mode", ["realtime", "lockstep"])
+def test_metadata_holds_the_final_timing_of_a_realtime_run_and_none_of_a_lockstep_one(tmp_path, mode):
+    final = {"deadline_misses": 4, "lateness_p50_s": 3e-5, "lateness_p99_s": 8e-4, "lateness_max_s": 0.012,
+             "command_age_p99_s": 0.002, "command_age_max_s": 0.004}
+    out, _ = record_in_process(tmp_path, 10, statuses=({"mode": mode, "lateness_max_s": 0.5},
+                                                       {"mode": mode, "step": 9, **final}))
+    custom = read_metadata(out)["custom_data"]
+    if mode == "realtime":
+        assert json.loads(custom[TIMING_KEY]) == {"step": 9, **final}
+    else:
+        assert TIMING_KEY not in custom
 
 
 def test_bad_output_path_and_parameters_give_clear_errors(tmp_path, capsys):

@@ -40,6 +40,7 @@ GAPS_KEY = "suspension.seq_gaps"          # JSON {topic: [[first missing, last m
 MISSING_KEY = "suspension.seq_missing"    # JSON {topic: number of missing seqs}
 RUN_ID_KEY = "suspension.run_id"
 END_KEY = "suspension.run_end"            # why the recorder closed the bag
+TIMING_KEY = "suspension.timing"          # JSON: a realtime run's step and timing, from its last status
 MAX_LISTED_GAPS = 100                     # per topic, in custom_data and in reasons
 
 _STATUS_NAMES = {0: "IDLE", 1: "RUNNING", 2: "FINISHED", 3: "ABORTED", 4: "FAULT"}
@@ -102,13 +103,20 @@ def describe_gaps(gaps: list[tuple[int, int]], missing: int) -> str:
     return f"{missing} missing in {len(gaps)} gap{'s' if len(gaps) != 1 else ''} (seq {shown}{more})"
 
 
-def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: str) -> dict[str, str]:
-    """The recorder's custom_data entries for metadata.yaml (all values strings)."""
+def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: str,
+                timing: dict[str, float] | None = None) -> dict[str, str]:
+    """The recorder's custom_data entries for metadata.yaml (all values strings).
+
+    ``timing``: the final timing of a realtime run (``step`` and the values of
+    :func:`suspension_sim.analysis.run_timing.run_timing`); None for other runs.
+    """
     data = {GAPS_KEY: json.dumps({t: [list(g) for g in s.gaps[:MAX_LISTED_GAPS]] for t, s in trackers.items()}),
             MISSING_KEY: json.dumps({t: s.missing for t, s in trackers.items()}),
             END_KEY: run_end}
     if run_id is not None:
         data[RUN_ID_KEY] = str(run_id)
+    if timing is not None:
+        data[TIMING_KEY] = json.dumps(timing)
     return data
 
 

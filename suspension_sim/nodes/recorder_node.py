@@ -22,7 +22,9 @@ neither recorded nor obeyed: the recorder follows the run it has seen running.
 
 Gaps in ``seq`` on the state and command topics (a recorder stalled by the OS, a lossy
 QoS, a late start) are logged as they appear and written into metadata.yaml's
-``custom_data`` with the reason the bag was closed (see :mod:`suspension_sim.bag.completeness`).
+``custom_data`` with the reason the bag was closed (see :mod:`suspension_sim.bag.completeness`),
+and for a realtime run its final timing (step lateness, deadline misses, command age: the
+last status's, key ``suspension.timing``).
 Every ``flush_period_s`` the chunk in progress is completed, so a SIGKILL loses at most
 that much; ``suspension_bag_restore`` indexes the rest.
 """
@@ -37,6 +39,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from suspension_msgs.msg import SimStatus
 
+from suspension_sim.analysis.run_timing import run_timing
 from suspension_sim.bag import definition
 from suspension_sim.bag.completeness import SEQ_TYPES, STATE_TYPE, STATUS_TYPE, SeqTracker, custom_data, \
     describe_gaps, header_seq
@@ -111,6 +114,7 @@ class RecorderNode(Node):
         self._registered: set[str] = set()
         self.failed: BagWriteError | None = None
         self.trackers: dict[str, SeqTracker] = {}  # seq gaps per state/command topic
+        self._last_status: SimStatus | None = None  # of the run this bag holds: its final timing
         self.run_id: int | None = None             # the run this bag holds, once seen
         self.end_reason = ""                        # why the bag was (or is being) closed
         self._finish_timer = None
@@ -215,6 +219,7 @@ class RecorderNode(Node):
         if status.run_id != self.run_id:
             self._end_run(f"run {status.run_id} started; this bag holds run {self.run_id} only", 0.0)
             return False
+        self._last_status = status
         if ended and self._finish_timer is None:
             note = f": {status.message}" if status.message else ""
             reason = f"run {self.run_id} {END_STATES[status.state]} at step {status.step}{note}"
@@ -286,7 +291,10 @@ class RecorderNode(Node):
         writer, self.writer = self.writer, None
         if not self.end_reason:
             self.end_reason = "recorder shut down" + (f" during run {self.run_id}" if self.run_id is not None else "")
-        writer.custom_data.update(custom_data(self.trackers, self.run_id, self.end_reason))
+        timing = run_timing(self._last_status) if self._last_status is not None else None
+        writer.custom_data.update(custom_data(self.trackers, self.run_id, self.end_reason,
+                                              {"step": timing.step, **timing.values} if timing and timing.values
+                                              else None))
         try:
             writer.close()
         except BagWriteError as exc:
