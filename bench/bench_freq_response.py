@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from suspension_sim.analysis.frequency_response import FrequencyGrid, current_map, load_grid
-from suspension_sim.plant.presets import load_preset
+from suspension_sim.plant.presets import load_plant_preset
 
 
 def main() -> None:
@@ -23,7 +23,7 @@ def main() -> None:
                     help="use every n-th frequency of the grid (1 = the full map; 6 = a 10-frequency quick look)")
     ap.add_argument("--plant", default="sedan_mr")
     args = ap.parse_args()
-    params = load_preset(args.plant)
+    params = load_plant_preset(args.plant)
     full = load_grid()
     grid = FrequencyGrid(full.frequencies_hz[::args.every], full.amplitudes_m, full.currents_a, full.settle_periods,
                          full.settle_time_s, full.fit_periods, full.min_fit_time_s)

@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from suspension_sim.plant import load_preset
+from suspension_sim.plant import load_plant_preset
 from suspension_sim.plant.batch import harmonic_road, simulate_batch
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
@@ -42,7 +42,7 @@ def main() -> None:
           f"real-time factor {args.duration / single_s:.1f}x  ({single_rate:,.0f} steps/s, "
           f"{1e6 / single_rate:.2f} us/step)")
 
-    params = load_preset("sedan_mr")
+    params = load_plant_preset("sedan_mr")
     freqs = np.geomspace(0.5, 20.0, args.runs)
     currents = np.resize([0.0, 1.25, 2.5], args.runs)
     road = harmonic_road(np.full(args.runs, 0.01), freqs)

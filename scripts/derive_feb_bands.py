@@ -19,7 +19,7 @@ import numpy as np
 from suspension_sim.analysis.feb_bands import derive_feb_bands
 from suspension_sim.analysis.frequency_response import DEFAULT_GRID_FILE, current_label, current_map, load_grid
 from suspension_common.params import check_range
-from suspension_sim.plant.presets import load_preset
+from suspension_sim.plant.presets import load_plant_preset
 from suspension_common.tool import tool_main
 
 
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     check_range("--comfort-weight", args.comfort_weight, 0.0, 1.0)
-    params = load_preset(args.plant)
+    params = load_plant_preset(args.plant)
     lo, hi = params.current_range_a
     soft_a = lo if args.soft_current is None else args.soft_current
     hard_a = hi if args.hard_current is None else args.hard_current

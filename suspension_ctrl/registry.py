@@ -115,7 +115,7 @@ def preset_path(name: str | Path) -> Path:
     return resolve_config_file("controllers", name, "controller preset")
 
 
-def load_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
+def load_controller_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
     """``(strategy, control_period_s, law params)`` of a preset (node section ``controller``)."""
     path = preset_path(name)
     params = flatten(load_params_file(path, node="controller"))  # a ParamsFile: errors name file:line
@@ -126,6 +126,6 @@ def load_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
 
 def controller_from_preset(name: str | Path, dt_s: float | None = None) -> Controller:
     """A controller from a preset; ``dt_s`` overrides the preset's control_period_s."""
-    strategy, period_s, params = load_preset(name)
+    strategy, period_s, params = load_controller_preset(name)
     with params.errors():  # cross-parameter faults (current limits, bands, ranges) name the file too
         return make_controller(strategy, params, period_s if dt_s is None else dt_s)

@@ -37,11 +37,11 @@ def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeou
     from rclpy.parameter import Parameter
 
     from suspension_ctrl.nodes.controller_node import ControllerNode
-    from suspension_ctrl.registry import load_preset
+    from suspension_ctrl.registry import load_controller_preset
     from suspension_sim.nodes.recorder_node import RecorderNode
     from suspension_sim.nodes.simulator_node import SimulatorNode
 
-    strategy, period_s, law_params = load_preset(controller_preset)
+    strategy, period_s, law_params = load_controller_preset(controller_preset)
     context = Context()
     rclpy.init(context=context)
     executor = EventsExecutor(context=context)
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
 
     from suspension_sim.analysis.metrics import compute_metrics, read_state
     from suspension_sim.analysis.scenario_matrix import plant_reference
-    from suspension_sim.plant.presets import load_preset as load_plant
+    from suspension_sim.plant.presets import load_plant_preset
     from suspension_sim.scenario import load_scenario
 
     stamp = time.strftime("%Y%m%d_%H%M%S")
@@ -167,7 +167,7 @@ def main(argv=None) -> int:
     (out / "bags").mkdir(parents=True, exist_ok=True)
     rows, states = [], {}
     for scenario in args.scenarios:
-        static_load_n, stroke_m = plant_reference(load_plant(load_scenario(scenario).plant))
+        static_load_n, stroke_m = plant_reference(load_plant_preset(load_scenario(scenario).plant))
         for preset in args.controllers:
             label = Path(preset).stem
             bag = out / "bags" / f"{Path(scenario).stem}__{label}"

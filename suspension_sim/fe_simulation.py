@@ -11,34 +11,16 @@ gravity (long-term, relaxed moduli); :meth:`stresses` adds that static preload.
 """
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any, Mapping
-
 import numpy as np
 
+from suspension_common.params import ParameterError
 from .fe.newmark import NewmarkStepper
-from suspension_common.params import ParameterError, load_params_file, resolve_config_file
 from .plant import kernel
 from .plant.fe_corner import FECornerParams
-from .plant.quarter_car import QuarterCarParams
+from .plant.presets import load_plant_preset
 from .scenario import Scenario
 from .simulation import Simulation, command_value
 from .stress.recovery import stress_maps
-
-
-def load_plant_preset(name_or_path: str | Path) -> QuarterCarParams | FECornerParams:
-    """A preset by name or path: an FE corner when it names an FE ``model``, else a quarter car."""
-    path = resolve_config_file("presets", name_or_path, "plant preset")
-    d = load_params_file(path)
-    with d.errors():                 # a bad value names the preset file
-        return plant_from_params(d, name=d.get("name", path.stem))
-
-
-def plant_from_params(d: Mapping[str, Any], name: str) -> QuarterCarParams | FECornerParams:
-    """A plant from the nested ``ros__parameters`` of a preset: an FE corner when they name
-    an FE ``model``, else a quarter car."""
-    cls = FECornerParams if "model" in d else QuarterCarParams
-    return cls.from_params(d, name=name)
 
 
 class FESimulation(Simulation):

@@ -9,12 +9,13 @@ from types import MappingProxyType
 import numpy as np
 
 from suspension_common.params import ParameterError, check_positive
+from suspension_common.tool import tool_main
 from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
+from .plant_factory import make_simulation
 from .scenario import Scenario
-from suspension_common.tool import tool_main
-from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample, make_simulation
+from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample
 
 Controller = Callable[[StateSample], float]
 

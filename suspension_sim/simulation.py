@@ -15,7 +15,7 @@ import numpy as np
 from suspension_common.errors import CheckpointError
 from suspension_common.params import ParameterError, check_int
 from .plant import kernel
-from .plant.presets import load_preset
+from .plant.presets import load_plant_preset
 from .plant.quarter_car import QuarterCarParams, road_time_grid
 from .road.factory import make_road
 from .scenario import Scenario
@@ -64,7 +64,12 @@ class Simulation:
 
     def __init__(self, scenario: Scenario, params: QuarterCarParams | None = None):
         self.scenario = scenario
-        self.params = params if params is not None else load_preset(scenario.plant)
+        if params is None:
+            params = load_plant_preset(scenario.plant)
+            if not isinstance(params, QuarterCarParams):
+                raise ParameterError(f"plant '{scenario.plant}' is an FE corner preset (one with 'model'); Simulation "
+                                     "needs a quarter-car preset; use make_simulation()")
+        self.params = params
         self.road = make_road(scenario.road, scenario.speed_mps, scenario.seed)
         self._p, self._table_e, self._table_t = self.params.kernel_arrays()
         self._dt = scenario.control_period_s
@@ -184,13 +189,3 @@ def sample_stamps(first: int, t_grid: np.ndarray, x_grid: np.ndarray, speed) -> 
     periods' first stages and at the block's last end."""
     t_k, x_k = np.append(t_grid[:, 0], t_grid[-1, -1]), np.append(x_grid[:, 0], x_grid[-1, -1])
     return np.column_stack((np.arange(first, first + len(t_k)), t_k, x_k, speed.speed_mps(t_k)))
-
-
-def make_simulation(scenario: Scenario, params=None):
-    """The plant the scenario's preset describes (or ``params``, already built): the FE
-    corner (:class:`FESimulation`, preset with an FE ``model``) or the quarter car
-    (:class:`Simulation`)."""
-    from .fe_simulation import FESimulation, load_plant_preset   # it builds on this module
-    if params is None:
-        params = load_plant_preset(scenario.plant)
-    return Simulation(scenario, params) if isinstance(params, QuarterCarParams) else FESimulation(scenario, params)

@@ -10,7 +10,7 @@ import pytest
 from suspension_sim.analysis.frequency_response import FrequencyGrid, current_map, load_grid
 from suspension_sim.analysis.transfer_function import quarter_car_response
 from suspension_common.params import ParameterError, config_path, load_params_file
-from suspension_sim.plant.presets import load_preset
+from suspension_sim.plant.presets import load_plant_preset
 from suspension_sim.plant.quarter_car import QuarterCarParams
 
 C_S = 3000.0
@@ -47,7 +47,7 @@ def test_linear_plant_matches_analytic_transfer_function(linear_sedan, grid):
 def test_stepped_runs_give_the_batched_numbers():
     """The MR plant, several amplitudes and currents: same numbers at the same map indices."""
     g = FrequencyGrid((1.5, 10.0), (0.01, 0.03), (0.0, 2.5), 1.0, 0.5, 1, 0.2)
-    mr = load_preset("sedan_mr")
+    mr = load_plant_preset("sedan_mr")
     batched = current_map(mr, g)
     stepped = current_map(mr, g, batched=False)
     # Hard damping lowers the body-acceleration gain at the body resonance, at both amplitudes.
@@ -80,17 +80,17 @@ def test_default_grid_and_errors():
 
 def test_feb_follows_its_bands_in_closed_loop():
     """FEB (config/controllers/feb.yaml) at steady state: hard in a hard band, soft in a soft one."""
-    from suspension_ctrl.registry import load_preset as load_controller
+    from suspension_ctrl.registry import load_controller_preset
 
     from suspension_sim.analysis.frequency_response import controller_map
 
-    strategy, _, law_params = load_controller("feb")
+    strategy, _, law_params = load_controller_preset("feb")
     hard_f, soft_f = 1.2, 4.0
     bands = law_params["feb.soft_bands_hz"]
     in_soft = [any(lo <= f < hi for lo, hi in zip(bands[::2], bands[1::2])) for f in (hard_f, soft_f)]
     assert in_soft == [False, True]
     g = FrequencyGrid((hard_f, soft_f), (0.02,), (0.0, 2.5), 2.0, 2.0, 2, 0.5)
-    mr = load_preset("sedan_mr")
+    mr = load_plant_preset("sedan_mr")
     feb = controller_map(mr, {"feb": (strategy, law_params)}, g)
     open_loop = current_map(mr, g)
     for response in feb.gains:

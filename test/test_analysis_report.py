@@ -10,7 +10,7 @@ from suspension_sim.analysis.metrics import METRIC_INFO, compute_metrics
 from suspension_sim.analysis.report import frequency_report, matrix_report
 from suspension_sim.analysis.scenario_matrix import bump_family, load_matrix, plant_reference, run_matrix
 from suspension_common.params import ParameterError
-from suspension_sim.plant.presets import load_preset
+from suspension_sim.plant.presets import load_plant_preset
 from suspension_sim.runner import Trajectory
 
 MATRIX_SECTIONS = ["Summary", "Results", "Comparison plots", "Time histories", "Saved runs", "Metric definitions"]
@@ -47,7 +47,7 @@ def test_matrix_report_from_short_runs(tmp_path):
     passive = results[0]
     assert passive.metrics["switching_rate_hz"] == 0.0
     # The saved run reads back to the same metrics.
-    static, stroke = plant_reference(load_preset("sedan_mr"))
+    static, stroke = plant_reference(load_plant_preset("sedan_mr"))
     again = compute_metrics(Trajectory.load(passive.saved).columns, static_load_n=static, stroke_m=stroke)
     assert again == pytest.approx(passive.metrics)
     assert static == pytest.approx((415 + 80) * 9.80665) and stroke == pytest.approx(0.040)
@@ -72,7 +72,7 @@ def test_bag_save_reads_back_through_metrics_cli(tmp_path, capsys):
 
 def test_frequency_report_sections(tmp_path):
     grid = FrequencyGrid((1.0, 4.0, 12.0), (0.01,), (0.0, 2.5), 1.0, 1.0, 1, 0.2)
-    fr = current_map(load_preset("sedan_mr"), grid)
+    fr = current_map(load_plant_preset("sedan_mr"), grid)
     # Hard damping lowers the body-resonance peak of the body acceleration.
     assert np.abs(fr.gains["a_s_mps2"][1, 0, 0]) < np.abs(fr.gains["a_s_mps2"][0, 0, 0])
     md, page = frequency_report(tmp_path, fr, None, grid)

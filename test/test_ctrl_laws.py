@@ -10,7 +10,7 @@ import pytest
 from suspension_ctrl.measurements import (MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, Measurements,
                                           signal_fields)
 from suspension_ctrl.registry import (STRATEGIES, all_law_specs, check_params, controller_from_preset,
-                                      controller_specs, law_specs, load_preset, make_controller)
+                                      controller_specs, law_specs, load_controller_preset, make_controller)
 from suspension_ctrl.sensor_ranges import SPECS as RANGE_SPECS
 from suspension_common.params import ParameterError, config_path
 
@@ -144,7 +144,7 @@ def test_sensor_range_specs_cover_every_signal_and_match_the_presets():
         assert by_name[f"sensor_range.{f}.min"].default == -by_name[f"sensor_range.{f}.max"].default < 0.0
     assert by_name["sensor_range.a_s_mps2.max"].default == pytest.approx(16 * 9.80665, abs=0.01)
     for name in sorted(p.stem for p in config_path("controllers").glob("*.yaml")):
-        _, _, params = load_preset(name)
+        _, _, params = load_controller_preset(name)
         for key, value in params.items():
             if key.startswith("sensor_range."):
                 assert value == by_name[key].default, (name, key)

@@ -25,7 +25,8 @@ from suspension_sim.ros.convert import fill_state, stamp
 from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
 from suspension_sim.runner import Trajectory, run_offline
 from suspension_sim.scenario import load_scenario
-from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS, make_simulation
+from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
+from suspension_sim.plant_factory import make_simulation
 
 SCENARIO = "mr_test1_bump"
 T0_NS = 1_700_000_000_000_000_000

@@ -14,10 +14,12 @@ import yaml
 
 from suspension_common.errors import CheckpointError
 from suspension_common.params import ParameterError, config_path, load_params_file
-from suspension_sim.fe_simulation import FESimulation, load_plant_preset
+from suspension_sim.fe_simulation import FESimulation
+from suspension_sim.plant.presets import load_plant_preset
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario, load_scenario
-from suspension_sim.simulation import Simulation, make_simulation
+from suspension_sim.simulation import Simulation
+from suspension_sim.plant_factory import make_simulation
 
 BUMP = {"type": "half_sine", "height_m": 0.05, "length_m": 3.5, "start_m": 1.0, "count": 1}
 PRESET = load_params_file(config_path("presets", "wishbone_fe.yaml"))

@@ -21,7 +21,8 @@ from suspension_common.ros.qos import HISTORY_QOS
 from suspension_common.topics import STATE_TOPIC, STRESS_TOPIC
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
-from suspension_sim.simulation import STATE_FIELDS, make_simulation
+from suspension_sim.simulation import STATE_FIELDS
+from suspension_sim.plant_factory import make_simulation
 from suspension_sim.stress.recovery import stress_maps
 
 SCENARIO = "wishbone_fe_bump"

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from suspension_common.params import ParameterError
-from suspension_sim.plant import kernel, load_preset
+from suspension_sim.plant import kernel, load_plant_preset
 from suspension_sim.plant.batch import harmonic_road, roads_at_speed, simulate_batch
 from suspension_sim.road import make_road
 from suspension_sim.scenario import Scenario
@@ -18,7 +18,7 @@ def test_batch_equals_one_by_one():
     roads = [make_road(s, speed) for s in specs]
     k = np.arange(n)
     currents = np.vstack([np.full(n, 0.5), np.full(n, 2.5), 1.25 + 1.5 * np.sin(k / 40.0)])  # last clamps
-    params = load_preset("sedan_mr")
+    params = load_plant_preset("sedan_mr")
     res = simulate_batch(params, roads_at_speed(roads, speed), currents, 1e-3, 10, n,
                          fields=kernel.OUT_FIELDS, workers=2)
     for i, spec in enumerate(specs):
@@ -37,7 +37,7 @@ def test_batch_equals_one_by_one():
 
 
 def test_harmonic_road_is_the_sine_of_time():
-    res = simulate_batch(load_preset("sweeper"), harmonic_road([0.01, 0.03], [2.0, 5.0]), [0.0, 0.0],
+    res = simulate_batch(load_plant_preset("sweeper"), harmonic_road([0.01, 0.03], [2.0, 5.0]), [0.0, 0.0],
                          1e-3, 5, 500, fields=("z_r_m",))
     t = res["t_s"]
     np.testing.assert_allclose(res["z_r_m"], [0.01 * np.sin(4 * np.pi * t), 0.03 * np.sin(10 * np.pi * t)],
@@ -45,7 +45,7 @@ def test_harmonic_road_is_the_sine_of_time():
 
 
 def test_batch_rejects_bad_shapes():
-    params = load_preset("sweeper")
+    params = load_plant_preset("sweeper")
     with pytest.raises(ParameterError, match="currents_a"):
         simulate_batch(params, harmonic_road([0.01], [1.0]), np.zeros((1, 7)), 1e-3, 5, 10)
     with pytest.raises(ParameterError, match="road heights"):
@@ -56,7 +56,7 @@ def test_batch_rejects_bad_shapes():
 
 def test_threads_give_the_same_numbers_with_a_shared_random_road():
     road = make_road({"type": "iso8608", "iso_class": "D", "n_components": 200}, seed=4)
-    params = load_preset("sedan_mr")
+    params = load_plant_preset("sedan_mr")
     currents = np.linspace(0.0, 2.5, 6)
     one = simulate_batch(params, roads_at_speed([road] * 6, 16.0), currents, 1e-3, 10, 800, workers=1)
     two = simulate_batch(params, roads_at_speed([road] * 6, 16.0), currents, 1e-3, 10, 800, workers=2)

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from suspension_sim.plant import kernel, load_preset
+from suspension_sim.plant import kernel, load_plant_preset
 from suspension_sim.plant.dampers import CurrentLag
 from suspension_sim.scenario import Scenario
 from suspension_sim.simulation import Simulation
@@ -26,13 +26,13 @@ def spec_force(x, v, u):
     (0.01, -0.1, 1.0), (0.0, -0.5, 2.5), (-0.03, -0.02, 0.0),   # compression
 ])
 def test_mr_force_matches_formula(x, v, u):
-    damper = load_preset("sedan_mr").damper
+    damper = load_plant_preset("sedan_mr").damper
     assert damper.force_n(x, v, u) == pytest.approx(spec_force(x, v, u), rel=1e-12, abs=1e-9)
 
 
 def test_mr_force_one_point_by_hand():
     # extension, x = 0, v = 0.1 m/s, 1 A: 636.646 + 1355.30 tanh(0.592) = 636.646 + 1355.30 * 0.5313325...
-    f = load_preset("sedan_mr").damper.force_n(0.0, 0.1, 1.0)
+    f = load_plant_preset("sedan_mr").damper.force_n(0.0, 0.1, 1.0)
     assert f == pytest.approx(636.646 + 1355.30 * 0.5313325, abs=1e-3)
 
 

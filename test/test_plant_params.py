@@ -7,7 +7,8 @@ import pytest
 from scipy import linalg
 
 from suspension_common.params import ParameterError, load_params_file
-from suspension_sim.plant import (ConstantRateSpring, QuarterCarParams, TableSpring, list_presets, load_preset)
+from suspension_sim.plant import (ConstantRateSpring, QuarterCarParams, TableSpring, list_plant_presets,
+                                  load_plant_preset)
 from suspension_sim.plant.presets import PRESET_DIR
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario
@@ -15,18 +16,18 @@ from suspension_sim.simulation import Simulation
 
 
 def test_presets_carry_the_spec_numbers():
-    assert {"sedan_mr", "sweeper", "wishbone"} <= set(list_presets())
-    sedan = load_preset("sedan_mr")
+    assert {"sedan_mr", "sweeper", "wishbone"} <= set(list_plant_presets())
+    sedan = load_plant_preset("sedan_mr")
     assert (sedan.sprung_mass_kg, sedan.unsprung_mass_kg) == (415.0, 80.0)
     assert sedan.spring.rate_n_per_m == 43200.0 and sedan.tire.rate_n_per_m == 225000.0
     assert sedan.end_stops.stroke_ext_m == sedan.end_stops.stroke_comp_m == 0.04
     assert sedan.current_range_a == (0.0, 2.5)
-    sweeper = load_preset("sweeper")
+    sweeper = load_plant_preset("sweeper")
     assert sweeper.damper.damping_n_s_per_m == 3800.0 and sweeper.strut.length_m == 0.212
     assert sweeper.strut.angle_deg == 30.0
-    wishbone = load_preset("wishbone")
+    wishbone = load_plant_preset("wishbone")
     assert wishbone.spring.rate_n_per_m * wishbone.strut.motion_ratio ** 2 == pytest.approx(85000.0)
-    assert load_preset(PRESET_DIR / "sweeper.yaml") == sweeper
+    assert load_plant_preset(PRESET_DIR / "sweeper.yaml") == sweeper
 
 
 #: SPEC sec. 1 table (typed in here), sec. 3 (sweeper strut at 30 deg) and sec. 6 (wishbone:
@@ -49,7 +50,7 @@ def _undamped_frequencies_hz(m_s, m_u, wheel_rate, tire_rate):
 def test_every_preset_is_its_file_and_the_spec(name):
     m_s, m_u, k, k_t, angle_deg, ratio, stroke, current = SPEC_PRESETS[name]
     raw = load_params_file(PRESET_DIR / f"{name}.yaml")
-    p = load_preset(name)
+    p = load_plant_preset(name)
     # the parameters are the file's, and the file's are the SPEC's
     assert (p.sprung_mass_kg, p.unsprung_mass_kg) == (raw["sprung_mass_kg"], raw["unsprung_mass_kg"]) == (m_s, m_u)
     assert p.spring.rate_n_per_m == raw["spring"]["rate_n_per_m"] == k
@@ -85,7 +86,7 @@ def test_table_spring_interpolates_and_extrapolates_linearly():
 
 
 def test_table_spring_drives_the_plant():
-    base = load_preset("sedan_mr")
+    base = load_plant_preset("sedan_mr")
     table = TableSpring((-1.0, 1.0), (-43200.0, 43200.0))
     params = dataclasses.replace(base, spring=table)
     sc = Scenario("tab", "sedan_mr", {"type": "half_sine", "height_m": 0.05, "length_m": 3.5}, duration_s=1.0)
@@ -121,7 +122,7 @@ def test_tire_cannot_pull():
                   speed_mps=15 / 3.6, duration_s=1.5)
     tr = run_offline(sc, lambda s: 0.0)
     assert not tr["wheel_contact"].all()
-    assert tr["tire_force_n"].min() >= -load_preset("sweeper").static_tire_load_n - 1e-9
+    assert tr["tire_force_n"].min() >= -load_plant_preset("sweeper").static_tire_load_n - 1e-9
 
 
 def _preset_dict(name="sedan_mr"):
@@ -153,7 +154,7 @@ def test_bad_preset_values_are_rejected_with_name_value_and_rule(path, value, wo
 
 def test_unknown_preset_and_missing_section():
     with pytest.raises(ParameterError, match="bogus.*sedan_mr"):
-        load_preset("bogus")
+        load_plant_preset("bogus")
     d = _preset_dict()
     del d["tire"]
     with pytest.raises(ParameterError, match="'tire' is missing"):

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from suspension_sim.plant import kernel, load_preset
+from suspension_sim.plant import kernel, load_plant_preset
 from suspension_sim.plant.batch import roads_at_speed, simulate_batch
 from suspension_sim.plant.springs import ConstantRateSpring, TableSpring
 from suspension_sim.road import make_road
@@ -26,23 +26,23 @@ def test_table_interpolates_and_extrapolates_linearly(compression_m, force_n):
 
 
 def _table_params(spring):
-    return dataclasses.replace(load_preset("sedan_mr"), spring=spring)
+    return dataclasses.replace(load_plant_preset("sedan_mr"), spring=spring)
 
 
 def test_a_linear_table_behaves_as_the_constant_rate():
-    k = load_preset("sedan_mr").spring.rate_n_per_m
+    k = load_plant_preset("sedan_mr").spring.rate_n_per_m
     linear_table = TableSpring((-0.2, 0.0, 0.2), (-0.2 * k, 0.0, 0.2 * k))
     sc = Scenario("bump", "sedan_mr", {"type": "half_sine", "height_m": 0.05, "length_m": 3.5},
                   speed_mps=20 / 3.6, duration_s=1.0)
     runs = []
-    for params in (load_preset("sedan_mr"), _table_params(linear_table)):
+    for params in (load_plant_preset("sedan_mr"), _table_params(linear_table)):
         sim = Simulation(sc, params)
         rows = []
         while not sim.finished:
             sim.advance(1.0)
             rows.append(sim.values.copy())
         runs.append(np.array(rows))
-    assert isinstance(load_preset("sedan_mr").spring, ConstantRateSpring)
+    assert isinstance(load_plant_preset("sedan_mr").spring, ConstantRateSpring)
     np.testing.assert_allclose(runs[1], runs[0], rtol=1e-9, atol=1e-12)
     assert np.ptp(runs[0][:, kernel.OUT["spring_force_n"]]) > 300.0       # the spring did work
 

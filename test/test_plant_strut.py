@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from suspension_sim.plant import (ConstantRateSpring, EndStops, LinearDamper, QuarterCarParams, StrutGeometry,
-                                  Tire, load_preset)
+                                  Tire, load_plant_preset)
 from suspension_sim.runner import run_offline
 from suspension_sim.scenario import Scenario
 from suspension_sim.simulation import Simulation
@@ -43,7 +43,7 @@ def test_zero_angle_run_equals_vertical_model():
 
 @pytest.mark.parametrize("z_def, v_def", [(0.02, 0.3), (-0.03, -0.5), (0.0, 0.1)])
 def test_inclined_vertical_force_is_axial_force_times_cos(z_def, v_def):
-    params = load_preset("sweeper")
+    params = load_plant_preset("sweeper")
     a0 = math.radians(params.strut.angle_deg)
     l0 = params.strut.length_m
     sim = Simulation(Scenario("s", "sweeper", {"type": "flat"}), params)
@@ -63,7 +63,7 @@ def test_inclined_vertical_force_is_axial_force_times_cos(z_def, v_def):
 
 
 def test_motion_ratio_gives_wheel_rate_k_r_squared():
-    params = load_preset("wishbone")
+    params = load_plant_preset("wishbone")
     assert params.strut.motion_ratio == 0.5
     sim = Simulation(Scenario("w", "wishbone", {"type": "flat"}), params)
     cp = sim.checkpoint()

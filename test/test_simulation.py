@@ -8,7 +8,8 @@ import pytest
 from suspension_common.params import ParameterError, load_params_file
 from suspension_sim.plant import kernel
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, list_scenarios, load_scenario
-from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample, make_simulation
+from suspension_sim.simulation import STATE_FIELDS, Simulation, StateSample
+from suspension_sim.plant_factory import make_simulation
 
 MSG = Path(__file__).resolve().parent.parent / "msg_defs" / "msg" / "SuspensionState.msg"
 

@@ -16,7 +16,7 @@ import pytest
 from suspension_sim.analysis.metrics import compute_metrics
 from suspension_sim.analysis.scenario_matrix import plant_reference
 from suspension_common.params import ParameterError
-from suspension_sim.plant.presets import load_preset as load_plant
+from suspension_sim.plant.presets import load_plant_preset
 from suspension_sim.runner import run_offline
 from suspension_sim.study import load_results, load_study, open_executor, run_study
 from suspension_sim.study.cli import main as study_main
@@ -89,7 +89,7 @@ def test_passive_row_equals_metrics_of_the_offline_run(smoke_reference):
     assert len(row) == 1
     scenario = load_study(SMOKE).roads[2].scenario
     assert scenario.name == "iso_C_60kph_s2"
-    params = load_plant("sedan_mr")
+    params = load_plant_preset("sedan_mr")
     static_load_n, stroke_m = plant_reference(params)
     expected = compute_metrics(run_offline(scenario, lambda s: 1.25, params=params).columns,
                                static_load_n=static_load_n, stroke_m=stroke_m)
@@ -224,7 +224,7 @@ def test_interrupted_study_resumes_without_recomputing(smoke_reference, tmp_path
 
 
 def test_optimize_is_no_worse_than_the_preset_and_writes_a_loadable_preset(tmp_path):
-    from suspension_ctrl.registry import load_preset
+    from suspension_ctrl.registry import load_controller_preset
 
     study = load_study(SMOKE)
     table = run_study(study, tmp_path, "inprocess", optimize=True, log=lambda s: None)
@@ -232,7 +232,7 @@ def test_optimize_is_no_worse_than_the_preset_and_writes_a_loadable_preset(tmp_p
     assert record["cost"] <= record["reference_cost"] == pytest.approx(2.0)
     lo, hi = study.optimize.ranges["mix1.alpha_radps"]
     assert lo <= record["best"]["mix1.alpha_radps"] <= hi
-    strategy, _, params = load_preset(tmp_path / "tuned_mix1.yaml")
+    strategy, _, params = load_controller_preset(tmp_path / "tuned_mix1.yaml")
     assert strategy == "mix1" and params["mix1.alpha_radps"] == record["best"]["mix1.alpha_radps"]
     tuned = table[table["controller"] == "mix1 (tuned)"]
     assert len(tuned) == len(study.plants) * len(study.roads)

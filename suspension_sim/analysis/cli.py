@@ -24,7 +24,7 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 # --- metrics ----------------------------------------------------------------------------
 def _metrics(args: argparse.Namespace) -> int:
     from ..bag.completeness import require_complete
-    from ..plant.presets import load_preset
+    from ..plant.presets import load_plant_preset
     from .metrics import METRIC_INFO, compute_metrics, read_state
     from .report import Report
     from .scenario_matrix import plant_reference
@@ -37,7 +37,7 @@ def _metrics(args: argparse.Namespace) -> int:
             incomplete.append(verdict.text())
         state = read_state(source)
         plant = args.plant or str(state["plant"][0])
-        static, stroke = plant_reference(load_preset(plant))
+        static, stroke = plant_reference(load_plant_preset(plant))
         rows.append((verdict.mark(Path(source).name), plant,
                      compute_metrics(state, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)))
     for name, plant, m in rows:
@@ -82,13 +82,13 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
 
 # --- frequency response -----------------------------------------------------------------
 def _freq_response(args: argparse.Namespace) -> int:
-    from suspension_ctrl.registry import load_preset as load_controller
+    from suspension_ctrl.registry import load_controller_preset
 
-    from ..plant.presets import load_preset
+    from ..plant.presets import load_plant_preset
     from .frequency_response import controller_map, current_map, load_grid
     from .report import frequency_report
 
-    params = load_preset(args.plant)
+    params = load_plant_preset(args.plant)
     grid = load_grid(args.grid, n_frequencies=args.n_frequencies, amplitudes_m=args.amplitudes,
                      currents_a=args.currents)
     progress = not args.no_progress
@@ -98,7 +98,7 @@ def _freq_response(args: argparse.Namespace) -> int:
     if args.controllers:
         specs = {}
         for name in args.controllers:
-            strategy, _, law_params = load_controller(name)
+            strategy, _, law_params = load_controller_preset(name)
             specs[Path(name).stem] = (strategy, law_params)
         closed_loop = controller_map(params, specs, grid, control_period_s=args.control_period,
                                      substeps=args.substeps, workers=args.workers, progress=progress)

@@ -16,7 +16,7 @@ from tqdm import tqdm
 
 from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_name_list,
                                       check_positive, config_path, load_params_file, require)
-from ..plant.presets import load_preset as load_plant
+from ..plant.presets import load_plant_preset
 from ..road.bumps import standard_bumps
 from ..runner import Trajectory, run_offline
 from ..scenario import Scenario, load_scenario
@@ -282,7 +282,7 @@ def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *,
             scenario = replace(scenario, duration_s=min(scenario.duration_s,
                                                         check_positive("duration_s", duration_s, "s")))
         if scenario.plant not in plants:
-            plants[scenario.plant] = load_plant(scenario.plant)
+            plants[scenario.plant] = load_plant_preset(scenario.plant)
         params = plants[scenario.plant]
         label = Path(ctrl_name).stem
         traj = run_offline(scenario, controller_from_preset(ctrl_name, scenario.control_period_s), params=params)

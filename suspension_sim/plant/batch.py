@@ -59,6 +59,9 @@ def simulate_batch(params: QuarterCarParams, road: RoadCallable | np.ndarray, cu
     (n_runs, n_steps) one command per period (clamped like the Simulation's).
     Returns {field: (n_runs, n_steps)} plus ``t_s`` (n_steps,) and ``clamp_count`` (n_runs,).
     """
+    if not isinstance(params, QuarterCarParams):
+        raise ParameterError(f"plant {params.name} is a finite-element corner; the batch integrator needs a "
+                             "quarter-car plant (FE plants run through make_simulation)")
     dt = check_positive("control_period_s", control_period_s, "s")
     substeps = check_int("substeps", substeps, 1)
     n_steps = check_int("n_steps", n_steps, 1)

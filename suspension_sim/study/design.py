@@ -25,7 +25,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from ..analysis.scenario_matrix import bump_family
-from ..fe_simulation import plant_from_params
+from ..plant.presets import plant_from_params
 from suspension_common.params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
                                       load_params_file, resolve_config_file, unflatten, unknown_names_message,
                                       validate_all)
@@ -240,7 +240,7 @@ def load_controllers(spec: Mapping[str, Any], design: str, samples: int, seed: i
                      where: str = "controllers") -> list[ControllerSetting]:
     """Controller settings: each preset at its values, its grid points, its sampled points;
     then the passive family."""
-    from suspension_ctrl.registry import law_specs, load_preset, make_controller
+    from suspension_ctrl.registry import law_specs, load_controller_preset, make_controller
 
     grids, ranges = spec.get("grids", {}), spec.get("ranges", {})
     for key, value in (("grids", grids), ("ranges", ranges)):
@@ -257,7 +257,7 @@ def load_controllers(spec: Mapping[str, Any], design: str, samples: int, seed: i
                              "use grids for a factorial design")
     out = []
     for n, preset in enumerate(presets):
-        strategy, period_s, base = load_preset(preset)
+        strategy, period_s, base = load_controller_preset(preset)
         name = Path(str(preset)).stem
         grid = {k: _list(v, f"{where}.grids.{preset}.{k}", allow_empty=False, kind=object)
                 for k, v in flatten(grids.get(preset, {})).items()}

@@ -20,7 +20,7 @@ from ros_helpers import Collector, spin_until
 from suspension_common.ros.qos import STATUS_QOS
 from suspension_common.topics import STATUS_TOPIC
 from suspension_sim.scenario import Scenario, load_scenario
-from suspension_sim.simulation import make_simulation
+from suspension_sim.plant_factory import make_simulation
 from test_simulator_node import ros, simulator  # noqa: F401  (fixtures)
 
 pytest_plugins = ["ros_fixtures"]   # the graph fixture
