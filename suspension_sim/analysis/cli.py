@@ -27,9 +27,10 @@ def _metrics(args: argparse.Namespace) -> int:
     from ..plant.presets import load_plant_preset
     from .metrics import METRIC_INFO, compute_metrics, read_state
     from .report import Report
+    from .run_timing import TIMING_INFO, read_run_timing
     from .scenario_matrix import plant_reference
 
-    rows, incomplete = [], []
+    rows, incomplete, timings = [], [], []
     for source in args.inputs:
         verdict = require_complete(source, args.allow_incomplete)
         if not verdict.complete:
@@ -40,10 +41,16 @@ def _metrics(args: argparse.Namespace) -> int:
         static, stroke = plant_reference(load_plant_preset(plant))
         rows.append((verdict.mark(Path(source).name), plant,
                      compute_metrics(state, static_load_n=static, stroke_m=stroke, t_start_s=args.t_start)))
-    for name, plant, m in rows:
+        timings.append(read_run_timing(source))
+    for (name, plant, m), timing in zip(rows, timings):
         print(f"{name} ({plant})")
         for key, (unit, meaning) in METRIC_INFO.items():
             print(f"  {key:22s} {m[key]:12.5g} {unit:6s} {meaning}")
+        if timing is not None:
+            print(f"  timing: {timing.text()}")
+            for key, value in timing.values.items():
+                unit, meaning = TIMING_INFO[key]
+                print(f"  {key:22s} {value:12.5g} {unit:6s} {meaning}")
     if args.out:
         rep = Report("Ride and handling metrics")
         for text in incomplete:
@@ -51,6 +58,12 @@ def _metrics(args: argparse.Namespace) -> int:
         rep.heading("Metrics")
         rep.table(["run", "plant", *METRIC_INFO],
                   [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows])
+        realtime = [(row[0], t) for row, t in zip(rows, timings) if t is not None and t.values]
+        if realtime:
+            rep.heading("Realtime timing")
+            rep.paragraph("Whole runs, from each run's last status: step lateness against the schedule, "
+                          "deadline misses and the age of the applied command (simulated time).")
+            rep.table(["run", *TIMING_INFO], [[name, *(t.values[k] for k in TIMING_INFO)] for name, t in realtime])
         md, page = rep.write(args.out, "metrics")
         print(f"report: {md} and {page}")
     return 0
@@ -71,7 +84,8 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
     """
     p = argparse.ArgumentParser(prog="suspension_metrics", description=(
         "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
-        "/suspension/state, or a trajectory .npz/.csv written by the offline runner."))
+        "/suspension/state, or a trajectory .npz/.csv written by the offline runner. For a bag of a realtime run "
+        "also its timing (step lateness, deadline misses, command age) from its last /suspension/status."))
     p.add_argument("inputs", nargs="+", help="bag folders or trajectory files")
     p.add_argument("--plant", help="plant preset (static load, stroke); default: the run's plant field")
     p.add_argument("--t-start", type=float, default=0.0, help="ignore samples before this time [s]")
