@@ -75,12 +75,13 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Command-line arguments without the program name; None reads ``sys.argv``.
+        ``suspension_metrics`` arguments (bag folders or trajectory files, options); None: ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+        0 once every input is evaluated; 2 for bad input, 130 for Ctrl-C,
+        as every tool (:func:`~suspension_common.tool.tool_main`).
     """
     p = argparse.ArgumentParser(prog="suspension_metrics", description=(
         "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
@@ -128,12 +129,13 @@ def freq_response_main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Command-line arguments without the program name; None reads ``sys.argv``.
+        ``suspension_freq_response`` arguments (plant, grid, controllers, options); None: ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+        0 once the report is written; 2 for bad input, 130 for Ctrl-C,
+        as every tool (:func:`~suspension_common.tool.tool_main`).
     """
     from .frequency_response import DEFAULT_GRID_FILE
 
@@ -175,12 +177,13 @@ def matrix_main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Command-line arguments without the program name; None reads ``sys.argv``.
+        ``suspension_matrix`` arguments (matrix file or scenarios and controllers, options); None: ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on bad input (one-line message on stderr), 130 on Ctrl-C.
+        0 once the report is written; 2 for bad input, 130 for Ctrl-C,
+        as every tool (:func:`~suspension_common.tool.tool_main`).
     """
     from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS
 

@@ -56,6 +56,16 @@ def header_seq(cdr: bytes) -> int:
 
     CDR: 4-byte encapsulation header (byte 1: 1 = little endian), stamp (int32 + uint32),
     frame_id (uint32 length incl. NUL, bytes), then seq aligned to 8 from the body start.
+
+    Parameters
+    ----------
+    cdr : bytes
+        The serialized message (SuspensionState or DamperCommand), as stored in the bag.
+
+    Returns
+    -------
+    int
+        The message's ``seq``.
     """
     order = "<" if cdr[1] & 1 else ">"
     (length,) = struct.unpack_from(order + "I", cdr, 12)
@@ -80,7 +90,18 @@ class SeqTracker:
         self.count = 0
 
     def add(self, seq: int) -> tuple[int, int] | None:
-        """Take the next message's seq; returns the gap it reveals, if any."""
+        """Take the next message's seq; returns the gap it reveals, if any.
+
+        Parameters
+        ----------
+        seq : int
+            The message's ``seq``.
+
+        Returns
+        -------
+        (int, int) or None
+            ``(first missing, last missing)`` seq of a new gap, or None.
+        """
         self.count += 1
         expected = self.next_seq
         if seq == expected:
@@ -97,7 +118,20 @@ class SeqTracker:
 
 
 def describe_gaps(gaps: list[tuple[int, int]], missing: int) -> str:
-    """``"3 missing in 2 gaps (seq 5-6, 9)"``."""
+    """``"3 missing in 2 gaps (seq 5-6, 9)"``.
+
+    Parameters
+    ----------
+    gaps : list of (int, int)
+        ``(first missing, last missing)`` seq ranges, in order; the first 10 are listed.
+    missing : int
+        Total missing messages.
+
+    Returns
+    -------
+    str
+        One line for a reason or a log.
+    """
     shown = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in gaps[:MAX_LISTED_GAPS // 10])
     more = ", ..." if len(gaps) > MAX_LISTED_GAPS // 10 else ""
     return f"{missing} missing in {len(gaps)} gap{'s' if len(gaps) != 1 else ''} (seq {shown}{more})"
@@ -107,8 +141,23 @@ def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: st
                 timing: dict[str, float] | None = None) -> dict[str, str]:
     """The recorder's custom_data entries for metadata.yaml (all values strings).
 
-    ``timing``: the final timing of a realtime run (``step`` and the values of
-    :func:`suspension_sim.analysis.run_timing.run_timing`); None for other runs.
+    Parameters
+    ----------
+    trackers : dict of str to SeqTracker
+        Seq tracker per topic.
+    run_id : int or None
+        The recorded run's id, if known.
+    run_end : str
+        Why the recorder closed the bag.
+    timing : dict of str to float, optional
+        The final timing of a realtime run (``step`` and the values of
+        :func:`suspension_sim.analysis.run_timing.run_timing`); None for other runs.
+
+    Returns
+    -------
+    dict of str to str
+        :data:`GAPS_KEY` and :data:`MISSING_KEY` (JSON by topic, at most :data:`MAX_LISTED_GAPS`
+        gaps each), :data:`END_KEY`, with a run id :data:`RUN_ID_KEY`, with a timing :data:`TIMING_KEY` (JSON).
     """
     data = {GAPS_KEY: json.dumps({t: [list(g) for g in s.gaps[:MAX_LISTED_GAPS]] for t, s in trackers.items()}),
             MISSING_KEY: json.dumps({t: s.missing for t, s in trackers.items()}),
@@ -122,33 +171,83 @@ def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: st
 
 @dataclass
 class Completeness:
-    """The verdict on one bag: complete, or the reasons why not."""
+    """The verdict on one bag: complete, or the reasons why not.
+
+    Parameters
+    ----------
+    path : str
+        The bag, as given.
+    reasons : list of str, optional
+        One line per reason it is incomplete; empty: complete.
+    """
 
     path: str
     reasons: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
+        """Whether the bag is a complete record of a finished run (no reasons)."""
         return not self.reasons
 
     def text(self) -> str:
+        """The verdict in one line: ``bag <path> is complete`` or ``... is incomplete: <reasons>``."""
         if self.complete:
             return f"bag {self.path} is complete"
         return f"bag {self.path} is incomplete: " + "; ".join(self.reasons)
 
     def mark(self, label: str) -> str:
-        """``label`` as it must appear on every figure and table of this run."""
+        """``label`` as it must appear on every figure and table of this run.
+
+        Parameters
+        ----------
+        label : str
+            The run's label.
+
+        Returns
+        -------
+        str
+            ``label``, or ``"<label> [INCOMPLETE RUN]"`` for an incomplete bag.
+        """
         return label if self.complete else f"{label} [{INCOMPLETE_LABEL}]"
 
 
 def is_bag_path(path: str | Path) -> bool:
-    """A bag directory or a bare .mcap (trajectory .npz/.csv files are not bags)."""
+    """A bag directory or a bare .mcap (trajectory .npz/.csv files are not bags).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Path given to a tool.
+
+    Returns
+    -------
+    bool
+        Whether the path is to be read as a bag.
+    """
     path = Path(path)
     return path.is_dir() or path.suffix == ".mcap"
 
 
 def check_bag(path: str | Path) -> Completeness:
-    """Read the whole bag (raw, without deserialising states) and judge it."""
+    """Read the whole bag (raw, without deserialising states) and judge it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory or ``.mcap`` file.
+
+    Returns
+    -------
+    Completeness
+        The verdict with every reason found (footer, seq gaps, run end, state count).
+
+    Raises
+    ------
+    BagFormatError
+        If a file is not MCAP, lies outside the bag, or has a topic without schema.
+    ParameterError
+        If the path does not exist or holds no ``.mcap`` file.
+    """
     from suspension_sim.bag.reader import BagSource
 
     source = BagSource(path)
@@ -210,8 +309,29 @@ def _run_reasons(statuses: list[bytes], states: list[SeqTracker], recorder_end: 
 
 
 def require_complete(path: str | Path, allow_incomplete: bool = False) -> Completeness:
-    """The verdict on ``path``; an incomplete bag raises :class:`IncompleteBagError` unless
-    ``allow_incomplete``. Paths that are not bags (trajectory files) are complete."""
+    """The verdict on ``path``, refusing an incomplete bag unless ``allow_incomplete``.
+
+    Paths that are not bags (trajectory files) are complete.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Bag directory, ``.mcap`` file or trajectory file.
+    allow_incomplete : bool, optional
+        Return the verdict on an incomplete bag instead of raising.
+
+    Returns
+    -------
+    Completeness
+        The verdict; use :meth:`Completeness.mark` on every label of an incomplete run.
+
+    Raises
+    ------
+    IncompleteBagError
+        If the bag is incomplete and ``allow_incomplete`` is False; the message gives the reasons.
+    BagFormatError
+        If the bag cannot be read (as :func:`check_bag`).
+    """
     if not is_bag_path(path):
         return Completeness(str(path))
     verdict = check_bag(path)
@@ -221,7 +341,13 @@ def require_complete(path: str | Path, allow_incomplete: bool = False) -> Comple
 
 
 def add_allow_incomplete_option(parser: argparse.ArgumentParser) -> None:
-    """The ``--allow-incomplete`` flag, worded the same in every tool."""
+    """The ``--allow-incomplete`` flag, worded the same in every tool.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The tool's parser; gets ``args.allow_incomplete``.
+    """
     parser.add_argument(ALLOW_OPTION, action="store_true", help=(
         "analyse bags that are not a complete record of a finished run (no MCAP footer, seq gaps, fewer states "
         f"than the FINISHED status says, run not FINISHED); their rows and figures are marked {INCOMPLETE_LABEL}. "

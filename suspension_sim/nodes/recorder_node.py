@@ -79,13 +79,45 @@ PARAMETERS = [
 
 
 def node_parameters(params_file: Path | None = None) -> list[ParamSpec]:
-    """The parameters, with config/recorder.yaml's values as defaults."""
+    """The parameters, with config/recorder.yaml's values as defaults.
+
+    Parameters
+    ----------
+    params_file : pathlib.Path, optional
+        A ROS params file with a ``recorder`` section; None: config/recorder.yaml.
+
+    Returns
+    -------
+    list of ParamSpec
+        :data:`PARAMETERS` with the file's values as defaults.
+
+    Raises
+    ------
+    ParameterError
+        If the file cannot be read or is malformed.
+    """
     values = load_params_file(params_file or config_path("recorder.yaml"), node=NODE_NAME)
     return [s.with_default(values[s.name]) if s.name in values else s for s in PARAMETERS]
 
 
 def parse_topic_types(entries: list[str]) -> dict[str, str]:
-    """``["topic=pkg/msg/Type", ...]`` -> ``{topic: type}`` (``"-"``: no entry)."""
+    """``["topic=pkg/msg/Type", ...]`` -> ``{topic: type}`` (``"-"``: no entry).
+
+    Parameters
+    ----------
+    entries : list of str
+        The ``topic_types`` parameter.
+
+    Returns
+    -------
+    dict of str to str
+        Full type name (``pkg/msg/Type``) by topic.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is not ``/topic=pkg/msg/Type``.
+    """
     types = {}
     for entry in entries:
         if entry in ("", "-"):
@@ -98,6 +130,36 @@ def parse_topic_types(entries: list[str]) -> dict[str, str]:
 
 
 class RecorderNode(Node):
+    """The recorder: every listed topic into one new bag, closed when the run ends (see the module).
+
+    Its ROS parameters (read-only) are :data:`PARAMETERS`, defaults from config/recorder.yaml.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``, ``context``).
+
+    Attributes
+    ----------
+    writer : BagWriter or None
+        The open bag; None once it is closed.
+    failed : BagWriteError or None
+        The write error that stopped the recording, if any (the bag keeps what was written).
+    trackers : dict of str to SeqTracker
+        Seq gaps per state/command topic.
+    run_id : int or None
+        The run this bag holds, once seen.
+    end_reason : str
+        Why the bag was (or is being) closed.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is refused, the topics are not absolute names, or the output exists.
+    BagWriteError
+        If the bag cannot be created.
+    """
+
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         cfg = declare_specs(self, node_parameters(), read_only=True)
@@ -308,7 +370,19 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
-    """Exit status 0: bag complete; 1: a write failed (the prefix is kept); 2: bad parameters/path."""
+    """Run the ``recorder`` executable until the run ends or a signal stops it.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command line with ROS arguments (``--ros-args -p output:=run1``); None: ``sys.argv``.
+
+    Returns
+    -------
+    int
+        Exit status 0: bag closed; 1: a write failed (the prefix is kept); 2: bad parameters or path,
+        or the bag cannot be created.
+    """
     nodes = []
     try:
         status = run_node(lambda: nodes.append(RecorderNode()) or nodes[0], args)

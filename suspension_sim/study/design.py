@@ -50,7 +50,26 @@ ISO_CLASSES = next(s for s in ROAD_PARAMETERS if s.name == "iso_class").choices
 
 @dataclass(frozen=True)
 class ControllerSetting:
-    """One controller configuration: a law with all its parameters, or a constant current."""
+    """One controller configuration: a law with all its parameters, or a constant current.
+
+    Parameters
+    ----------
+    label : str
+        Name in tables and plots, e.g. ``"feb (feb.gain=2)"`` or ``"passive 0.5 A"``.
+    strategy : str
+        A law of suspension_ctrl, or ``"constant"`` (the passive family).
+    params : tuple of (str, object)
+        Every law parameter as (name, value), sorted and validated; empty for a constant current.
+    control_period_s : float
+        Control period of the law [s].
+    current_a : float
+        The constant current [A] of the passive family; NaN for a law.
+    preset : str
+        Controller preset it came from; empty for a constant current.
+    factors : tuple of (str, object)
+        The grid or range parameters varied from the preset, as (name, value).
+    """
+
     label: str
     strategy: str                       # a law of suspension_ctrl, or "constant" (the passive family)
     params: tuple = ()                  # (name, value) pairs, sorted: every law parameter, validated
@@ -61,9 +80,11 @@ class ControllerSetting:
 
     @property
     def is_constant(self) -> bool:
+        """Whether this is a constant current (the batched plant can run it on a quarter car)."""
         return self.strategy == "constant"
 
     def definition(self) -> dict:
+        """What determines the numbers of its runs (not its label), JSON-able, for :func:`run_key`."""
         if self.is_constant:
             return {"constant_current_a": self.current_a}
         return {"strategy": self.strategy, "control_period_s": self.control_period_s, "params": dict(self.params)}
@@ -71,32 +92,72 @@ class ControllerSetting:
 
 @dataclass(frozen=True)
 class PlantVariant:
-    """A plant preset with scale factors applied to some of its parameters."""
+    """A plant preset with scale factors applied to some of its parameters.
+
+    Parameters
+    ----------
+    label : str
+        Name in tables and plots, e.g. ``"sedan_mr (m_s_kg x1.1)"``.
+    preset : str
+        Plant preset name or file it came from.
+    params : tuple of (str, object)
+        Flat (dotted name, value) pairs of the scaled preset, SI units as named.
+    scales : tuple of (str, float)
+        (dotted name, factor) of the scaled parameters.
+    """
+
     label: str
     preset: str
     params: tuple                       # flat (dotted name, value) pairs of the scaled preset
     scales: tuple = ()                  # (dotted name, factor)
 
     def build(self):
+        """The plant parameters (quarter car or FE corner); raises ParameterError if a scale makes it unphysical."""
         return plant_from_params(unflatten(dict(self.params)), self.label)
 
     def definition(self) -> dict:
+        """What determines the numbers of its runs (not its label), JSON-able, for :func:`run_key`."""
         return {"params": dict(self.params)}
 
 
 @dataclass(frozen=True)
 class RoadCase:
-    """One road run: a scenario (its plant field is replaced by the plant factor)."""
+    """One road run: a scenario (its plant field is replaced by the plant factor).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Road, speed, duration and timing of the run.
+    group : str
+        The population it belongs to, e.g. ``"ISO C"``, ``"mr_test1_bump"``; results are averaged per group.
+    """
+
     scenario: Scenario
     group: str                          # the population it belongs to, e.g. "ISO C", "mr_test1_bump"
 
     def definition(self) -> dict:
+        """The scenario's parameters without its name and plant, JSON-able, for :func:`run_key`."""
         return {k: v for k, v in self.scenario.to_params().items() if k not in ("name", "plant")}
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of a study: its place in the study order, a key that identifies its definition."""
+    """One run of a study: its place in the study order, a key that identifies its definition.
+
+    Parameters
+    ----------
+    index : int
+        Position in the study order (0-based).
+    key : str
+        :func:`run_key` of its definition: the same run in another study has the same key.
+    controller : ControllerSetting
+        The controller factor.
+    plant : PlantVariant
+        The plant factor.
+    road : RoadCase
+        The road factor.
+    """
+
     index: int
     key: str
     controller: ControllerSetting
@@ -105,17 +166,54 @@ class RunSpec:
 
     @property
     def scenario(self) -> Scenario:
+        """The road's scenario on this run's plant."""
         return replace(self.road.scenario, plant=self.plant.label)
 
 
 @dataclass(frozen=True)
 class StressSpec:
+    """What stress summary every run of a study reports.
+
+    Parameters
+    ----------
+    component : str
+        Stress component (config/components name), e.g. ``"lower_a_arm"``.
+    mode : str
+        ``"quasi_static"`` or ``"transient"``.
+    """
+
     component: str = "lower_a_arm"
     mode: str = "quasi_static"
 
 
 @dataclass
 class Study:
+    """A study: its factors and the runs they expand to (:func:`expand`, unless ``runs`` is given).
+
+    Parameters
+    ----------
+    name : str
+        Study name (results and report titles).
+    path : pathlib.Path or None
+        The study file (copied into the output folder), or None for a study built in code.
+    design : str
+        One of :data:`DESIGNS`.
+    controllers : list of ControllerSetting
+        Controller factor levels.
+    plants : list of PlantVariant
+        Plant factor levels.
+    roads : list of RoadCase
+        Road factor levels, all at one control period and substep count.
+    stress : StressSpec
+        Stress summary of every run.
+    optimize : TuningSpec, optional
+        The parsed ``optimize`` section (:func:`.tuning.parse_optimize`), or None.
+    description : str, optional
+        Free text for the report.
+    runs : list of RunSpec, optional
+        The runs; empty expands the factors.
+    """
+
     name: str
     path: Path | None
     design: str
@@ -132,25 +230,79 @@ class Study:
             self.runs = expand(self.controllers, self.plants, self.roads, self.stress)
 
     def with_controllers(self, extra: Sequence[ControllerSetting]) -> "Study":
-        """The same study with more controller settings (e.g. a tuned one)."""
+        """The same study with more controller settings (e.g. a tuned one).
+
+        Parameters
+        ----------
+        extra : sequence of ControllerSetting
+            Settings appended to :attr:`controllers`.
+
+        Returns
+        -------
+        Study
+            A new study with its runs re-expanded; the runs of the old settings keep their keys.
+        """
         return Study(self.name, self.path, self.design, [*self.controllers, *extra], self.plants, self.roads,
                      self.stress, self.optimize, self.description)
 
 
 def definition_digest(definition: Any) -> str:
-    """A short hash of a JSON-able definition, the same in every process."""
+    """A short hash of a JSON-able definition, the same in every process.
+
+    Parameters
+    ----------
+    definition : object
+        JSON-able data (keys are sorted; other objects by their ``repr``).
+
+    Returns
+    -------
+    str
+        20 hexadecimal digits (BLAKE2b, 10 bytes).
+    """
     text = json.dumps(definition, sort_keys=True, default=repr)
     return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
 
 
 def run_key(controller: ControllerSetting, plant: PlantVariant, road: RoadCase, stress: StressSpec) -> str:
-    """A short hash of everything that determines a run's numbers (not of its labels)."""
+    """A short hash of everything that determines a run's numbers (not of its labels).
+
+    Parameters
+    ----------
+    controller : ControllerSetting
+        Controller factor.
+    plant : PlantVariant
+        Plant factor.
+    road : RoadCase
+        Road factor.
+    stress : StressSpec
+        Stress settings.
+
+    Returns
+    -------
+    str
+        The run key, as :func:`definition_digest`.
+    """
     return definition_digest({"controller": controller.definition(), "plant": plant.definition(),
                               "road": road.definition(), "stress": [stress.component, stress.mode]})
 
 
 def check_keys(d: Mapping[str, Any], allowed: Sequence[str], where: str) -> None:
-    """Refuse keys outside ``allowed``, naming the closest allowed ones."""
+    """Refuse keys outside ``allowed``, naming the closest allowed ones.
+
+    Parameters
+    ----------
+    d : mapping
+        The section read.
+    allowed : sequence of str
+        Keys it may have.
+    where : str
+        Name of the section in the message, e.g. ``"smoke.yaml: roads"``.
+
+    Raises
+    ------
+    ParameterError
+        If ``d`` has a key outside ``allowed``.
+    """
     unknown = sorted(set(d) - set(allowed))
     if unknown:
         raise ParameterError(f"{where}: {unknown_names_message(unknown, allowed, 'key')}")
@@ -158,7 +310,25 @@ def check_keys(d: Mapping[str, Any], allowed: Sequence[str], where: str) -> None
 
 def expand(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant], roads: Sequence[RoadCase],
            stress: StressSpec) -> list[RunSpec]:
-    """Every controller x plant x road, in that nesting order; duplicates kept once."""
+    """Every plant x road x controller, controllers innermost; duplicates kept once.
+
+    Parameters
+    ----------
+    controllers : sequence of ControllerSetting
+        Controller levels (innermost).
+    plants : sequence of PlantVariant
+        Plant levels (outermost).
+    roads : sequence of RoadCase
+        Road levels.
+    stress : StressSpec
+        Stress settings (part of every run key).
+
+    Returns
+    -------
+    list of RunSpec
+        The runs in study order; a run whose key is already there (same definition, any label)
+        is kept only the first time.
+    """
     runs, seen = [], set()
     for plant, road, ctrl in itertools.product(plants, roads, controllers):
         key = run_key(ctrl, plant, road, stress)
@@ -238,8 +408,34 @@ def _sampled(ranges: Mapping[str, tuple[float, float]], design: str, samples: in
 
 def load_controllers(spec: Mapping[str, Any], design: str, samples: int, seed: int,
                      where: str = "controllers") -> list[ControllerSetting]:
-    """Controller settings: each preset at its values, its grid points, its sampled points;
-    then the passive family."""
+    """Controller settings: each preset at its values, its grid points, its sampled points; then the passive family.
+
+    Parameters
+    ----------
+    spec : mapping
+        The ``controllers`` section: ``presets`` (controller preset names or files), ``grids``
+        (preset -> parameter -> list of values), ``ranges`` (preset -> parameter -> [min, max],
+        lhs/sobol only) and ``passive_currents_a`` (constant currents [A]).
+    design : str
+        One of :data:`DESIGNS`.
+    samples : int
+        Points drawn per sampled preset.
+    seed : int
+        Sampling seed (preset n draws with ``seed + 1 + n``).
+    where : str, optional
+        Name of the section in error messages, e.g. ``"smoke.yaml: controllers"``.
+
+    Returns
+    -------
+    list of ControllerSetting
+        Every setting, each validated by building its law.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is malformed, names a preset not listed, sets a parameter in both grids and
+        ranges, gives ranges with the factorial design, or no setting results.
+    """
     from suspension_ctrl.registry import law_specs, load_controller_preset, make_controller
 
     grids, ranges = spec.get("grids", {}), spec.get("ranges", {})
@@ -289,7 +485,30 @@ def load_controllers(spec: Mapping[str, Any], design: str, samples: int, seed: i
 
 def load_plants(spec: Mapping[str, Any], design: str, samples: int, seed: int,
                 where: str = "plants") -> list[PlantVariant]:
-    """Plant variants: every preset at every combination of scale factors (and sampled ones)."""
+    """Plant variants: every preset at every combination of scale factors (and sampled ones).
+
+    Parameters
+    ----------
+    spec : mapping
+        The ``plants`` section: ``presets`` (default ``["sedan_mr"]``), ``scale`` (dotted
+        parameter -> list of factors) and ``scale_ranges`` (dotted parameter -> [min, max]
+        factors, lhs/sobol only).
+    design, samples, seed
+        As in :func:`load_controllers`; ``scale_ranges`` are drawn once, with ``seed``.
+    where : str, optional
+        Name of the section in error messages, e.g. ``"smoke.yaml: plants"``.
+
+    Returns
+    -------
+    list of PlantVariant
+        Every variant, each built once to check it.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is malformed, a scaled parameter is not numeric, a factor is not positive, or
+        a scaled plant is unphysical.
+    """
     presets = _list(spec.get("presets", ["sedan_mr"]), f"{where}.presets")
     scale = {k: _list(v, f"{where}.scale.{k}", float) for k, v in flatten(spec.get("scale", {})).items()}
     ranges = _ranges(spec.get("scale_ranges", {}), f"{where}.scale_ranges")
@@ -345,6 +564,26 @@ def _bump_population(spec: Mapping[str, Any], where: str) -> list[RoadCase]:
 
 
 def load_roads(spec: Mapping[str, Any], where: str = "roads") -> list[RoadCase]:
+    """Road cases: the listed scenarios, the ISO 8608 population and the bump family.
+
+    Parameters
+    ----------
+    spec : mapping
+        The ``roads`` section: ``scenarios`` (names or files), ``iso8608`` (keys of
+        :data:`ISO_KEYS`) and ``bump_family`` (keys of :data:`BUMP_KEYS`).
+    where : str, optional
+        Name of the section in error messages.
+
+    Returns
+    -------
+    list of RoadCase
+        Every road case, scenarios first.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is malformed, no road results, or the roads differ in control period or substeps.
+    """
     out = [RoadCase(sc, sc.name) for sc in map(load_scenario, _list(spec.get("scenarios", []),
                                                                     f"{where}.scenarios", allow_empty=True))]
     if "iso8608" in spec:
@@ -361,7 +600,26 @@ def load_roads(spec: Mapping[str, Any], where: str = "roads") -> list[RoadCase]:
 
 
 def load_study(path: str | Path) -> Study:
-    """A study file by path or by name (``config/studies/<name>.yaml``)."""
+    """A study file by path or by name (``config/studies/<name>.yaml``).
+
+    Validates the whole file (every preset loaded, every plant variant and road built) so a
+    bad file fails before any run starts.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Study name or YAML path (node section ``study``).
+
+    Returns
+    -------
+    Study
+        The study with its runs expanded.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or any entry is malformed, naming the key.
+    """
     path = resolve_config_file("studies", path, "study")
     d = load_params_file(path, node="study")
     where = path.name
