@@ -26,7 +26,7 @@ from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 from suspension_sim.simulation import STATE_FIELDS
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 FINISHED = SimStatus.STATE_FINISHED
 NUMERIC = [f for f in STATE_FIELDS if f != "plant"]
 

@@ -29,7 +29,7 @@ from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, HISTORY_QOS
 from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC
 from test_simulator_node import FINISHED, final_status, ros, simulator  # noqa: F401 (fixtures)
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 
 DT_S = 0.001   # control period of the default scenario (mr_test1_bump)
 

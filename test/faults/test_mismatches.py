@@ -25,7 +25,7 @@ from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from test_replay import TinyLaw, _closed_loop_bag
 from test_simulator_node import final_status, ros, simulator  # noqa: F401  (fixtures)
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 
 pytestmark = pytest.mark.ros
 HANG_S = 90.0   # only bounds a hang

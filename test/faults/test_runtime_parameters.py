@@ -18,7 +18,7 @@ from suspension_common.params import CONFIG_DIR
 from suspension_common.topics import RESET_SERVICE
 from test_simulator_node import ros, simulator  # noqa: F401  (fixtures)
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 
 pytestmark = pytest.mark.ros
 HANG_S = 30.0   # only bounds a hang

@@ -27,7 +27,7 @@ from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
 from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
 from test_simulator_node import assert_same_as_offline, final_status, offline, ros, simulator  # noqa: F401
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 
 pytestmark = pytest.mark.ros
 HANG_S = 60.0   # only bounds a hang

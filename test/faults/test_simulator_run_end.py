@@ -23,7 +23,7 @@ from suspension_sim.scenario import Scenario, load_scenario
 from suspension_sim.plant_factory import make_simulation
 from test_simulator_node import ros, simulator  # noqa: F401  (fixtures)
 
-pytest_plugins = ["ros_fixtures"]   # the graph fixture
+pytest_plugins = ["graph_fixture"]
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.prefix) / "bin"
