@@ -49,7 +49,7 @@ def test_metrics_of_a_realtime_bag_report_its_final_timing(tmp_path, capsys):
     printed = {line.split()[0]: float(line.split()[1]) for line in out.splitlines()
                if line.split() and line.split()[0] in TIMING_INFO}
     assert printed == pytest.approx(FINAL, rel=1e-4)    # printed with 5 significant digits
-    assert f"whole run ({N_STATES - 1} steps" in out
+    assert f"realtime run, from its start to its last status (step {N_STATES - 1})" in out
     report = (tmp_path / "report" / "metrics.md").read_text()
     assert "Realtime timing" in report and "lateness_p99_s" in report
 

@@ -61,7 +61,7 @@ def _metrics(args: argparse.Namespace) -> int:
         realtime = [(row[0], t) for row, t in zip(rows, timings) if t is not None and t.values]
         if realtime:
             rep.heading("Realtime timing")
-            rep.paragraph("Whole runs, from each run's last status: step lateness against the schedule, "
+            rep.paragraph("Each run from its start to its last status: step lateness against the schedule, "
                           "deadline misses and the age of the applied command (simulated time).")
             rep.table(["run", *TIMING_INFO], [[name, *(t.values[k] for k in TIMING_INFO)] for name, t in realtime])
         md, page = rep.write(args.out, "metrics")

@@ -55,7 +55,7 @@ class RunTiming:
     def text(self) -> str:
         """One line: what the values cover, or why a run has none."""
         if self.values:
-            return f"realtime run, whole run ({self.step} steps, from its last status)"
+            return f"realtime run, from its start to its last status (step {self.step})"
         why = _NO_SCHEDULE.get(self.mode, "not a realtime run")
         return f"{self.mode or 'unknown'} mode has no schedule ({why}): no lateness or deadline misses"
 
