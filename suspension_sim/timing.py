@@ -18,10 +18,10 @@ counters differ by the step in flight.
 """
 from __future__ import annotations
 
-from bisect import bisect_right
+import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, fields
-
-import numpy as np
+from itertools import accumulate
 
 from suspension_common.params import check_positive
 
@@ -29,10 +29,10 @@ from suspension_common.params import check_positive
 LOWEST_S = 1e-6
 HIGHEST_S = 10.0
 BIN_RATIO = 1.02
-_N_EDGES = int(np.ceil(np.log(HIGHEST_S / LOWEST_S) / np.log(BIN_RATIO))) + 1
+_N_EDGES = math.ceil(math.log(HIGHEST_S / LOWEST_S) / math.log(BIN_RATIO)) + 1
 #: Bin j holds [EDGES_S[j-1], EDGES_S[j]); bin 0 everything below 1 us (and 0), the last
 #: bin everything from the last edge on.
-EDGES_S: tuple[float, ...] = tuple(float(e) for e in LOWEST_S * BIN_RATIO ** np.arange(_N_EDGES))
+EDGES_S: tuple[float, ...] = tuple(LOWEST_S * BIN_RATIO**k for k in range(_N_EDGES))
 
 
 class _LogHistogram:
@@ -56,22 +56,24 @@ class _LogHistogram:
             self.max_s = value_s
 
 
-def _percentiles(counts: list[int], max_s: float, percents: tuple[int, ...]) -> tuple[float, ...]:
-    """Nearest-rank percentiles of a counts snapshot: upper bin edge, capped at ``max_s``.
+def _percentiles(counts: list[int], max_s: float, percents: tuple[int, ...]) -> tuple[int, tuple[float, ...]]:
+    """Sample count and nearest-rank percentiles of a counts snapshot.
 
-    0.0 each when the snapshot is empty.
+    Each percentile is its bin's upper edge capped at ``max_s``; 0.0 when the snapshot is
+    empty. Pure Python: a C-level running sum and a binary search, about 20 us (NumPy would first
+    convert the list, twice as long), while the stepping thread waits for the GIL.
     """
-    cumulative = np.cumsum(counts)
-    n = int(cumulative[-1])
+    cumulative = list(accumulate(counts))
+    n = cumulative[-1]
     if n == 0:
-        return tuple(0.0 for _ in percents)
+        return 0, tuple(0.0 for _ in percents)
     out = []
     for p in percents:
-        rank = max(1, -(-n * p // 100))           # ceil(n * p / 100) in integers: exact
-        j = int(np.searchsorted(cumulative, rank))  # first bin whose cumulative count reaches it
+        rank = max(1, -(-n * p // 100))          # ceil(n * p / 100) in integers: exact
+        j = bisect_left(cumulative, rank)        # first bin whose cumulative count reaches it
         upper_s = EDGES_S[j] if j < len(EDGES_S) else max_s
         out.append(min(upper_s, max_s))
-    return tuple(out)
+    return n, tuple(out)
 
 
 @dataclass(frozen=True)
@@ -130,10 +132,10 @@ class TimingStats:
         lateness, age = self._lateness, self._command_age
         lateness_counts, lateness_max_s = lateness.counts[:], lateness.max_s
         age_counts, age_max_s = age.counts[:], age.max_s
-        p50_s, p99_s = _percentiles(lateness_counts, lateness_max_s, (50, 99))
-        (age_p99_s,) = _percentiles(age_counts, age_max_s, (99,))
+        steps, (p50_s, p99_s) = _percentiles(lateness_counts, lateness_max_s, (50, 99))
+        _, (age_p99_s,) = _percentiles(age_counts, age_max_s, (99,))
         return TimingSummary(
-            steps=sum(lateness_counts),
+            steps=steps,
             deadline_misses=self._deadline_misses,
             lateness_p50_s=p50_s,
             lateness_p99_s=p99_s,
