@@ -19,7 +19,7 @@ from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.presets import load_plant_preset
 from .scenario import Scenario
-from .simulation import Simulation, command_value
+from .simulation import Simulation
 from .stress.recovery import stress_maps
 
 
@@ -79,14 +79,6 @@ class FESimulation(Simulation):
         return float((D_all @ u) / (u[free[i_c]] - u[free[i_w]]))
 
     # --- stepping ---------------------------------------------------------------------
-    def advance(self, command_a: float) -> None:
-        """Hold ``command_a`` for one control period (clamped and counted like the quarter car)."""
-        i = self._block_index(self._k)
-        self.clamp_count += kernel.fe_step(self._y, command_value(command_a), self._rows, self._stamps, i, self._A,
-                                           self._b_road, self._BG, self._P, self._S, self._m_row, self._geo,
-                                           self._p, self._n_sub, self._h, self._out)
-        self._k += 1
-
     def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """(point names, axial, bending, shear, von Mises [Pa]) at the preset's recovery points
         for the current sample, static preload included; None without recovery points."""
@@ -113,3 +105,8 @@ class FESimulation(Simulation):
         i = self._block_index(self._k)    # (re)computes the block the arguments read
         kernel.fe_evaluate(self._y, command_a, self._rows, self._stamps, i, self._P,
                            self._m_row, self._geo, self._p, self._out)
+
+    def _step_kernel(self, y: np.ndarray, command_a: float, i: int, out: np.ndarray) -> int:
+        """The FE period (Newmark steps, clamped and counted like the quarter car's)."""
+        return kernel.fe_step(y, command_a, self._rows, self._stamps, i, self._A, self._b_road, self._BG, self._P,
+                              self._S, self._m_row, self._geo, self._p, self._n_sub, self._h, out)

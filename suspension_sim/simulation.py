@@ -78,6 +78,7 @@ class Simulation:
         self._n_steps = scenario.n_steps   # the scenario is frozen: derive once, not per step
         self.speed = scenario.speed()
         self.reset()
+        self._compile_step()
 
     # --- stepping ---------------------------------------------------------------------
     def reset(self) -> None:
@@ -96,8 +97,7 @@ class Simulation:
         """Hold ``command_a`` for one control period. Out-of-range commands are clamped
         and counted; NaN/inf (or a non-number) counts as a clamp to the lower limit."""
         i = self._block_index(self._k)
-        self.clamp_count += kernel.step(self._y, command_value(command_a), self._rows, self._stamps, i, self._p,
-                                        self._table_e, self._table_t, self._n_sub, self._h, self._out)
+        self.clamp_count += self._step_kernel(self._y, command_value(command_a), i, self._out)
         self._k += 1
 
     def sample(self) -> StateSample:
@@ -181,6 +181,23 @@ class Simulation:
         i = self._block_index(self._k)    # (re)computes the block the arguments read
         kernel.evaluate(self._y, command_a, self._rows, self._stamps, i, self._p,
                         self._table_e, self._table_t, self._out)
+
+    def _step_kernel(self, y: np.ndarray, command_a: float, i: int, out: np.ndarray) -> int:
+        """Period i of the current block on state ``y`` (in place), its end sample into ``out``; 1 if clamped."""
+        return kernel.step(y, command_a, self._rows, self._stamps, i, self._p, self._table_e, self._table_t,
+                           self._n_sub, self._h, out)
+
+    def _compile_step(self) -> None:
+        """Compile the step kernel for this plant's argument types now, or load it from numba's cache.
+
+        A run's first advance would otherwise do it on the realtime clock (seconds on a cold
+        cache, milliseconds loading a warm one). numba specialises on the argument types (a
+        spring table or None, the FE arrays), so one step with the very arguments of
+        :meth:`advance` warms exactly what a run calls; it steps scratch copies of the state
+        and the sample, so the run does not change by a bit.
+        """
+        self._step_kernel(self._y.copy(), command_value(self._out[kernel.OUT["command_a"]]),
+                          self._block_index(self._k), self._out.copy())
 
 
 def sample_stamps(first: int, t_grid: np.ndarray, x_grid: np.ndarray, speed) -> np.ndarray:
