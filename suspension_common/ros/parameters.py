@@ -30,8 +30,12 @@ def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
 def declare_specs(node: Node, specs: Iterable[ParamSpec], read_only: bool = False) -> dict:
     """Declare every spec on ``node`` and return the validated values.
 
-    Floats are declared as floats even when a params file writes ``1`` instead of
-    ``1.0``, so a user's YAML need not care about the decimal point.
+    Float specs are declared as doubles. A start-up value given as an integer (``1`` in a
+    params file, ``-p name:=1``) is converted to a double before the declaration, so a
+    params file need not care about the decimal point. This holds at start-up only: a
+    value set while running (``ros2 param set``) must have the declared type, and rclpy
+    refuses an integer for a double before any callback sees it ("Wrong parameter type,
+    expected '3' got '2'", 3 = double, 2 = integer): write ``2.0``, not ``2``.
     """
     values = {}
     # rclpy keeps a node's start-up values (params files, -p) here; it has no public setter.
@@ -47,9 +51,11 @@ def declare_specs(node: Node, specs: Iterable[ParamSpec], read_only: bool = Fals
 
 
 def unknown_overrides_warning(node: Node) -> str | None:
-    """A warning naming start-up parameters (params file, ``-p``) the node never declared,
-    with the closest declared names (a typo such as ``-p mdoe:=free`` is otherwise ignored
-    without a word); None when every given name is known."""
+    """A warning naming start-up parameters (params file, ``-p``) the node never declared.
+
+    It names the closest declared names (a typo such as ``-p mdoe:=free`` is otherwise
+    ignored without a word); None when every given name is known.
+    """
     unknown = sorted(name for name in node._parameter_overrides if not node.has_parameter(name))
     if not unknown:
         return None
@@ -60,7 +66,8 @@ def validating_callback(specs: Iterable[ParamSpec], on_change: Callable[[dict], 
     """An ``add_on_set_parameters_callback`` that refuses invalid values with the reason.
 
     The old value stays whenever any parameter of the set is refused. ``on_change``
-    receives ``{name: validated value}`` of an accepted set.
+    receives ``{name: validated value}`` of an accepted set. A value of another type than
+    the declared one never gets here: rclpy refuses it first (see :func:`declare_specs`).
     """
     by_name = {s.name: s for s in specs}
 
