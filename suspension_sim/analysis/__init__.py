@@ -1,4 +1,7 @@
 """Offline ride/handling analysis: metrics, ISO 2631-1 weighting, frequency response, scenario matrix, reports.
 
-Plain numpy/scipy; never imports rclpy, so it runs on bags and offline runs alike.
+Plain numpy/scipy, importable without rclpy, so it runs on bags and offline runs alike.
+Reading a bag's messages calls rclpy.serialization inside the reading functions (no
+rclpy.init, no graph), and :mod:`.scenario_matrix` imports the ROS shell only to write
+its runs as bags.
 """

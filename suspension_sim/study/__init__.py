@@ -1,7 +1,9 @@
 """Studies at scale: controllers x plants x road populations, executed on Dask (no rclpy).
 
->>> from suspension_sim.study import load_study, run_study, load_results  # doctest: +SKIP
->>> table = run_study(load_study("smoke"), "out/smoke")                     # doctest: +SKIP
+Usage (the ``smoke`` study, its rows and report written under ``out/smoke``)::
+
+    from suspension_sim.study import load_study, run_study
+    table = run_study(load_study("smoke"), "out/smoke")
 
 A study file (config/studies/*.yaml) names its factors; :func:`load_study` expands them
 into runs, :func:`run_study` executes them (here, on an embedded LocalCluster or on any
