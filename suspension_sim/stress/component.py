@@ -23,6 +23,8 @@ from .recovery import StressMaps, recovery_points_from_params, stress_maps
 
 @dataclass(frozen=True)
 class LoadChannel:
+    """A recorded force (the sum of ``fields`` times ``scale``) applied at a node DOF, over a static preload."""
+
     name: str
     node: str
     direction: str
@@ -41,6 +43,8 @@ class LoadChannel:
 
 @dataclass
 class ComponentModel:
+    """A component's FE model with its load channels, stress recovery maps, material and S-N curve."""
+
     name: str
     model: FrameModel
     loads: list[LoadChannel]
@@ -56,6 +60,7 @@ class ComponentModel:
         return P
 
     def static_forces(self) -> np.ndarray:
+        """Static preload [N] of each channel."""
         return np.array([ch.static_n for ch in self.loads])
 
     def force_history(self, history: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -65,6 +70,7 @@ class ComponentModel:
 
 def load_component(name_or_path: str | Path, material: str | None = None,
                    materials_path: str | Path | None = None, fatigue_path: str | Path | None = None) -> ComponentModel:
+    """The component of a model file (``fe_model`` plus ``component``); ``material`` overrides the file's."""
     doc = read_model_file(name_or_path)
     model = build_model(doc["fe_model"])
     c = doc.get("component")

@@ -18,7 +18,21 @@ BELOW_ENDURANCE = ("basquin", "cutoff")
 
 @dataclass(frozen=True)
 class SNCurve:
-    """Basquin S_a = A N^b (b < 0), amplitude S_a in Pa for fully reversed loading."""
+    """Basquin S_a = A N^b (b < 0), amplitude S_a in Pa for fully reversed loading.
+
+    Examples
+    --------
+    Through 0.9 Su at 1e3 cycles and Se = 0.5 Su at 1e6 cycles (Su = 500 MPa); Goodman
+    turns 100 MPa about a 250 MPa mean into 100 / (1 - 250/500) = 200 MPa fully reversed:
+
+    >>> from suspension_sim.stress.materials import Material
+    >>> steel = Material("steel", 350e6, 500e6, 210e9, 0.3, 7850.0, endurance_ratio=0.5)
+    >>> curve = SNCurve.from_ultimate(steel)
+    >>> [round(float(n)) for n in curve.cycles_to_failure([450e6, 250e6])]
+    [1000, 1000000]
+    >>> print(curve.equivalent_amplitude(100e6, 250e6) / 1e6)
+    200.0
+    """
 
     A_pa: float
     b: float
@@ -54,6 +68,7 @@ class SNCurve:
         return n
 
     def equivalent_amplitude(self, amplitude_pa, mean_pa=0.0) -> np.ndarray:
+        """Fully reversed amplitude [Pa] of cycles with a mean (Goodman for tensile means, if enabled)."""
         sa = np.abs(np.asarray(amplitude_pa, dtype=float))
         sm = np.broadcast_to(np.asarray(mean_pa, dtype=float), sa.shape)
         if self.mean_stress == "none":

@@ -18,6 +18,7 @@ CSV_FORM = ("a CSV with a header row of SuspensionState field names (t_s, chassi
 
 
 def load_history(path: str | Path) -> dict[str, np.ndarray]:
+    """Recorded fields by name from a bag (directory or .mcap), an .npz or a .csv with a header."""
     path = Path(path)
     if not path.exists():
         raise ParameterError(f"history {path} does not exist")

@@ -10,6 +10,8 @@ from suspension_common.params import (ParameterError, check_choice, check_positi
 
 @dataclass(frozen=True)
 class Material:
+    """Strengths and elastic constants of a structural material (SI units)."""
+
     name: str
     yield_pa: float
     ultimate_pa: float
@@ -20,13 +22,20 @@ class Material:
     description: str = ""
 
     def safety_factors(self, von_mises_pa: float) -> tuple[float, float]:
-        """(yield / stress, ultimate / stress); inf for an unstressed part."""
+        """(yield / stress, ultimate / stress); inf for an unstressed part.
+
+        Examples
+        --------
+        >>> Material("steel", 350e6, 500e6, 210e9, 0.3, 7850.0, 0.5).safety_factors(175e6)
+        (2.0, 2.857142857142857)
+        """
         if von_mises_pa <= 0.0:
             return float("inf"), float("inf")
         return self.yield_pa / von_mises_pa, self.ultimate_pa / von_mises_pa
 
 
 def load_materials(path: str | Path | None = None) -> dict[str, Material]:
+    """Every material of config/materials.yaml (or ``path``) by name, each value checked."""
     params = load_params_file(path or config_path("materials.yaml"))
     table = require(params, "materials", str(path or "materials.yaml"))
     out = {}
@@ -45,5 +54,6 @@ def load_materials(path: str | Path | None = None) -> dict[str, Material]:
 
 
 def get_material(name: str, path: str | Path | None = None) -> Material:
+    """The material called ``name`` (a ParameterError lists the known ones)."""
     materials = load_materials(path)
     return materials[check_choice("material", name, materials)]

@@ -23,6 +23,8 @@ MODES = ("quasi_static", "transient")
 
 @dataclass
 class PointSummary:
+    """Static and peak stress, safety factors, damage and life of one recovery point over a run."""
+
     name: str
     static_von_mises_pa: float
     peak_von_mises_pa: float
@@ -37,6 +39,8 @@ class PointSummary:
 
 @dataclass
 class StressResult:
+    """Stress histories at the recovery points of one run, with their :class:`PointSummary`."""
+
     component: str
     mode: str
     material: str

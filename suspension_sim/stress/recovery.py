@@ -26,6 +26,8 @@ STRESS_KINDS = ("axial", "bending", "shear")
 
 @dataclass(frozen=True)
 class RecoveryPoint:
+    """A point where stresses are recovered: an element, a distance along it, a fibre offset."""
+
     name: str
     element: int      # index into model.elements
     x_m: float        # distance from the element's first node
@@ -43,6 +45,7 @@ class StressMaps:
 
     @property
     def names(self) -> list[str]:
+        """The points' names, in row order."""
         return [p.name for p in self.points]
 
     def recover(self, u: np.ndarray) -> dict[str, np.ndarray]:
@@ -92,6 +95,7 @@ def recovery_points_from_params(model: FrameModel, items: Sequence[Mapping[str, 
 
 
 def stress_maps(model: FrameModel, points: Sequence[RecoveryPoint]) -> StressMaps:
+    """The linear maps from the model's displacements to axial, bending and shear stress at ``points``."""
     n = len(points)
     maps = {k: np.zeros((n, model.n_dof)) for k in STRESS_KINDS}
     for r, p in enumerate(points):

@@ -24,6 +24,7 @@ MPA = 1e-6
 
 def compare_runs(component: ComponentModel, runs: Mapping[str, Mapping[str, np.ndarray]],
                  mode: str = "quasi_static") -> dict[str, StressResult]:
+    """:func:`analyse` every run (name -> recorded history) in the same ``mode``."""
     return {name: analyse(component, history, mode) for name, history in runs.items()}
 
 
@@ -43,6 +44,7 @@ def _critical_point(results: Mapping[str, StressResult]) -> str:
 
 def write_report(component: ComponentModel, results: Mapping[str, StressResult], out_dir: str | Path,
                  warnings: Sequence[str] = ()) -> Path:
+    """Write the stress report (Markdown and figures) of the runs into ``out_dir``; returns the Markdown path."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -125,6 +127,7 @@ def _parse_run(text: str) -> tuple[str, str]:
 
 @tool_main("suspension_stress_report")
 def main(argv: Sequence[str] | None = None) -> int:
+    """Console script ``suspension_stress_report``: stresses and fatigue of a component for recorded runs."""
     ap = argparse.ArgumentParser(
         prog="suspension_stress_report",
         description="Apply recorded suspension forces to a component FE model and compare runs "
