@@ -13,10 +13,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from mcap.writer import MCAP0_MAGIC
-
 from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
-from suspension_sim.bag.reader import BagSource, check_mcap_file
+from suspension_sim.bag.reader import BagSource, check_mcap_file, ends_with_footer
 from suspension_sim.bag.writer import BagWriter, bag_file_name
 from suspension_common.params import ParameterError
 from suspension_common.tool import tool_main
@@ -56,7 +54,7 @@ def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
     if len(source.files) != 1:
         raise ParameterError(f"bag path = '{bag_dir}' holds {len(source.files)} .mcap files; restore handles one")
     original = source.files[0]
-    if _is_finalised(original) and (bag_dir / METADATA_FILE).is_file():
+    if ends_with_footer(original) and (bag_dir / METADATA_FILE).is_file():
         return bag_dir, sum(1 for _ in source.messages()), False
     staging = bag_dir / ".restore" / bag_dir.name
     if staging.parent.exists():
@@ -86,16 +84,6 @@ def _check_bag_file(file: Path) -> None:
         raise ParameterError(f"'{file}' is not the bag file of its directory ('{bag_file_name(file.parent)}' expected "
                              f"in '{file.parent}'); restore works only inside a bag directory and never touches other "
                              "files: move the file into a directory of its own and give that directory")
-
-
-def _is_finalised(file: Path) -> bool:
-    """A finished MCAP ends with the footer and the closing magic."""
-    with open(file, "rb") as fh:
-        fh.seek(0, 2)
-        if fh.tell() < 2 * len(MCAP0_MAGIC):
-            return False
-        fh.seek(-len(MCAP0_MAGIC), 2)
-        return fh.read() == MCAP0_MAGIC
 
 
 def _add_topic(out: BagWriter, info) -> None:
