@@ -12,25 +12,56 @@ freeze, no burst.
 Pure Python (no rclpy): the clock and the sleep are injected, so tests run the thread on
 a fake clock.
 
-Measured on the 2 shared cores of the development machine (bench/bench_stepping.py):
-see the constants below for the values chosen and why.
+The design, as measured on the 2 shared cores of the development machine (Python 3.11,
+load average 2-4 from other work; 2026-12-15):
+
+* Hybrid wait. A sleep wakes 90 us late at the median, 150-260 us at p99; 45 us at the
+  median with the least timer slack (which :func:`apply_os_scheduling` always asks for)
+  or under SCHED_FIFO. Spinning the last ``DEFAULT_SPIN_S`` on the clock absorbs most of
+  it. The spin holds the GIL: at 1 kHz a thread woken by a datagram (as the executor is
+  by a command) was not delayed beyond the machine's noise (p50 17-38 us alone, 19-52 us
+  beside the spin); at 5 kHz the spin fills 3/4 of each period and that wake-up waited
+  p50 90 us instead of 25 us. Giving the GIL away inside the spin (``os.sched_yield``,
+  ``time.sleep(0)``) cut that to 30 us but made the steps themselves later (p99 6 ->
+  40-70 us; ``sleep(0)`` +10-18 us at the median) and a CFS yield may hand the CPU to
+  another process: the spin does neither, a command still arrives within the period.
+* Switch interval. Woken from its sleep, the thread must take the GIL back; while another
+  thread runs Python it gets it only when that one blocks or after the switch interval
+  (5 ms by default). Beside a busy Python thread, 1 kHz steps under SCHED_FIFO missed
+  2184 of 3000 deadlines at 5 ms, 833 at 1 ms, 53 at 0.5 ms and 2 at 0.1 ms (p99 0.16 ms),
+  the busy thread as fast as before. So the thread holds ``SWITCH_INTERVAL_S`` (below the
+  spin: a wait for the GIL ends within it) while it runs (:func:`short_switch_interval`).
+* GC. With rclpy, numpy, scipy and numba loaded (100 k tracked objects) a full
+  collection takes 35-80 ms; a 1 kHz loop keeping 5 small lists per step set one off
+  within 20 s: a 36 ms stall, 36 steps late in a row. Under :func:`gc_paused`, which the
+  thread holds while it runs, none.
+* OS scheduling, the largest lever on a shared machine: under a load of 4 on 2 cores a
+  bare hybrid loop was late p99 2.8-18 ms at normal priority and 4-27 us with SCHED_FIFO
+  50. Ask for it (``priority``) where the OS allows; the thread runs on as it is where not.
+  Pinning (``cpus``) helps only with SCHED_FIFO: a normal thread pinned to a busy CPU
+  cannot move away.
 """
 from __future__ import annotations
 
+import ctypes
 import gc
 import os
+import sys
 import threading
 import time
 from contextlib import contextmanager
-from typing import Callable, Iterator, Sequence
+from typing import Callable, ContextManager, Iterator, Sequence
 
 from suspension_common.params import ParameterError, check_int, check_nonnegative, check_positive
 
 from .timing import TimingStats
 
-#: Spin the last part of each wait on the clock: waking from a sleep takes 50-100 us on
-#: this machine (more under load), a spin is exact to a clock read.
+#: Spin the last part of each wait on the clock: a sleep wakes 45-90 us late at the
+#: median here (more under load), a spin is exact to a clock read.
 DEFAULT_SPIN_S = 150e-6
+#: The interpreter's switch interval while a stepping thread runs: below DEFAULT_SPIN_S,
+#: so a wait for the GIL after the sleep ends within the spin (see above).
+SWITCH_INTERVAL_S = 100e-6
 #: Longest single sleep when the sleep is injected and cannot be interrupted: bounds how
 #: long stop() and reanchor() wait for the thread to notice them.
 MAX_SLEEP_S = 0.02
@@ -160,7 +191,7 @@ class SteppingThread:
         try:
             self.os_warnings = apply_os_scheduling(self._priority, self._cpus)
             self._started.set()
-            with gc_paused():
+            with gc_paused(), short_switch_interval():
                 self._loop()
         except BaseException as exc:   # noqa: BLE001 (kept and reported, never swallowed)
             self.error = exc
@@ -207,44 +238,94 @@ class SteppingThread:
                 return now - due
 
 
-_gc_lock = threading.Lock()
-_gc_pauses = 0
-_gc_was_enabled = False
+class _ProcessWide:
+    """A process-wide setting held while any run needs it.
+
+    Made by the first user and undone (to what it was before) by the last, so overlapping
+    runs (two simulators in one process) do not undo it under each other.
+    """
+
+    def __init__(self, make: Callable[[], Callable[[], None]]):
+        self._make = make        # applies the setting, returns what undoes it
+        self._undo: Callable[[], None] = lambda: None
+        self._users = 0
+        self._lock = threading.Lock()
+
+    @contextmanager
+    def held(self) -> Iterator[None]:
+        """Hold the setting for the ``with`` block."""
+        with self._lock:
+            if self._users == 0:
+                self._undo = self._make()
+            self._users += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._users -= 1
+                if self._users == 0:
+                    self._undo()
 
 
-@contextmanager
-def gc_paused() -> Iterator[None]:
-    """Keep the cyclic garbage collector out of a real-time run.
+def _pause_gc() -> Callable[[], None]:
+    was_enabled = gc.isenabled()
+    gc.disable()
+    gc.freeze()
+
+    def undo() -> None:
+        gc.unfreeze()
+        if was_enabled:
+            gc.enable()
+    return undo
+
+
+def _shorten_switch_interval() -> Callable[[], None]:
+    before_s = sys.getswitchinterval()
+    sys.setswitchinterval(min(before_s, SWITCH_INTERVAL_S))
+    return lambda: sys.setswitchinterval(before_s)
+
+
+_GC_PAUSE = _ProcessWide(_pause_gc)
+_SHORT_SWITCH_INTERVAL = _ProcessWide(_shorten_switch_interval)
+
+
+def gc_paused() -> ContextManager[None]:
+    """Keep the cyclic garbage collector out of a real-time run (process-wide, counted).
 
     Disables automatic collection and freezes every object alive at entry (an explicit
-    ``gc.collect()`` by a library then scans only what the run allocated); both are
-    undone at exit. Process-wide and counted, so overlapping runs (two simulators in one
-    process) restore the collector only when the last one ends. Reference counting still
-    frees everything acyclic at once; only reference cycles made during the run wait for
-    its end.
+    ``gc.collect()`` by a library then scans only what the run allocated); both are undone
+    when the last overlapping run ends. Entry is O(1): no collection delays the start.
+    Reference counting still frees everything acyclic at once; only reference cycles made
+    during the run wait for its end.
     """
-    global _gc_pauses, _gc_was_enabled
-    with _gc_lock:
-        if _gc_pauses == 0:
-            _gc_was_enabled = gc.isenabled()
-            gc.disable()
-            gc.freeze()
-        _gc_pauses += 1
-    try:
-        yield
-    finally:
-        with _gc_lock:
-            _gc_pauses -= 1
-            if _gc_pauses == 0:
-                gc.unfreeze()
-                if _gc_was_enabled:
-                    gc.enable()
+    return _GC_PAUSE.held()
+
+
+def short_switch_interval() -> ContextManager[None]:
+    """Hold the interpreter's switch interval at SWITCH_INTERVAL_S or less (process-wide, counted)."""
+    return _SHORT_SWITCH_INTERVAL.held()
 
 
 #: How to allow what apply_os_scheduling asks, named in its warnings.
 _GRANT_PRIORITY = ("grant CAP_SYS_NICE (e.g. setcap cap_sys_nice+ep on the Python binary) "
                    "or an rtprio limit in /etc/security/limits.conf")
+_PR_SET_TIMERSLACK = 29   # linux/prctl.h
 _GRANT_CPUS = "choose CPUs the process may use (taskset, the container's or cgroup's cpuset)"
+
+
+def _least_timer_slack() -> list[str]:
+    """Ask the kernel to wake the calling thread on time (Linux; any user may).
+
+    A normal thread's timers may fire up to 50 us late by default (the timer slack, so
+    the kernel can batch wake-ups); 1 ns is the least (0 would mean the default).
+    Returns a warning line if refused.
+    """
+    if not sys.platform.startswith("linux"):
+        return []
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(_PR_SET_TIMERSLACK, 1, 0, 0, 0) != 0:
+        return [f"timer slack 1 ns refused ({os.strerror(ctypes.get_errno())}): wake-ups may be up to 50 us later"]
+    return []
 
 
 def _process_cpus() -> set[int]:
@@ -268,15 +349,16 @@ def check_os_scheduling(priority: int, cpus: Sequence[int]) -> tuple[int, tuple[
 
 
 def apply_os_scheduling(priority: int, cpus: Sequence[int]) -> list[str]:
-    """Give the calling thread SCHED_FIFO at ``priority`` and pin it to ``cpus``.
+    """Give the calling thread SCHED_FIFO at ``priority``, pin it to ``cpus``, wake it on time.
 
-    ``priority`` 0 and an empty ``cpus`` leave the thread as it is. Returns one warning
-    line for each request the OS refused (what was asked, what the OS said, how to allow
-    it); never raises for a refusal. Bad values raise ParameterError. On Linux, thread id
-    0 is the calling thread, so only this thread is changed.
+    ``priority`` 0 and an empty ``cpus`` leave those as they are; the least timer slack
+    (:func:`_least_timer_slack`) is always asked for. Returns one warning line for each
+    request the OS refused (what was asked, what the OS said, how to allow it); never
+    raises for a refusal. Bad values raise ParameterError. On Linux, thread id 0 is the
+    calling thread, so only this thread is changed.
     """
     priority, cpus = check_os_scheduling(priority, cpus)
-    warnings = []
+    warnings = _least_timer_slack()
     if priority:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))

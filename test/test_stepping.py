@@ -7,17 +7,19 @@ touches the clock, so every run is deterministic: the truths are the absolute de
 """
 from __future__ import annotations
 
+import ctypes
 import gc
 import os
 import random
+import sys
 import threading
 import time
 
 import pytest
 
 from suspension_common.params import ParameterError
-from suspension_sim.stepping import (DEFAULT_SPIN_S, MAX_SLEEP_S, Schedule, SteppingThread, apply_os_scheduling,
-                                     gc_paused)
+from suspension_sim.stepping import (DEFAULT_SPIN_S, MAX_SLEEP_S, SWITCH_INTERVAL_S, Schedule, SteppingThread,
+                                     apply_os_scheduling, gc_paused, short_switch_interval)
 from suspension_sim.timing import TimingStats
 
 PERIOD_S = 1e-3
@@ -253,11 +255,33 @@ def test_gc_paused_disables_and_freezes_then_restores():
         gc.enable()
 
 
-def test_the_cyclic_gc_is_paused_while_the_thread_runs():
-    states = []
-    rec = Recorder(FakeClock(), 3, hook=lambda k: states.append(gc.isenabled()))
+def _timer_slack_ns() -> int:
+    return ctypes.CDLL(None).prctl(30, 0, 0, 0, 0)     # PR_GET_TIMERSLACK of the calling thread
+
+
+def test_while_the_thread_runs_gc_is_paused_switches_are_quick_and_timers_exact():
+    before_s = sys.getswitchinterval()
+    seen = []
+    rec = Recorder(FakeClock(), 3, hook=lambda k: seen.append((gc.isenabled(), sys.getswitchinterval(),
+                                                               _timer_slack_ns())))
     run_fake(rec)
-    assert states == [False] * 3 and gc.isenabled()
+    assert seen == [(False, pytest.approx(SWITCH_INTERVAL_S, abs=2e-6), 1)] * 3
+    assert gc.isenabled() and sys.getswitchinterval() == before_s and _timer_slack_ns() > 1   # this thread: default
+
+
+def test_short_switch_interval_keeps_a_shorter_one_and_restores():
+    before_s = sys.getswitchinterval()
+    # the interpreter keeps the interval in whole microseconds, truncated: abs=2e-6
+    try:
+        sys.setswitchinterval(SWITCH_INTERVAL_S / 2)
+        with short_switch_interval():
+            assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S / 2, abs=2e-6)
+        sys.setswitchinterval(1e-2)
+        with short_switch_interval():
+            assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S, abs=2e-6)
+        assert sys.getswitchinterval() == pytest.approx(1e-2, abs=2e-6)
+    finally:
+        sys.setswitchinterval(before_s)
 
 
 # --- OS scheduling --------------------------------------------------------------------------
