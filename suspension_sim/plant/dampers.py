@@ -21,7 +21,16 @@ MR_TERMS = ("fc", "c0", "c1", "k0", "k1")
 
 @dataclass(frozen=True)
 class CurrentLag:
-    """First-order lag of the effective current; t90_s is the 90 % rise time."""
+    """First-order lag of the effective current; t90_s is the 90 % rise time.
+
+    Examples
+    --------
+    After t90 with the command held, the current has covered 90 % of the step:
+
+    >>> round(CurrentLag(t90_s=0.02).step(current_a=0.0, command_a=1.0, dt_s=0.02), 12)
+    0.9
+    """
+
     t90_s: float
 
     def __post_init__(self):
@@ -29,6 +38,7 @@ class CurrentLag:
 
     @property
     def tau_s(self) -> float:
+        """Time constant tau = t90 / ln 10 [s]."""
         return self.t90_s / math.log(10.0)
 
     def step(self, current_a: float, command_a: float, dt_s: float) -> float:
@@ -40,7 +50,8 @@ class CurrentLag:
 
 @dataclass(frozen=True)
 class MRSide:
-    """tanh-model parameters for one direction of motion."""
+    """Parameters of the tanh model for one direction of motion."""
+
     fc: float   # N/A
     c0: float   # N s/m
     c1: float   # s/m
@@ -49,9 +60,11 @@ class MRSide:
 
     @classmethod
     def from_params(cls, d: Mapping[str, Any], where: str) -> "MRSide":
+        """The side given by a mapping with the MR_TERMS keys (``where`` names it in errors)."""
         return cls(*(check_finite(f"{where}.{t}", require(d, t, where)) for t in MR_TERMS))
 
     def kernel_terms(self) -> tuple[float, ...]:
+        """The terms in the kernel's slot order (c0, k0, fc, c1, k1)."""
         return (self.c0, self.k0, self.fc, self.c1, self.k1)
 
 
@@ -72,8 +85,11 @@ def _pack(p: np.ndarray, ext: tuple, comp: tuple, lag: CurrentLag, lo: float, hi
 
 @dataclass(frozen=True)
 class LinearDamper:
-    """Passive viscous damper; it accepts (and clamps) commands like the MR damper so
-    every controller can drive it, but the current has no effect."""
+    """Passive viscous damper: it takes commands like the MR damper, but the current has no effect.
+
+    It accepts (and clamps) the commands so every controller can drive it.
+    """
+
     damping_n_s_per_m: float
     current_min_a: float = 0.0
     current_max_a: float = 2.5
@@ -83,15 +99,19 @@ class LinearDamper:
         _check_current_range(self.current_min_a, self.current_max_a)
 
     def pack(self, p: np.ndarray) -> None:
+        """Write the damper's slots of the kernel parameter array ``p`` (an MR law with c0 only, no lag)."""
         terms = (self.damping_n_s_per_m, 0.0, 0.0, 0.0, 0.0)
         _pack(p, terms, terms, CurrentLag(0.0), self.current_min_a, self.current_max_a)
 
     def force_n(self, x_m: float, v_mps: float, current_a: float = 0.0) -> float:
+        """Force c v [N] (positive resists extension); elongation and current have no effect."""
         return self.damping_n_s_per_m * v_mps
 
 
 @dataclass(frozen=True)
 class MRDamper:
+    """Magnetorheological damper: asymmetric tanh law per direction, lagged current, current limits."""
+
     extension: MRSide
     compression: MRSide
     lag: CurrentLag
@@ -102,6 +122,7 @@ class MRDamper:
         _check_current_range(self.current_min_a, self.current_max_a)
 
     def pack(self, p: np.ndarray) -> None:
+        """Write the damper's slots of the kernel parameter array ``p``."""
         _pack(p, self.extension.kernel_terms(), self.compression.kernel_terms(), self.lag,
               self.current_min_a, self.current_max_a)
 
@@ -116,6 +137,7 @@ DAMPER_TYPES = ("linear", "mr")
 
 
 def damper_from_params(d: Mapping[str, Any]) -> LinearDamper | MRDamper:
+    """The damper of a preset's ``damper`` mapping (``type: linear`` or ``mr``), every value checked."""
     kind = check_choice("damper.type", require(d, "type", "damper"), DAMPER_TYPES)
     limits = (check_finite("damper.current_min_a", d.get("current_min_a", 0.0)),
               check_finite("damper.current_max_a", d.get("current_max_a", 2.5)))

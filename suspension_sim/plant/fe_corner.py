@@ -31,6 +31,8 @@ DAMPING_TYPES = ("model", "none", "modal", "rayleigh")
 
 @dataclass
 class FECornerParams:
+    """An FE corner plant: the frame model, its strut and tire springs, the damper, end stops, stress points."""
+
     name: str
     model: FrameModel            # strut dashpot already removed, damping option applied
     chassis_node: str
@@ -83,10 +85,12 @@ class FECornerParams:
 
     # --- derived quantities ------------------------------------------------------------
     def spring(self, name: str):
+        """The model's spring called ``name``."""
         return next(s for s in self.model.springs if s.name == name)
 
     @property
     def tire_rate_n_per_m(self) -> float:
+        """Vertical rate of the tire spring [N/m]."""
         return float(self.spring(self.tire_spring).stiffness[1, 1])
 
     @property
@@ -96,6 +100,7 @@ class FECornerParams:
 
     @property
     def current_range_a(self) -> tuple[float, float]:
+        """(lowest, highest) damper current [A]."""
         return self.damper.current_min_a, self.damper.current_max_a
 
     def strut_axis(self) -> tuple[np.ndarray, float]:

@@ -91,9 +91,12 @@ _SEQ, _T, _X, _SPEED = (OUT[n] for n in STAMP_FIELDS)
 
 @_inline
 def spring_tension_n(elongation_m, rate_n_per_m, table_elongation_m, table_tension_n):
-    """Spring tension (positive resists extension): constant rate when the table is None
-    (numba then compiles the branch away, which keeps batched loops vectorisable), else
-    the table interpolated linearly and extrapolated linearly from its end segments."""
+    """Spring tension (positive resists extension) at an elongation.
+
+    Constant rate when the table is None (numba then compiles the branch away, which keeps
+    batched loops vectorisable), else the table interpolated linearly and extrapolated
+    linearly from its end segments.
+    """
     if table_elongation_m is None:
         return rate_n_per_m * elongation_m
     n = table_elongation_m.shape[0]
@@ -133,8 +136,9 @@ TINY_STATE = 1e-50
 
 @_inline
 def tanh(x):
-    """tanh from +, *, / only, so that it vectorises across batched runs (numba cannot
-    vectorise a libm call) and a SIMD lane gives the very bits of the scalar call.
+    """The hyperbolic tangent from +, *, / only, so that it vectorises across batched runs.
+
+    Numba cannot vectorise a libm call, and a SIMD lane gives the very bits of the scalar call.
 
     m = expm1(y) for y = 2|x| / 2^7 <= 0.3125 by its Taylor series to degree 12
     (truncation < 2e-16 relative), then doubled seven times to m = expm1(2|x|) by
@@ -239,7 +243,9 @@ def clamp_command(command_a, lo, hi):
 def _write_sample(out, z_s, v_s, a_s, z_u, v_u, a_u, z_r, spring, damper, tire, chassis, current_a, command_a,
                   stroke_m, p):
     """Fill the physics slots of ``out`` (OUT_FIELDS layout): the one writer for both plants.
-    ``stroke_m`` is the travel the end stops act on (z_def, or the FE strut elongation)."""
+
+    ``stroke_m`` is the travel the end stops act on (z_def, or the FE strut elongation).
+    """
     out[_Z_S] = z_s
     out[_V_S] = v_s
     out[_A_S] = a_s
@@ -284,8 +290,11 @@ def evaluate(y, command_a, z_r_rows, stamps, i, p, table_e, table_t, out):
 
 @_inline
 def lag_decays(p, h):
-    """exp(-h/2tau), exp(-h/tau): the exact first-order current lag over half and whole
-    substeps, i(t) = u + (i0 - u) exp(-t / tau); tau = 0 follows the command at once."""
+    """The decays exp(-h/2tau), exp(-h/tau) of the current lag over half and whole substeps.
+
+    The exact first-order lag is i(t) = u + (i0 - u) exp(-t / tau); tau = 0 follows the
+    command at once.
+    """
     tau = p[P_LAG_TAU]
     if tau > 0.0:
         return math.exp(-0.5 * h / tau), math.exp(-h / tau)
@@ -294,8 +303,10 @@ def lag_decays(p, h):
 
 @_inline
 def lagged_currents(command_a, current_a, decay_half, decay_full):
-    """The lagged current half-way through and at the end of a substep that starts at
-    ``current_a`` with ``command_a`` held (decays from :func:`lag_decays`)."""
+    """The lagged current half-way through and at the end of a substep.
+
+    The substep starts at ``current_a`` with ``command_a`` held (decays from :func:`lag_decays`).
+    """
     return (command_a + (current_a - command_a) * decay_half,
             command_a + (current_a - command_a) * decay_full)
 
@@ -308,8 +319,10 @@ def flush_state(zs, vs, zu, vu, cur):
 
 @_inline
 def rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, zr0, zr_mid, zr1, h, p, table_e, table_t):
-    """One classic RK4 step of size h on [z_s, v_s, z_u, v_u]; the lagged current and the
-    road height are given at the stage times (start, middle, end)."""
+    """One classic RK4 step of size h on [z_s, v_s, z_u, v_u].
+
+    The lagged current and the road height are given at the stage times (start, middle, end).
+    """
     a1s, a1u, _, _, _, _ = _forces(zs, vs, zu, vu, cur, zr0, p, table_e, table_t)
     hh = 0.5 * h
     z2s, v2s, z2u, v2u = zs + hh * vs, vs + hh * a1s, zu + hh * vu, vu + hh * a1u
@@ -327,8 +340,11 @@ def rk4_substep(zs, vs, zu, vu, cur, cur_mid, cur_end, zr0, zr_mid, zr1, h, p, t
 
 @_jit()
 def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
-    """Integrate one control period in place: ``substeps`` RK4 steps of size h with the
-    command held, the current lag solved exactly and fed to the stages at their times."""
+    """Integrate one control period in place.
+
+    ``substeps`` RK4 steps of size h with the command held, the current lag solved exactly
+    and fed to the stages at their times.
+    """
     decay_half, decay_full = lag_decays(p, h)
     u = command_a
     zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
@@ -343,7 +359,9 @@ def advance_period(y, command_a, z_r_row, p, table_e, table_t, substeps, h):
 @_jit()
 def step(y, command_a, z_r_rows, stamps, i, p, table_e, table_t, substeps, h, out):
     """Period i of the block, then the sample at its end (the Simulation's step).
-    Returns 1 if the command had to be clamped."""
+
+    Returns 1 if the command had to be clamped.
+    """
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])
     advance_period(y, u, z_r_rows[i], p, table_e, table_t, substeps, h)
     _evaluate_state(y[0], y[1], y[2], y[3], y[4], u, z_r_rows[i, 2 * substeps], p, table_e, table_t, out)
@@ -449,7 +467,9 @@ def _fe_solve_forces(y0, y1, y2, S, z_r, current_a, p):
 @_jit()
 def fe_advance_period(y, command_a, z_r_ends, A, b_road, BG, P, S, p, substeps, h):
     """``substeps`` Newmark steps of size h with the command held; y = [x..., current].
-    z_r_ends[j] is the road height at t_k + j h (j = 0..substeps)."""
+
+    z_r_ends[j] is the road height at t_k + j h (j = 0..substeps).
+    """
     ns = A.shape[0]
     tau = p[P_LAG_TAU]
     decay = math.exp(-h / tau) if tau > 0.0 else 0.0
@@ -509,8 +529,10 @@ def fe_evaluate(y, command_a, z_r_rows, stamps, i, P, m_row, geo, p, out):
 
 @_jit()
 def fe_step(y, command_a, z_r_rows, stamps, i, A, b_road, BG, P, S, m_row, geo, p, substeps, h, out):
-    """Period i of the block (Newmark steps end at the substep ends, the even stage times),
-    then the sample at its end; returns 1 if the command was clamped."""
+    """Period i of the block, then the sample at its end; returns 1 if the command was clamped.
+
+    The Newmark steps end at the substep ends, the even stage times.
+    """
     u, clamped = clamp_command(command_a, p[P_CURRENT_MIN], p[P_CURRENT_MAX])
     z_r_ends = z_r_rows[i, ::2]
     fe_advance_period(y, u, z_r_ends, A, b_road, BG, P, S, p, substeps, h)

@@ -24,6 +24,8 @@ STANDARD_GRAVITY_MPS2 = 9.80665
 
 @dataclass(frozen=True)
 class QuarterCarParams:
+    """A quarter-car plant: masses, spring, damper, tire, end stops, strut geometry, gravity."""
+
     name: str
     sprung_mass_kg: float
     unsprung_mass_kg: float
@@ -61,24 +63,30 @@ class QuarterCarParams:
     @classmethod
     def linear(cls, name: str, sprung_mass_kg: float, unsprung_mass_kg: float, spring_rate_n_per_m: float,
                damping_n_s_per_m: float, tire_rate_n_per_m: float) -> "QuarterCarParams":
-        """The textbook linear quarter car: vertical strut, linear damper, bilateral tire,
-        no end stops (reference model for analytic checks and linear analysis)."""
+        """The textbook linear quarter car: vertical strut, linear damper, bilateral tire, no end stops.
+
+        The reference model for analytic checks and linear analysis.
+        """
         return cls(name, sprung_mass_kg, unsprung_mass_kg, ConstantRateSpring(spring_rate_n_per_m),
                    LinearDamper(damping_n_s_per_m), Tire(tire_rate_n_per_m, lift_off=False),
                    EndStops(False, 1.0, 1.0, 0.0))
 
     @property
     def static_tire_load_n(self) -> float:
+        """Weight (m_s + m_u) g [N], which the tire carries at rest."""
         return (self.sprung_mass_kg + self.unsprung_mass_kg) * self.gravity_mps2
 
     @property
     def current_range_a(self) -> tuple[float, float]:
+        """(lowest, highest) damper current [A]."""
         p = self.kernel_arrays()[0]
         return float(p[kernel.P_CURRENT_MIN]), float(p[kernel.P_CURRENT_MAX])
 
     def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """(packed parameters, spring table elongations, spring table tensions); the
-        table is None for a constant-rate spring."""
+        """(packed parameters, spring table elongations, spring table tensions) for the kernel.
+
+        The table is None for a constant-rate spring.
+        """
         p = np.zeros(kernel.N_PARAMS)
         p[kernel.P_SPRUNG_MASS] = self.sprung_mass_kg
         p[kernel.P_UNSPRUNG_MASS] = self.unsprung_mass_kg
@@ -93,9 +101,12 @@ class QuarterCarParams:
 
 
 def road_time_grid(first_step: int, n_periods: int, control_period_s: float, substeps: int) -> np.ndarray:
-    """Times of the RK4 stages, shape (n_periods, 2*substeps+1): row k holds
-    t_k + j*h/2 with t_k = (first_step + k) * control_period_s; the last column is t_{k+1}
-    computed the same way, so every period starts exactly where the previous one ended."""
+    """Times of the RK4 stages, shape (n_periods, 2*substeps+1).
+
+    Row k holds t_k + j*h/2 with t_k = (first_step + k) * control_period_s; the last column
+    is t_{k+1} computed the same way, so every period starts exactly where the previous one
+    ended.
+    """
     k = np.arange(first_step, first_step + n_periods + 1, dtype=float)[:, None]
     j = np.arange(2 * substeps + 1, dtype=float)[None, :]
     t = k[:-1] * control_period_s + j * (control_period_s / (2 * substeps))

@@ -17,6 +17,8 @@ from . import kernel
 
 @dataclass(frozen=True)
 class ConstantRateSpring:
+    """Linear coil spring of constant rate [N/m]."""
+
     rate_n_per_m: float
 
     def __post_init__(self):
@@ -33,6 +35,17 @@ class ConstantRateSpring:
 
 @dataclass(frozen=True)
 class TableSpring:
+    """Spring force by a (compression, force) table, linear in between and beyond its end segments.
+
+    Examples
+    --------
+    Halfway along the first segment, and 0.05 m beyond each end on its end segment's slope:
+
+    >>> spring = TableSpring((0.0, 0.1, 0.2), (0.0, 2000.0, 5000.0))
+    >>> [round(spring.force_n(x), 6) for x in (0.05, 0.25, -0.05)]
+    [1000.0, 6500.0, -1000.0]
+    """
+
     compression_m: tuple[float, ...]
     force_n_table: tuple[float, ...]
 
@@ -54,6 +67,7 @@ class TableSpring:
         return e, t
 
     def force_n(self, compression_m: float) -> float:
+        """Force pushing the ends apart at ``compression_m`` (the kernel's interpolation)."""
         e, t = self.kernel_table()
         return -kernel.spring_tension_n(-float(compression_m), 0.0, e, t)
 
@@ -69,6 +83,7 @@ def spring_from_params(d: Mapping[str, Any]) -> ConstantRateSpring | TableSpring
 @dataclass(frozen=True)
 class EndStops:
     """Stiff springs at the wheel beyond +stroke_ext_m (rebound) / -stroke_comp_m (jounce)."""
+
     enabled: bool
     stroke_ext_m: float
     stroke_comp_m: float
@@ -81,6 +96,7 @@ class EndStops:
 
     @classmethod
     def from_params(cls, d: Mapping[str, Any]) -> "EndStops":
+        """From an ``end_stops`` mapping; ``stroke_m`` sets both strokes unless they are given apart."""
         stroke = d.get("stroke_m")
         return cls(bool(d.get("enabled", True)),
                    float(check_finite("end_stops.stroke_ext_m", d.get("stroke_ext_m", stroke))),
@@ -88,6 +104,7 @@ class EndStops:
                    float(check_finite("end_stops.rate_n_per_m", require(d, "rate_n_per_m", "end_stops"))))
 
     def pack(self, p: np.ndarray) -> None:
+        """Write the end-stop slots of the kernel parameter array ``p``."""
         p[kernel.P_END_STOPS] = 1.0 if self.enabled else 0.0
         p[kernel.P_STROKE_EXT] = self.stroke_ext_m
         p[kernel.P_STROKE_COMP] = self.stroke_comp_m

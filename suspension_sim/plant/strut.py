@@ -19,6 +19,8 @@ from . import kernel
 
 @dataclass(frozen=True)
 class StrutGeometry:
+    """Strut inclined ``angle_deg`` from vertical, of length ``length_m`` at design, with its motion ratio."""
+
     angle_deg: float = 0.0
     length_m: float = 0.3
     motion_ratio: float = 1.0
@@ -30,10 +32,12 @@ class StrutGeometry:
 
     @classmethod
     def from_params(cls, d: Mapping[str, Any]) -> "StrutGeometry":
+        """From a ``strut`` mapping (every key optional: vertical, 0.3 m, ratio 1)."""
         return cls(float(d.get("angle_deg", 0.0)), float(d.get("length_m", 0.3)),
                    float(d.get("motion_ratio", 1.0)))
 
     def pack(self, p: np.ndarray) -> None:
+        """Write the strut slots of the kernel parameter array ``p``."""
         a = math.radians(self.angle_deg)
         p[kernel.P_STRUT_V0] = self.length_m * math.cos(a)
         p[kernel.P_STRUT_H] = self.length_m * math.sin(a)

@@ -12,6 +12,8 @@ from . import kernel
 
 @dataclass(frozen=True)
 class Tire:
+    """Linear radial tire spring; with ``lift_off`` it cannot pull (the wheel leaves the road)."""
+
     rate_n_per_m: float
     lift_off: bool = True
 
@@ -20,10 +22,12 @@ class Tire:
 
     @classmethod
     def from_params(cls, d: Mapping[str, Any]) -> "Tire":
+        """From a ``tire`` mapping (``rate_n_per_m``, optional ``lift_off``)."""
         return cls(check_finite("tire.rate_n_per_m", require(d, "rate_n_per_m", "tire")),
                    bool(d.get("lift_off", True)))
 
     def pack(self, p: np.ndarray, static_load_n: float) -> None:
+        """Write the tire slots of the kernel parameter array ``p`` (``static_load_n`` bounds the unloading)."""
         p[kernel.P_TIRE_RATE] = self.rate_n_per_m
         p[kernel.P_STATIC_TIRE_LOAD] = static_load_n
         p[kernel.P_LIFT_OFF] = 1.0 if self.lift_off else 0.0
