@@ -7,9 +7,11 @@ spin the rest, written inline: the limit of this machine) and the SteppingThread
 suspension_sim/stepping.py run in this process, each on a thread of its own, both with
 the cyclic GC paused, the short switch interval and the same OS scheduling
 (apply_os_scheduling: ``--priority`` SCHED_FIFO, ``--cpus``, the least timer slack).
-Each gets ``--seconds`` in two interleaved halves (bare, thread, bare, thread), so slow
+Each gets ``--seconds`` in 1 s runs taking turns (bare, thread, thread, bare, ...), so
 swings in the load of a shared machine hit both. Lateness = release time - deadline;
 a miss is a lateness of a period or more. Goal: thread / bare ratios about 1 (p99, misses).
+First, what each loop costs per step with every step overdue (no waiting): the thread's
+own work, free of the machine's load.
 """
 from __future__ import annotations
 
@@ -27,6 +29,8 @@ from suspension_sim.stepping import (DEFAULT_SPIN_S, Schedule, SteppingThread, a
                                      gc_paused, short_switch_interval)
 
 START_DELAY_S = 0.01   # first deadline after the start: the thread is up by then
+OVERHEAD_STEPS = 100_000
+CHUNK_S = 1.0          # the loops take turns in runs this long, so load swings hit both
 
 
 class Lateness:
@@ -93,6 +97,16 @@ def ratio(a: float, b: float) -> str:
     return f"{a / b:6.2f}" if b > 0 else ("   1.00" if a == 0 else "    inf")
 
 
+def cost_per_step_s(run, priority: int, cpus: list[int]) -> float:
+    """Wall time per step when every step is overdue: what the loop itself costs (best of 3)."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        run(1e-9, OVERHEAD_STEPS, priority, cpus)
+        times.append((time.perf_counter() - t0) / OVERHEAD_STEPS)
+    return min(times)
+
+
 def main() -> None:
     """Run both loops at each rate and print them beside each other."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -104,20 +118,24 @@ def main() -> None:
     with open("/proc/loadavg") as f:
         print(f"load average {f.read().split()[0]} at the start; spin {DEFAULT_SPIN_S * 1e6:.0f} us; "
               f"priority {args.priority}; cpus {args.cpus or 'any'}")
+    with gc_paused(), short_switch_interval():
+        bare_s, thread_s = (cost_per_step_s(run, args.priority, args.cpus) for run in (run_bare, run_thread))
+    print(f"cost per step, every step overdue: bare {bare_s * 1e6:.2f} us, thread {thread_s * 1e6:.2f} us")
     print(f"{'rate':>6} {'loop':>6} {'p50 us':>8} {'p99 us':>8} {'max us':>8} {'misses':>7} {'steps':>7}")
     with gc_paused(), short_switch_interval():   # what the thread holds while it runs, for both
         for rate_hz in args.rates:
             period_s = 1.0 / rate_hz
-            half = int(args.seconds * rate_hz / 2)
+            chunk = int(CHUNK_S * rate_hz)
             bare, thread = [], []
-            for _ in range(2):
-                bare.append(run_bare(period_s, half, args.priority, args.cpus))
-                thread.append(run_thread(period_s, half, args.priority, args.cpus))
+            for i in range(max(1, round(args.seconds / CHUNK_S))):
+                pair = [(bare, run_bare), (thread, run_thread)]
+                for runs, run in pair[::1 - 2 * (i % 2)]:    # bare first, then thread first, ...
+                    runs.append(run(period_s, chunk, args.priority, args.cpus))
             rows = {"bare": describe(np.concatenate(bare), period_s),
                     "thread": describe(np.concatenate(thread), period_s)}
             for label, (p50, p99, worst, misses) in rows.items():
                 print(f"{rate_hz:6.0f} {label:>6} {p50 * 1e6:8.1f} {p99 * 1e6:8.1f} {worst * 1e6:8.1f} {misses:7d} "
-                      f"{2 * half:7d}")
+                      f"{chunk * len(bare):7d}")
             (_, p99_b, _, miss_b), (_, p99_t, _, miss_t) = rows["bare"], rows["thread"]
             print(f"{'':6} {'ratio':>6} {'':8} {ratio(p99_t, p99_b):>8} {'':8} {ratio(miss_t, miss_b):>7}")
 

@@ -220,7 +220,8 @@ class SteppingThread:
         """Wait until ``step`` is due; its lateness, or None once stopped."""
         clock, wake, schedule, spin_s = self._clock, self._wake, self._schedule, self._spin_s
         while True:
-            wake.clear()
+            if wake.is_set():    # cheaper than an unconditional clear (a lock) on every step
+                wake.clear()
             if self._stop.is_set():
                 return None
             if self._pending_rate is not None:
