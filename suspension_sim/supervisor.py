@@ -37,9 +37,16 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Hashable
+from typing import Callable, Hashable, Protocol
 
 MODES = ("lockstep", "realtime", "free")
+
+
+class CommandAges(Protocol):
+    """Where the ages of applied commands go (suspension_sim.timing.TimingStats)."""
+
+    def record_command_age(self, age_s: float) -> None:
+        """Count one applied command ``age_s`` simulated seconds old."""
 
 
 class Verdict(enum.Enum):
@@ -86,7 +93,6 @@ class Counters:
     rejected_foreign: int = 0
     previous_run: int = 0
     command_timeouts: int = 0
-    command_age_max_s: float = 0.0
 
     @property
     def rejected(self) -> int:
@@ -99,14 +105,16 @@ class Supervisor:
 
     ``clock() -> s`` is monotonic wall time (injected: tests drive a fake one).
     ``on_failsafe(active, why)`` is called on every engagement and release, outside the
-    lock, from the thread that caused it.
+    lock, from the thread that caused it. ``stats`` (a :class:`~suspension_sim.timing.TimingStats`)
+    records the age of each held command applied.
     """
 
     def __init__(self, clock: Callable[[], float] = time.monotonic, *, command_timeout_s: float,
                  failsafe_wait_s: float, failsafe_current_a: float,
-                 on_failsafe: Callable[[bool, str], None] | None = None):
+                 on_failsafe: Callable[[bool, str], None] | None = None, stats: CommandAges | None = None):
         self._clock: Callable[[], float] = clock
         self._on_failsafe: Callable[[bool, str], None] | None = on_failsafe
+        self._stats: CommandAges | None = stats
         self._lock: threading.Lock = threading.Lock()
         self.command_timeout_s: float = command_timeout_s
         self.failsafe_wait_s: float = failsafe_wait_s
@@ -158,10 +166,16 @@ class Supervisor:
         """
         with self._lock:
             self._lockstep = mode == "lockstep"
+            self._waiting_since_s = self._clock()     # the pending state waits from the switch
             held = self._held
             if self._lockstep and held is not None and held[1] == self._last_seq:
                 return held[0]
             return None
+
+    @property
+    def awaiting_first_command(self) -> bool:
+        """No command yet this run, and command_timeout_s has not passed since its start."""
+        return self._held is None and self._clock() - self._valid_at_s <= self.command_timeout_s
 
     # --- commands (executor thread) -----------------------------------------------------
     def check(self, command: Command, publisher: Hashable) -> Verdict:
@@ -254,9 +268,8 @@ class Supervisor:
             else:
                 why, held = None, self._held
                 if held is not None:
-                    age_s = (step - held[1]) * control_period_s
-                    if age_s > self.counters.command_age_max_s:
-                        self.counters.command_age_max_s = age_s
+                    if self._stats is not None:
+                        self._stats.record_command_age((step - held[1]) * control_period_s)
                     return held[0]
         if why and self._on_failsafe is not None:
             self._on_failsafe(True, why)

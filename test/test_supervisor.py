@@ -35,9 +35,17 @@ def events():
     return []
 
 
+class Ages:
+    def __init__(self):
+        self.ages_s = []
+
+    def record_command_age(self, age_s):
+        self.ages_s.append(age_s)
+
+
 def supervisor(clock, events, mode="lockstep", **kwargs):
     sup = Supervisor(clock, command_timeout_s=TIMEOUT_S, failsafe_wait_s=WAIT_S, failsafe_current_a=FAILSAFE_A,
-                     on_failsafe=lambda active, why: events.append((active, why)), **kwargs)
+                     on_failsafe=lambda active, why: events.append((active, why)), stats=Ages(), **kwargs)
     sup.start_run(mode, RANGE_A)
     return sup
 
@@ -84,7 +92,8 @@ def test_realtime_and_free_hold_the_newest_command_and_never_lock(clock, events,
     assert sup.check(cmd(4, 0.5), "A") is Verdict.SUPERSEDED      # older than the one held: not counted
     assert sup.check(cmd(6, 0.5), "A") is Verdict.SEQ             # answers a state not published yet
     assert sup.held_current(7, DT_S) == 2.0
-    assert sup.counters.command_age_max_s == pytest.approx(2 * DT_S)
+    assert sup.held_current(8, DT_S) == 2.0
+    assert sup._stats.ages_s == pytest.approx([2 * DT_S, 3 * DT_S])
     c = sup.counters
     assert (c.accepted, c.rejected_seq, c.rejected_foreign) == (2, 1, 0)
 

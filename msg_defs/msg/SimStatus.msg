@@ -22,6 +22,7 @@ uint32 commands_accepted          # commands applied to the plant
 uint32 commands_rejected_invalid   # NaN/inf/out-of-range current
 uint32 commands_rejected_seq       # wrong sequence number
 uint32 commands_rejected_foreign   # lockstep: from a publisher other than the controller the run locked onto
+uint32 commands_previous_run       # answers to states of the run before the last reset (late, not a fault: not rejected)
 uint32 command_timeouts            # times the fail-safe current was engaged
 bool failsafe_active               # fail-safe current is being applied now
 uint32 current_clamps              # steps whose applied current (the fail-safe) was clamped to the damper's range; out-of-range commands are rejected instead

@@ -41,6 +41,7 @@ scenario answers ``success=false`` with the reason and the previous scenario sta
 from __future__ import annotations
 
 import math
+import threading
 import time
 from typing import Any
 
@@ -55,7 +56,7 @@ from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, Suspe
 
 from suspension_common.params import ParameterError, ParamSpec
 from suspension_common.ros.fields import field_reader
-from suspension_sim.ros.convert import fill_state, stamp
+from suspension_sim.ros.convert import fill_state, fill_timing, stamp
 from suspension_common.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
 from suspension_common.ros.qos import CLOCK_QOS, HISTORY_QOS, SERVICE_QOS, STATUS_QOS
 from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
@@ -65,7 +66,9 @@ from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
 from suspension_sim.simulation import Simulation
 from suspension_sim.plant_factory import make_simulation
+from suspension_sim.stepping import Schedule, SteppingThread, check_os_scheduling
 from suspension_sim.supervisor import MODES, Command, Supervisor, Verdict
+from suspension_sim.timing import TimingStats
 
 NODE_PARAMETERS = [
     ParamSpec("mode", "lockstep",
@@ -90,6 +93,11 @@ NODE_PARAMETERS = [
     ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished (or faulted)"),
     ParamSpec("allow_shared_graph", False, "Start a run although other nodes publish on the state topic (another "
               "simulator, a replay): their states would mix with this run's"),
+    ParamSpec("realtime_priority", 0, "Realtime mode: SCHED_FIFO priority of the stepping thread (0: the normal "
+              "scheduler; needs CAP_SYS_NICE or an rtprio limit, else a warning and normal priority)",
+              min=0, max=99),
+    ParamSpec("realtime_cpu", -1, "Realtime mode: the CPU the stepping thread is pinned to (-1: any; a CPU "
+              "the process may not use is refused)", min=-1, max=4095),
 ]
 
 #: Wall time the graph must stay matched before a run starts (discovery of the other side).
@@ -106,6 +114,12 @@ GRAPH_CHECK_PERIOD_S = 1.0
 RELOCK_CHECK_PERIOD_S = 0.1
 #: A simulator waiting to start says what it waits for this often.
 WAIT_LOG_PERIOD_S = 5.0
+#: Realtime: wall time between the executor's checks whether the stepping thread has
+#: ended the run (finished, faulted or failed); the steps themselves never wait on it.
+STEPPING_WATCH_PERIOD_S = 0.01
+
+#: The status message while other nodes publish states (after the count).
+OTHER_PUBLISHERS_MESSAGE = f"other publisher(s) on {STATE_TOPIC}"
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
 ABORTED, FAULT = SimStatus.STATE_ABORTED, SimStatus.STATE_FAULT
@@ -133,11 +147,13 @@ class SimulatorNode(Node):
         self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
         self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
 
+        self._os_scheduling: tuple[int, tuple[int, ...]] = self._check_os_scheduling(self._cfg)
         self._sim: Simulation = make_simulation(Scenario.from_params(self._scenario_values))
+        self._timing: TimingStats = TimingStats(self._sim.scenario.control_period_s)
         self._supervisor: Supervisor = Supervisor(
             time.monotonic, command_timeout_s=self._cfg["command_timeout_s"],
             failsafe_wait_s=self._cfg["failsafe_wait_s"], failsafe_current_a=self._cfg["failsafe_current_a"],
-            on_failsafe=self._on_failsafe)
+            on_failsafe=self._on_failsafe, stats=self._timing)
         self._state_pub: Publisher = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
         self._status_pub: Publisher = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
         self._clock_pub: Publisher = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
@@ -153,6 +169,8 @@ class SimulatorNode(Node):
         self._clock_wanted: bool = False
         self._status: SimStatus = SimStatus()
         self._status.run_id = 0
+        self._status_lock: threading.Lock = threading.Lock()   # status goes out from either thread
+        self._failsafe_message: str = ""
         self._run_state: int = IDLE
         self._current_range_a: tuple[float, float] = self._sim.params.current_range_a
         self._plant_name: str = self._sim.params.name
@@ -160,7 +178,8 @@ class SimulatorNode(Node):
         self._loop_timer: Timer | None = None
         self._status_timer: Timer | None = None
         self._shutdown_timer: Timer | None = None
-        self._rt_origin: tuple[float, int] = (self._wall_start, 0)   # realtime: (wall time, step) of the schedule
+        self._stepper: SteppingThread | None = None     # realtime: the thread stepping the run
+        self._stepping_end: int = FINISHED                # how the stepping thread ended the run
         self._ready_since: float | None = None
         self._wait_log_at: float = time.monotonic() + WAIT_LOG_PERIOD_S
         self._relock_checked_at: float = -math.inf
@@ -175,19 +194,33 @@ class SimulatorNode(Node):
         self._scenario_values.update(values)
         self.get_logger().info(f"scenario parameters {sorted(values)} changed: they apply at the next reset")
 
+    @staticmethod
+    def _check_os_scheduling(cfg: dict[str, Any]) -> tuple[int, tuple[int, ...]]:
+        """The stepping thread's (priority, cpus), checked against what this OS allows."""
+        cpu = cfg["realtime_cpu"]
+        return check_os_scheduling(cfg["realtime_priority"], () if cpu < 0 else (cpu,))
+
     def _on_node_change(self, values: dict) -> None:
-        mode_changed = "mode" in values and values["mode"] != self._cfg["mode"]
-        self._cfg.update(values)
+        cfg = {**self._cfg, **values}
+        self._os_scheduling = self._check_os_scheduling(cfg)   # a refused CPU refuses the set
+        mode_changed = cfg["mode"] != self._cfg["mode"]
+        running = self._run_state == RUNNING
+        if running and mode_changed:
+            self._stop_stepping()        # before the mode changes under the stepping thread
+        self._cfg = cfg
         sup = self._supervisor
-        sup.command_timeout_s = self._cfg["command_timeout_s"]
-        sup.failsafe_wait_s = self._cfg["failsafe_wait_s"]
-        sup.failsafe_current_a = self._cfg["failsafe_current_a"]
-        if self._run_state != RUNNING:
+        sup.command_timeout_s, sup.failsafe_wait_s = cfg["command_timeout_s"], cfg["failsafe_wait_s"]
+        sup.failsafe_current_a = cfg["failsafe_current_a"]
+        if not running:
             return
         if mode_changed:
-            sup.set_mode(self._cfg["mode"])
+            self.get_logger().info(f"mode -> {cfg['mode']}")
+            answered = sup.set_mode(cfg["mode"])
             self._arm_loop()
-            self.get_logger().info(f"mode -> {self._cfg['mode']}")
+            if answered is not None:       # into lockstep: the newest state's answer came already
+                self._step(answered)
+        elif "real_time_factor" in values and self._stepper is not None:
+            self._stepper.reanchor(cfg["real_time_factor"])
         if "status_period_s" in values:
             self._arm_status_timer()
 
@@ -226,13 +259,16 @@ class SimulatorNode(Node):
         Updates other_state_publishers.
         """
         others = max(0, self.count_publishers(STATE_TOPIC) - 1)
-        if others != self._status.other_state_publishers:
-            self._status.other_state_publishers = others
+        s = self._status
+        if others != s.other_state_publishers:
+            s.other_state_publishers = others
             if others:
                 nodes = ", ".join(sorted(publisher_nodes(self, STATE_TOPIC).values()))
-                self._status.message = (f"{others} other publisher(s) on {STATE_TOPIC} (another simulator or a "
-                                        f"replay?); the nodes publishing states: {nodes}")
-                self.get_logger().warning(self._status.message)
+                s.message = (f"{others} {OTHER_PUBLISHERS_MESSAGE} (another simulator or a replay?); the nodes "
+                             f"publishing states: {nodes}")
+                self.get_logger().warning(s.message)
+            elif OTHER_PUBLISHERS_MESSAGE in s.message:
+                s.message = ""           # the condition has ended
             self._publish_status()
         if not others or self._cfg["allow_shared_graph"]:
             return ""
@@ -244,7 +280,7 @@ class SimulatorNode(Node):
         self._current_range_a = self._sim.params.current_range_a
         self._plant_name = self._sim.params.name
         self._status.message = ""
-        self._status.deadline_misses = 0
+        self._timing.reset(self._sim.scenario.control_period_s)
         self._supervisor.start_run(self._cfg["mode"], self._current_range_a, self._sim.step_index)
         self._wall_start = time.monotonic()
         self._run_state = RUNNING
@@ -268,15 +304,44 @@ class SimulatorNode(Node):
         return self.create_timer(period_s, callback)
 
     def _arm_loop(self) -> None:
+        """Arm the loop of the mode.
+
+        Lockstep's watchdog, realtime's stepping thread (and the timer that sees it end the
+        run), free mode's batches.
+        """
         mode = self._cfg["mode"]
         if mode == "lockstep":
             period, tick = self._supervisor.arm_watchdog(), self._lockstep_watchdog
         elif mode == "realtime":
-            self._rt_origin = (time.monotonic(), self._sim.step_index)
-            period, tick = self._sim.scenario.control_period_s / self._cfg["real_time_factor"], self._realtime_tick
+            if not self._supervisor.awaiting_first_command:
+                self._start_stepping()      # else at the first command (_on_command) or its timeout
+            period, tick = STEPPING_WATCH_PERIOD_S, self._watch_stepping
         else:
             period, tick = 0.0, self._free_tick
         self._loop_timer = self._replace_timer(self._loop_timer, period, tick)
+
+    def _start_stepping(self) -> None:
+        """Realtime: the next step is due one period (at real_time_factor) from now.
+
+        A run's clock starts at its first command (the answer to its first state), so its
+        first period is under control; without one, after command_timeout_s, with the
+        fail-safe engaged.
+        """
+        self._stop_stepping()
+        dt_s, rtf = self._sim.scenario.control_period_s, self._cfg["real_time_factor"]
+        schedule = Schedule(dt_s, rtf, time.monotonic() + dt_s / rtf, self._sim.step_index + 1)
+        priority, cpus = self._os_scheduling
+        self._stepper = SteppingThread(self._realtime_step, schedule, self._timing, clock=time.monotonic,
+                                       priority=priority, cpus=cpus)
+        self._stepper.start()
+        for warning in self._stepper.os_warnings:
+            self.get_logger().warning(warning)
+
+    def _stop_stepping(self) -> None:
+        """Stop and join the stepping thread (executor thread only); the step in flight completes."""
+        stepper, self._stepper = self._stepper, None
+        if stepper is not None and not stepper.stop(timeout_s=SHUTDOWN_ACK_TIMEOUT_S):
+            self.get_logger().error(f"the stepping thread did not stop within {SHUTDOWN_ACK_TIMEOUT_S:g} s")
 
     def _arm_status_timer(self) -> None:
         """Run the periodic status on the wall clock, not per step.
@@ -289,16 +354,19 @@ class SimulatorNode(Node):
 
     def _end_run(self, state: int, message: str) -> None:
         """Stop the loop and publish the final (latched) status."""
+        self._stop_stepping()
         self._run_state = state
         for timer in (self._loop_timer, self._status_timer):
             if timer is not None:
                 self.destroy_timer(timer)
         self._loop_timer = self._status_timer = None
         self._report_rejections()
-        s, counts = self._status, self._supervisor.counters
+        s, c = self._status, self._supervisor.counters
         s.message = message or s.message
         summary = (f"{self._sim.step_index} steps, {self._sim.t_s:g} s simulated, RTF {self._rtf():.2f}, "
-                   f"{counts.command_timeouts} fail-safe engagements, {counts.rejected} commands rejected")
+                   f"{c.command_timeouts} fail-safe engagements (command_timeout_s without a valid command), "
+                   f"{c.rejected} commands rejected ({c.rejected_invalid} invalid current, {c.rejected_seq} wrong seq, "
+                   f"{c.rejected_foreign} foreign), {c.previous_run} late answers to the previous run ignored")
         if state == FINISHED:
             self.get_logger().info(f"run {s.run_id} finished: {summary}")
         else:
@@ -362,6 +430,7 @@ class SimulatorNode(Node):
             self.get_logger().error(str(exc))
             response.success, response.message = False, str(exc)
             return response
+        self._stop_stepping()            # the stepping thread steps the old simulation until here
         self._sim = sim
         self._add_stress_publisher()
         self._status.run_id += 1
@@ -383,6 +452,8 @@ class SimulatorNode(Node):
             if locked is None:
                 self._log_lock(gid, command.controller)
             self._step(command.current_a)
+        elif verdict is Verdict.ACCEPTED and self._stepper is None and self._cfg["mode"] == "realtime":
+            self._start_stepping()          # the run's first command: its clock starts
         elif verdict is Verdict.INVALID and sup.first_out_of_range(command):
             lo, hi = self._current_range_a
             self.get_logger().warning(
@@ -448,12 +519,16 @@ class SimulatorNode(Node):
     def _on_failsafe(self, active: bool, why: str) -> None:
         """Log a fail-safe engagement or release of the supervisor; every change goes out in a status.
 
-        Lockstep re-arms its watchdog: the wait it times depends on it.
+        From the executor thread, or the stepping thread in realtime (which only logs and
+        publishes). The engagement's message is cleared at the release. Lockstep re-arms
+        its watchdog: the wait it times depends on it.
         """
         if active:
-            self._status.message = why
+            self._status.message = self._failsafe_message = why
             self.get_logger().warning(f"{why}: applying fail-safe current {self._cfg['failsafe_current_a']} A")
         else:
+            if self._status.message == self._failsafe_message:
+                self._status.message = ""
             self.get_logger().info(why)
         if self._cfg["mode"] == "lockstep":
             self._arm_loop()
@@ -477,15 +552,45 @@ class SimulatorNode(Node):
     def _held_current(self) -> float:
         return self._supervisor.held_current(self._sim.step_index, self._sim.scenario.control_period_s)
 
-    def _realtime_tick(self) -> None:
-        wall0, k0 = self._rt_origin
-        steps = int((time.monotonic() - wall0) * self._cfg["real_time_factor"] / self._sim.scenario.control_period_s)
-        due = min(k0 + steps, self._sim.n_steps)   # no steps, so no deadlines, past the end of the scenario
-        late = due - self._sim.step_index - 1
-        if late > 0:
-            self._status.deadline_misses += late
-        while self._run_state == RUNNING and self._sim.step_index < due:
-            self._step(self._held_current())
+    def _realtime_step(self) -> int | None:
+        """Stepping thread: one step at its deadline; the index of the next, or None at the end.
+
+        It only steps, publishes the state and (through the supervisor) may engage the
+        fail-safe; the executor thread sees the end (_watch_stepping) and does the rest.
+        """
+        sim = self._sim
+        sim.advance(self._held_current())
+        if not self._publish_state():
+            self._stepping_end = FAULT
+            return None
+        if sim.finished:
+            self._stepping_end = FINISHED
+            return None
+        return sim.step_index + 1
+
+    def _watch_stepping(self) -> None:
+        """Executor thread: start the stepping once the first command is overdue.
+
+        And end the run once the stepping thread has ended it.
+        """
+        stepper = self._stepper
+        if self._run_state != RUNNING:
+            return
+        if stepper is None:
+            if not self._supervisor.awaiting_first_command:
+                self._start_stepping()
+            return
+        if stepper.alive:
+            return
+        self._stepper = None
+        if stepper.error is not None:
+            exc = stepper.error
+            self._end_run(FAULT, f"the stepping thread failed at seq {self._sim.step_index}: "
+                                 f"{type(exc).__name__}: {exc}; the run is stopped")
+        elif self._stepping_end == FAULT:
+            self._fault()
+        else:
+            self._finish()
 
     def _free_tick(self) -> None:
         for _ in range(self._cfg["free_batch_steps"]):
@@ -519,6 +624,11 @@ class SimulatorNode(Node):
         return self._sim.t_s / wall if wall > 0 else 0.0
 
     def _publish_status(self) -> None:
+        """Fill and publish the status (any thread: one at a time)."""
+        with self._status_lock:
+            self._fill_and_publish_status()
+
+    def _fill_and_publish_status(self) -> None:
         # /clock costs a serialisation per step: publish it only while someone listens
         # (checked here, at the status rate, not every step).
         self._clock_wanted = self._cfg["publish_clock"] and self._clock_pub.get_subscription_count() > 0
@@ -537,8 +647,9 @@ class SimulatorNode(Node):
         s.commands_rejected_invalid = counts.rejected_invalid
         s.commands_rejected_seq = counts.rejected_seq
         s.commands_rejected_foreign = counts.rejected_foreign
+        s.commands_previous_run = counts.previous_run
         s.command_timeouts = counts.command_timeouts
-        s.command_age_max_s = counts.command_age_max_s
+        fill_timing(s, self._timing.summary())
         s.controller = sup.controller
         s.failsafe_active = sup.failsafe_active
         s.real_time_factor = self._rtf()
