@@ -16,6 +16,12 @@ hash is kept under ``.venv/.bootstrap/``):
    ``lib/semiactive_suspension/``. Directory symlinks are not used because ros2launch
    finds launch files with ``os.walk``, which does not follow them. Files whose source
    is gone are removed.
+6. warm numba's on-disk cache: build and step every built-in scenario, and every plant
+   preset, for one period, so the first run after set-up loads its compiled kernels
+   (milliseconds) instead of compiling them (seconds each; a simulation compiles its own
+   at construction anyway, before a run's clock starts). Redone when the package's
+   sources, the config or the pins change, or numba's own key (a compiled module's
+   modification time, NUMBA_CACHE_DIR) does.
 
 A second run with nothing changed only re-checks step 5 and takes about a second.
 """
@@ -37,6 +43,18 @@ MSG_PACKAGE = "suspension_msgs"
 PY_VERSION = (3, 11)
 #: Source folders installed under share/<package>/ (setup.py data_files: tree("config"), tree("launch")).
 SHARE_TREES = ("config", "launch")
+#: Step 6, run by the venv's interpreter with the scenario names and then the preset names as
+#: arguments: numba specialises each kernel on its argument types (quarter car or FE corner,
+#: a spring table or none, the road), so every built-in plant and road is built and stepped.
+WARM_UP = """\
+import dataclasses, sys
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
+scenarios = [load_scenario(name) for name in sys.argv[1].split()]
+scenarios += [dataclasses.replace(scenarios[0], plant=plant) for plant in sys.argv[2].split()]
+for scenario in scenarios:
+    run_offline(scenario, lambda state: 0.0, duration_s=scenario.control_period_s)
+"""
 
 
 def log(text: str) -> None:
@@ -217,6 +235,28 @@ def step_ros_layout() -> None:
         log(f"removed stale lib/{PACKAGE}/{stale}")
 
 
+def step_compile_cache() -> None:
+    """Step 6: warm numba's on-disk cache (WARM_UP), unless nothing it depends on changed."""
+    sources = [p for folder in ("suspension_sim", "config") for p in (ROOT / folder).rglob("*")
+               if p.is_file() and "__pycache__" not in p.parts]
+    # numba keys its cache entries on the compiled module's modification time, not its content
+    compiled = sorted(p for p in sources if p.suffix == ".py" and "numba" in p.read_text())
+    key = " ".join([digest(sources + [ROOT / "constraints.txt"]), os.environ.get("NUMBA_CACHE_DIR", ""),
+                    *(str(p.stat().st_mtime_ns) for p in compiled)])
+    if up_to_date("compile_cache", key):
+        return
+    warm_compile_cache()
+    mark_done("compile_cache", key)
+
+
+def warm_compile_cache(env: dict[str, str] | None = None) -> None:
+    """Run WARM_UP in the venv's interpreter on every scenario and plant preset of config/."""
+    names = {folder: " ".join(sorted(p.stem for p in (ROOT / "config" / folder).glob("*.yaml")))
+             for folder in ("scenarios", "presets")}
+    log(f"warming numba's cache: the kernels of scenarios {names['scenarios']} and plants {names['presets']}")
+    subprocess.run([str(PY), "-c", WARM_UP, names["scenarios"], names["presets"]], check=True, env=env)
+
+
 def main() -> int:
     check_tools()
     step_venv()
@@ -224,6 +264,7 @@ def main() -> int:
     step_messages()
     step_project()
     step_ros_layout()
+    step_compile_cache()
     log(f"ready: {VENV} (AMENT_PREFIX_PATH={VENV} for ros2 run)")
     return 0
 
