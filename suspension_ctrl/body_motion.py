@@ -1,5 +1,8 @@
-"""Body velocity (and position) for the laws that need them: estimated from the body
-accelerometer by band-limited integration, or read from the plant when told to."""
+"""Body velocity (and position) for the laws that need them.
+
+Estimated from the body accelerometer by band-limited integration, or read from the plant
+when told to.
+"""
 from __future__ import annotations
 
 import math
@@ -37,6 +40,7 @@ class BodyMotion:
                                   lambda: band_limited_integrator(2, cutoff_hz, dt_s)) if with_position else None
 
     def update(self, m: Measurements) -> tuple[float, float]:
+        """(zs', zs) after this period's measurements; zs is NaN unless ``with_position``."""
         if self.true_motion:
             return m.v_s_mps, (m.z_s_m if self._with_position else math.nan)
         a = m.a_s_mps2

@@ -11,6 +11,8 @@ from typing import Any, Callable, Hashable
 
 
 class EstimatorPool:
+    """The estimators a controller uses, by configuration key, taken over from ``previous`` where it had them."""
+
     def __init__(self, previous: "EstimatorPool | None" = None):
         self._previous = previous._objects if previous is not None else {}
         self._objects: dict[Hashable, Any] = {}

@@ -19,11 +19,13 @@ from .measurements import CONTROL_PERIOD_RANGE_S, MODE_FAILSAFE, ControlOutput, 
 
 
 def _plausibility_check(ranges: Mapping[str, tuple[float, float]]):
-    """``check(m) -> bool``: every field of ``ranges`` of a Measurements lies in its closed
-    range. NaN compares false, so it fails too; the bounds are finite, so inf fails. It runs
-    every period, so it is compiled into one ``if lo <= m.a and m.a <= hi and ...`` with the
+    """``check(m) -> bool``: every field of ``ranges`` of a Measurements lies in its closed range.
+
+    NaN compares false, so it fails too; the bounds are finite, so inf fails. It runs every
+    period, so it is compiled into one ``if lo <= m.a and m.a <= hi and ...`` with the
     bounds as constants: as single comparisons in an ``if`` CPython specialises each into a
-    float compare-and-jump (a chained ``lo <= m.a <= hi`` as a returned value costs 1.5x)."""
+    float compare-and-jump (a chained ``lo <= m.a <= hi`` as a returned value costs 1.5x).
+    """
     known = {f.name for f in dataclasses.fields(Measurements)}
     unknown = [f for f in ranges if f not in known]
     if unknown:
@@ -37,7 +39,8 @@ def _plausibility_check(ranges: Mapping[str, tuple[float, float]]):
 class Controller:
     """``step(Measurements) -> ControlOutput``; ``controller(state) -> current_a`` for the offline runner.
 
-    ``sensor_ranges``: ``{field: (lo, hi)}`` for at least the fields the law reads."""
+    ``sensor_ranges``: ``{field: (lo, hi)}`` for at least the fields the law reads.
+    """
 
     def __init__(self, law: Law, dt_s: float, pool: EstimatorPool, sensor_ranges: Mapping[str, tuple[float, float]],
                  invalid_input_count: int = 0):
@@ -53,6 +56,7 @@ class Controller:
         self._failsafe = ControlOutput(law.failsafe_current_a, MODE_FAILSAFE)
 
     def step(self, m: Measurements) -> ControlOutput:
+        """The law's output, or the fail-safe current (counted) if a checked field is implausible."""
         if not self._plausible(m):
             self.invalid_input_count += 1
             return self._failsafe
@@ -68,4 +72,5 @@ class Controller:
         return self.step(Measurements.from_state(state, self.dt_s, self.true_motion))
 
     def __call__(self, state: Any) -> float:
+        """The commanded current [A] for a state (the offline runner's controller interface)."""
         return self.step_state(state).current_a

@@ -15,8 +15,18 @@ from suspension_common.params import ParameterError, check_int, check_positive
 
 
 class RecursiveFilter:
-    """A discrete filter given as second-order sections, stepped one sample at a time
-    (transposed direct form II, zero initial state)."""
+    """A discrete filter given as second-order sections, stepped one sample at a time.
+
+    Transposed direct form II, zero initial state.
+
+    Examples
+    --------
+    y[n] = x[n] + 0.5 y[n-1] (one section [b0, b1, b2, a0, a1, a2]): its impulse response is 0.5^n:
+
+    >>> f = RecursiveFilter([[1.0, 0.0, 0.0, 1.0, -0.5, 0.0]])
+    >>> [f.step(x) for x in (1.0, 0.0, 0.0, 0.0)]
+    [1.0, 0.5, 0.25, 0.125]
+    """
 
     __slots__ = ("_sections",)
 
@@ -28,6 +38,7 @@ class RecursiveFilter:
                           for row in sos]
 
     def step(self, x: float) -> float:
+        """The output for the next input sample."""
         for s in self._sections:
             b0, b1, b2, a1, a2, z0, z1 = s
             y = b0 * x + z0

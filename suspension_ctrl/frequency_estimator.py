@@ -68,6 +68,7 @@ class ZeroCrossingFrequencyEstimator:
         self.frequency_hz = math.nan
 
     def update(self, a_s_mps2: float, dt_s: float) -> float:
+        """The frequency estimate [Hz] after this sample (NaN until there is one)."""
         y = self._bandpass.step(a_s_mps2)
         t = self._t_s + dt_s
         h = self._h

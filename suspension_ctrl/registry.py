@@ -96,11 +96,13 @@ def _flat_known(params: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def check_params(params: Mapping[str, Any], dt_s: float, names: set[str] | None = None) -> None:
-    """Raise ParameterError unless every law reading one of ``names`` (default: all given
-    names) accepts ``params``. Builds those laws once, so the cross-parameter checks
-    (current limits, band edges, filter edges vs the control rate) apply to inactive laws
-    too, e.g. before a node accepts a new ``feb.soft_bands_hz`` while running Skyhook.
-    The sensor ranges, read by every law, are checked once."""
+    """Raise ParameterError unless every law reading one of ``names`` accepts ``params``.
+
+    ``names`` defaults to all given names. Builds those laws once, so the cross-parameter
+    checks (current limits, band edges, filter edges vs the control rate) apply to inactive
+    laws too, e.g. before a node accepts a new ``feb.soft_bands_hz`` while running Skyhook.
+    The sensor ranges, read by every law, are checked once.
+    """
     flat = _flat_known(params)
     names = set(flat) if names is None else set(names)
     if names & _RANGE_NAMES:

@@ -46,8 +46,10 @@ SPECS = tuple(
 
 
 def sensor_ranges(values: Mapping[str, float]) -> dict[str, tuple[float, float]]:
-    """``{field: (lo, hi)}`` from validated SPECS values; each must hold 0 (every signal is
-    measured from static equilibrium, so a range without 0 fails a car at rest) and lo < hi."""
+    """``{field: (lo, hi)}`` from validated SPECS values; each must hold 0, and lo < hi.
+
+    Every signal is measured from static equilibrium, so a range without 0 fails a car at rest.
+    """
     ranges = {}
     for field, (_, _, unit, _) in _DEFAULTS.items():
         lo, hi = values[_name(field, "min")], values[_name(field, "max")]

@@ -15,5 +15,6 @@ class AddLaw(Law):
     uses = ("a_s_mps2", "v_def_mps")
 
     def step(self, m: Measurements) -> ControlOutput:
+        """Hard if zs'' z_def' > 0, else soft."""
         s = m.a_s_mps2 * m.v_def_mps
         return self.two_state(s > 0.0, s)

@@ -47,14 +47,17 @@ class Law:
         self.failsafe_current_a = check_current_within("failsafe_current_a", values["failsafe_current_a"], values)
 
     def step(self, m: Measurements) -> ControlOutput:
+        """The command for one control period's measurements (laws keep their filter state)."""
         raise NotImplementedError
 
     def two_state(self, hard: bool, switching_function: float, body_velocity_mps: float = math.nan,
                   frequency_hz: float = math.nan) -> ControlOutput:
+        """The hard (i_max_a) or soft (i_min_a) output, carrying the law's diagnostics."""
         if hard:
             return ControlOutput(self.i_hard_a, MODE_HARD, frequency_hz, body_velocity_mps, switching_function)
         return ControlOutput(self.i_soft_a, MODE_SOFT, frequency_hz, body_velocity_mps, switching_function)
 
     def constant(self, current_a: float) -> ControlOutput:
+        """A fixed current, its mode soft or hard where it is a limit, else continuous."""
         mode = MODE_SOFT if current_a == self.i_soft_a else MODE_HARD if current_a == self.i_hard_a else MODE_CONTINUOUS
         return ControlOutput(current_a, mode)

@@ -1,9 +1,9 @@
-"""FEB, frequency-estimation based (Lozoya-Santos et al.): soft if the dominant frequency
-of the body motion lies in a soft band, hard otherwise (and hard while no estimate exists).
+"""FEB, frequency-estimation based (Lozoya-Santos et al.): soft if the body's frequency lies in a soft band.
 
-The frequency comes from :mod:`suspension_ctrl.frequency_estimator`. Bands are given as a
-flat list of edges ``[lo1, hi1, lo2, hi2, ...]`` in Hz (ROS parameters cannot nest lists);
-a band is ``lo <= f < hi``; ``.inf`` is allowed as the last edge.
+Hard otherwise, and hard while no estimate exists. The dominant frequency of the body
+motion comes from :mod:`suspension_ctrl.frequency_estimator`. Bands are given as a flat
+list of edges ``[lo1, hi1, lo2, hi2, ...]`` in Hz (ROS parameters cannot nest lists); a
+band is ``lo <= f < hi``; ``.inf`` is allowed as the last edge.
 ``switching_function`` is +1 outside the soft bands (hard) and -1 inside (soft).
 """
 from __future__ import annotations
@@ -21,7 +21,20 @@ BANDS = "feb.soft_bands_hz"
 
 
 def parse_bands(value) -> tuple[tuple[float, float], ...]:
-    """Flat edge list -> ((lo, hi), ...): an even count of ascending edges, lo >= 0."""
+    """Flat edge list -> ((lo, hi), ...): an even count of ascending edges, lo >= 0.
+
+    Examples
+    --------
+    >>> parse_bands([1.85, 7.63, 12.58, float("inf")])
+    ((1.85, 7.63), (12.58, inf))
+
+    Overlapping bands are refused:
+
+    >>> parse_bands([1.0, 8.0, 5.0, 12.0])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: feb.soft_bands_hz = [1.0, 8.0, 5.0, 12.0] is not allowed; edges must ...
+    """
     try:
         edges = [float(x) for x in value]
     except (TypeError, ValueError):
@@ -55,6 +68,7 @@ class FebLaw(Law):
                                    lambda: ZeroCrossingFrequencyEstimator(dt_s, *config))
 
     def step(self, m: Measurements) -> ControlOutput:
+        """Soft if the estimated body frequency lies in a soft band, else (or without an estimate) hard."""
         f = self._estimator.update(m.a_s_mps2, m.dt_s)
         # f lies in a band lo <= f < hi exactly when an odd number of the ascending edges are <= f.
         # NaN compares false, so it counts as above every edge: hard until an estimate exists.

@@ -7,8 +7,10 @@ from .base import CURRENT_SPECS, Law
 
 
 class GroundhookLaw(Law):
-    """Reads z_def' and zu' = zs' - z_def' (zs' integrated from the body accelerometer), or
-    v_u_mps if use_true_velocity."""
+    """Reads z_def' and zu' = zs' - z_def', or v_u_mps if use_true_velocity.
+
+    zs' is integrated from the body accelerometer.
+    """
 
     name = "groundhook"
     specs = CURRENT_SPECS + BODY_SPECS
@@ -20,6 +22,7 @@ class GroundhookLaw(Law):
         self.uses = ("v_u_mps", "v_def_mps") if self.true_motion else self._body.uses + ("v_def_mps",)
 
     def step(self, m: Measurements) -> ControlOutput:
+        """Hard if -zu' z_def' > 0, else soft."""
         v_def = m.v_def_mps
         if self.true_motion:
             v_s, v_u = m.v_s_mps, m.v_u_mps

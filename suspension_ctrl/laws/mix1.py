@@ -42,6 +42,7 @@ class Mix1Law(Law):
         self.uses = self._body.uses if self._velocity_form else tuple(dict.fromkeys(("a_s_mps2",) + self._body.uses))
 
     def step(self, m: Measurements) -> ControlOutput:
+        """Hard where the body motion is slower than alpha (the variant's test), else soft."""
         v_s, z_s = self._body.update(m)
         if self._velocity_form:
             s = self._alpha2 * z_s * z_s - v_s * v_s

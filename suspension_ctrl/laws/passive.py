@@ -21,4 +21,5 @@ class PassiveLaw(Law):
         self._output = self.constant(check_current_within("passive.current_a", values["passive.current_a"], values))
 
     def step(self, m: Measurements) -> ControlOutput:
+        """The constant current, whatever the measurements."""
         return self._output

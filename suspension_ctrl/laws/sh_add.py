@@ -1,6 +1,8 @@
-"""SH-ADD, mixed Skyhook-ADD (Savaresi and Spelta, "Mixed Sky-Hook and ADD: approaching
-the filtering limits of a semi-active suspension", ASME J. Dyn. Syst. Meas. Control 129(4),
-2007, doi:10.1115/1.2745846).
+"""SH-ADD, mixed Skyhook-ADD: ADD above the crossover frequency alpha, Skyhook below.
+
+Savaresi and Spelta, "Mixed Sky-Hook and ADD: approaching the filtering limits of a
+semi-active suspension", ASME J. Dyn. Syst. Meas. Control 129(4), 2007,
+doi:10.1115/1.2745846.
 
 Per step the same frequency test as Mix-1 picks the law: ADD (hard if zs'' z_def' > 0)
 where ``zs''^2 - alpha^2 zs'^2 > 0`` (motion faster than alpha), Skyhook (hard if
@@ -32,6 +34,7 @@ class ShAddLaw(Law):
         self.uses = tuple(dict.fromkeys(("a_s_mps2", "v_def_mps") + self._body.uses))
 
     def step(self, m: Measurements) -> ControlOutput:
+        """ADD's or Skyhook's decision, by the frequency test of the body motion."""
         v_s, _ = self._body.update(m)
         a_s = m.a_s_mps2
         s = (a_s if a_s * a_s > self._alpha2 * v_s * v_s else v_s) * m.v_def_mps

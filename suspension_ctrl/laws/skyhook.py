@@ -19,6 +19,7 @@ class SkyhookLaw(Law):
         self.uses = self._body.uses + ("v_def_mps",)
 
     def step(self, m: Measurements) -> ControlOutput:
+        """Hard if zs' z_def' > 0, else soft."""
         v_s, _ = self._body.update(m)
         s = v_s * m.v_def_mps
         return self.two_state(s > 0.0, s, v_s)
