@@ -45,7 +45,7 @@ TOOLS = {
     "suspension_fe_modal": "suspension_sim.fe.modal_report:main",
     "suspension_stress_report": "suspension_sim.stress.report:main",
     "suspension_bag_restore": "suspension_sim.bag.restore:main",
-    "suspension_rerun": "suspension_sim.bag.rerun:main",
+    "suspension_rerun": "suspension_sim.nodes.rerun_node:main",
     "suspension_study": "suspension_sim.study.cli:main",
 }
 

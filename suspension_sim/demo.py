@@ -17,9 +17,28 @@ import time
 from pathlib import Path
 
 import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from suspension_common.errors import RunTimeoutError
+from suspension_common.ros.spin import make_executor, spin_until_done
 from suspension_common.tool import tool_main
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_ctrl.registry import controller_from_preset, load_controller_preset
+from suspension_sim.analysis import plots
+from suspension_sim.analysis.metrics import METRIC_INFO, compute_metrics, read_state
+from suspension_sim.analysis.report import Report
+from suspension_sim.analysis.scenario_matrix import plant_reference
+from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
+from suspension_sim.nodes.recorder_node import RecorderNode
+from suspension_sim.nodes.simulator_node import SimulatorNode
+from suspension_sim.plant.presets import load_plant_preset
+from suspension_sim.runner import run_offline
+from suspension_sim.scenario import load_scenario
+from suspension_sim.stress.component import load_component
+from suspension_sim.stress.postprocess import analyse
 
 DEFAULT_SCENARIOS = ("mr_test1_bump", "mr_test2_iso_d")
 DEFAULT_CONTROLLERS = ("passive", "feb", "mix1")
@@ -30,21 +49,13 @@ IDENTITY_FIELDS = ("z_s_m", "a_s_mps2", "z_u_m", "z_def_m", "z_t_m", "damper_for
 
 def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeout_s: float) -> None:
     """One lockstep run of simulator + controller + recorder in their own ROS context."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
-    from rclpy.parameter import Parameter
-
-    from suspension_ctrl.nodes.controller_node import ControllerNode
-    from suspension_ctrl.registry import load_controller_preset
-    from suspension_sim.nodes.recorder_node import RecorderNode
-    from suspension_sim.nodes.simulator_node import SimulatorNode
-
     strategy, period_s, law_params = load_controller_preset(controller_preset)
     context = Context()
     rclpy.init(context=context)
-    executor = EventsExecutor(context=context)
+    executor = make_executor(context)
+    # The recorder shuts the context down once it has closed its bag: the run is complete.
+    closed = Future()
+    context.on_shutdown(lambda: closed.done() or closed.set_result(True))
     nodes = []
     try:
         nodes.append(RecorderNode(context=context, parameter_overrides=[Parameter("output", value=str(bag_dir))]))
@@ -56,12 +67,7 @@ def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeou
             Parameter("wait_for_subscribers", value=2)]))
         for node in nodes:
             executor.add_node(node)
-        deadline = time.monotonic() + timeout_s
-        try:
-            while context.ok() and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.1)
-        except ExternalShutdownException:
-            pass   # the recorder shut the context down: bag closed, run complete
+        spin_until_done(executor, closed, timeout_s)
         if context.ok():
             raise RunTimeoutError(f"{scenario} / {controller_preset} did not finish within {timeout_s:g} s")
     finally:
@@ -75,19 +81,12 @@ def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeou
 
 
 def identical_to_offline(scenario: str, controller_preset: str, state: dict) -> bool:
-    from suspension_ctrl.registry import controller_from_preset
-    from suspension_sim.runner import run_offline
-    from suspension_sim.scenario import load_scenario
-
     sc = load_scenario(scenario)
     traj = run_offline(sc, controller_from_preset(controller_preset, sc.control_period_s))
     return all(np.array_equal(traj[f], state[f]) for f in IDENTITY_FIELDS)
 
 
 def stress_summary(state: dict) -> dict[str, float]:
-    from suspension_sim.stress.component import load_component
-    from suspension_sim.stress.postprocess import analyse
-
     result = analyse(load_component(STRESS_COMPONENT), state, mode="quasi_static")
     crit = result.critical
     return {"peak_von_mises_mpa": crit.peak_von_mises_pa / 1e6, "safety_factor_yield": crit.safety_factor_yield,
@@ -119,10 +118,6 @@ def table(rows: list[dict]) -> str:
 
 
 def write_report(out: Path, rows: list[dict], states: dict) -> Path:
-    from suspension_sim.analysis import plots
-    from suspension_sim.analysis.metrics import METRIC_INFO
-    from suspension_sim.analysis.report import Report
-
     rep = Report("Semi-active suspension demo: MR study Test 1 and Test 2 through ROS 2")
     rep.heading("What ran")
     rep.paragraph("Each row is one lockstep closed loop of the simulator, controller and recorder nodes over "
@@ -152,15 +147,8 @@ def main(argv=None) -> int:
     parser.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS),
                         help="controller presets (config/controllers) or params files")
     parser.add_argument("--timeout", type=float, default=600.0, help="wall-time limit per run [s]")
-    from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
-
     add_allow_incomplete_option(parser)
     args = parser.parse_args(argv)
-
-    from suspension_sim.analysis.metrics import compute_metrics, read_state
-    from suspension_sim.analysis.scenario_matrix import plant_reference
-    from suspension_sim.plant.presets import load_plant_preset
-    from suspension_sim.scenario import load_scenario
 
     stamp = time.strftime("%Y%m%d_%H%M%S")
     out = args.out / stamp

@@ -17,7 +17,9 @@ from .plant_factory import make_simulation
 from .scenario import Scenario
 from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample
 
-Controller = Callable[[StateSample], float]
+#: What the runner steps with: state -> commanded current [A] (a suspension_ctrl Controller,
+#: or any function, e.g. ``lambda state: 1.0``).
+CommandFunction = Callable[[StateSample], float]
 
 
 class Trajectory(Mapping):
@@ -136,7 +138,7 @@ def _read_csv(path: Path):
     return frame.astype({f: bool for f in BOOL_FIELDS if f in frame.columns})
 
 
-def run_offline(scenario: Scenario, controller: Controller, duration_s: float | None = None,
+def run_offline(scenario: Scenario, controller: CommandFunction, duration_s: float | None = None,
                 params: QuarterCarParams | FECornerParams | None = None) -> Trajectory:
     """Loop k: sample k -> controller -> advance; records samples 0..n (n periods)."""
     sim = make_simulation(scenario, params)

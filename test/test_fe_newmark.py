@@ -139,7 +139,7 @@ def test_compiled_run_equals_stepping_with_viscoelastic_branches():
 def test_rayleigh_damping_from_a_model_file_hits_both_frequencies():
     from suspension_sim.fe import build_model, modal_analysis
     doc = {"name": "two_mass", "nodes": {"a": [0.0, 0.0], "b": [0.0, 1.0]},
-           "springs": [{"i": "a", "ky_npm": 2.0e4}, {"i": "a", "j": "b", "ky_npm": 1.0e4}],
+           "springs": [{"i": "a", "ky_n_per_m": 2.0e4}, {"i": "a", "j": "b", "ky_n_per_m": 1.0e4}],
            "masses": [{"node": "a", "m_kg": 10.0}, {"node": "b", "m_kg": 5.0}],
            "supports": {"a": ["u", "theta"], "b": ["u", "theta"]}}
     f = modal_analysis(build_model(doc), 2).frequencies_hz

@@ -63,10 +63,10 @@ def test_near_rigid_links_match_the_rigid_link_quarter_car(tmp_path, current_a):
         "base": "wishbone_flexible", "name": "wishbone_near_rigid",
         "materials": {"link": {"E_pa": 210e12, "rho_kgpm3": 0.0}, "axle": {"E_pa": 1050e12, "rho_kgpm3": 0.0},
                       "chassis": {"E_pa": 1050e12}},
-        "springs": [{"name": n, "i": i, "j": j, "kx_npm": 17.544e9, "ky_npm": 17.544e9}
+        "springs": [{"name": n, "i": i, "j": j, "kx_n_per_m": 17.544e9, "ky_n_per_m": 17.544e9}
                     for n, i, j in (("li", "LIc", "LI"), ("ui", "UIc", "UI"), ("lo", "LO", "LOc"), ("uo", "UO", "UOc"))]
-        + [{"name": "strut", "i": "LM", "j": "ST", "axial_npm": 340e3},
-           {"name": "tire", "i": "W", "j": "ground", "ky_npm": 235e3}],
+        + [{"name": "strut", "i": "LM", "j": "ST", "axial_n_per_m": 340e3},
+           {"name": "tire", "i": "W", "j": "ground", "ky_n_per_m": 235e3}],
         "masses": [{"node": "C", "m_kg": 400.0}, {"node": "W", "m_kg": 45.0}],
         "damping": {}}})
     fe = run_offline(scenario(write_preset(tmp_path, model=model, damping={"type": "none"})), lambda s: current_a)

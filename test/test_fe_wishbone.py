@@ -84,9 +84,14 @@ def _write(tmp_path, doc, name="m.yaml"):
 
 def test_model_format_errors_name_the_parameter(tmp_path):
     base = yaml.safe_load(resolve_model_path("wishbone_rigid").read_text())
-    bad = {"fe_model": dict(base["fe_model"], springs=[{"name": "x", "i": "nowhere", "ky_npm": 1.0}])}
+    bad = {"fe_model": dict(base["fe_model"], springs=[{"name": "x", "i": "nowhere", "ky_n_per_m": 1.0}])}
     with pytest.raises(ParameterError, match="springs\\[0\\].i.*nowhere"):
         load_fe_model(_write(tmp_path, bad))
+    # A misspelt key (here the old unit spelling) is refused by name, never read as a rate of 0.
+    springs = [dict(s) for s in base["fe_model"]["springs"]]
+    springs[0]["ky_npm"] = springs[0].pop("ky_n_per_m")
+    with pytest.raises(ParameterError, match="springs\\[0\\]: unknown key 'ky_npm' \\(did you mean 'ky_n_per_m'"):
+        load_fe_model(_write(tmp_path, {"fe_model": dict(base["fe_model"], springs=springs)}))
     bad = {"fe_model": dict(base["fe_model"], masses=[{"node": "C", "m_kg": -3}])}
     with pytest.raises(ParameterError, match="m_kg"):
         load_fe_model(_write(tmp_path, bad))

@@ -17,9 +17,10 @@ from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import controller_from_preset
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_sim.bag.rerun import compare, load_run, rerun
-from suspension_sim.bag.rerun import main as rerun_main
 from suspension_sim.bag.writer import BagWriter
-from suspension_sim.nodes.replay_node import ReplayNode, RerunClient
+from suspension_sim.nodes.replay_node import ReplayNode
+from suspension_sim.nodes.rerun_node import RerunClient
+from suspension_sim.nodes.rerun_node import main as rerun_main
 from suspension_common.params import ParameterError
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
 from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS

@@ -25,8 +25,8 @@ fe_model:
     - {name: outer, from: LM, to: LO, elements: 4, material: hsla, section: arm}
   springs:
     # Bushing and ball joint rates as in the corner model (17.544 kN/mm, 19.737 N m/rad).
-    - {name: inner_bushing, i: LI, j: ground, kx_npm: 17.544e+6, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
-    - {name: ball_joint, i: LO, j: ground, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
+    - {name: inner_bushing, i: LI, j: ground, kx_n_per_m: 17.544e+6, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
+    - {name: ball_joint, i: LO, j: ground, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
   damping:
     modal_ratio: 0.0075      # as the corner model's links
 component:

@@ -24,8 +24,8 @@ fe_model:
     # Welded joints to the cross-members: near clamped. k_theta = 1e7 N m/rad is ~1300x
     # the rail's own bending stiffness E I / L = 7.5e3 N m/rad; kx = ky = 1e10 N/m is ~100x
     # its axial stiffness E A / L (9e7 N/m over the 500 mm rear span).
-    - {name: cross_member_front, i: A, j: ground, kx_npm: 1.0e+10, ky_npm: 1.0e+10, ktheta_nmprad: 1.0e+7}
-    - {name: cross_member_rear, i: B, j: ground, kx_npm: 1.0e+10, ky_npm: 1.0e+10, ktheta_nmprad: 1.0e+7}
+    - {name: cross_member_front, i: A, j: ground, kx_n_per_m: 1.0e+10, ky_n_per_m: 1.0e+10, ktheta_nm_per_rad: 1.0e+7}
+    - {name: cross_member_rear, i: B, j: ground, kx_n_per_m: 1.0e+10, ky_n_per_m: 1.0e+10, ktheta_nm_per_rad: 1.0e+7}
   damping:
     modal_ratio: 0.02        # welded steel frame (SPEC)
 component:

@@ -63,15 +63,15 @@ fe_model:
   #     2 k_theta (1/0.35^2 + 1/0.25^2) = 0.95 N/mm to the 85 N/mm wheel rate (1 %);
   #     10^3 or more would add more than the strut itself, which no real bushing does.
   springs:
-    - {name: lower_inner_joint, i: LIc, j: LI, kx_npm: 17.544e+6, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
-    - {name: upper_inner_joint, i: UIc, j: UI, kx_npm: 17.544e+6, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
-    - {name: lower_ball_joint, i: LO, j: LOc, kx_npm: 17.544e+6, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
-    - {name: upper_ball_joint, i: UO, j: UOc, kx_npm: 17.544e+6, ky_npm: 17.544e+6, ktheta_nmprad: 19.737}
+    - {name: lower_inner_joint, i: LIc, j: LI, kx_n_per_m: 17.544e+6, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
+    - {name: upper_inner_joint, i: UIc, j: UI, kx_n_per_m: 17.544e+6, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
+    - {name: lower_ball_joint, i: LO, j: LOc, kx_n_per_m: 17.544e+6, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
+    - {name: upper_ball_joint, i: UO, j: UOc, kx_n_per_m: 17.544e+6, ky_n_per_m: 17.544e+6, ktheta_nm_per_rad: 19.737}
     # Strut: 340 N/mm (published). Viscous constant printed as 4 x 10^?: taken as the
     # passive strut damper, 4e3 N s/m (1000 N s/m at the wheel, body damping ratio ~0.1,
     # a soft passenger-car damper; 4e2 would be nearly undamped, 4e4 locks the strut).
-    - {name: strut, i: LM, j: ST, axial_npm: 340.0e+3, axial_nspm: 4.0e+3}
-    - {name: tire, i: W, j: ground, ky_npm: 235.0e+3}       # published 235 N/mm
+    - {name: strut, i: LM, j: ST, axial_n_per_m: 340.0e+3, axial_n_s_per_m: 4.0e+3}
+    - {name: tire, i: W, j: ground, ky_n_per_m: 235.0e+3}       # published 235 N/mm
   masses:
     - {node: C, m_kg: 400.0}       # chassis (sprung) share of the corner, fixed by the lead
     # Wheel, tire, hub and brake lumped at the wheel centre: 45 kg unsprung in total

@@ -9,8 +9,8 @@ fe_model:
     C: [0.0, 0.200]
     W: [0.450, 0.125]
   springs:
-    - {name: wheel_rate, i: C, j: W, ky_npm: 85.0e+3, cy_nspm: 1.0e+3}
-    - {name: tire, i: W, j: ground, ky_npm: 235.0e+3}
+    - {name: wheel_rate, i: C, j: W, ky_n_per_m: 85.0e+3, cy_n_s_per_m: 1.0e+3}
+    - {name: tire, i: W, j: ground, ky_n_per_m: 235.0e+3}
   masses:
     - {node: C, m_kg: 400.0}
     - {node: W, m_kg: 45.0}     # unsprung total of the flexible model

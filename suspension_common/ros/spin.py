@@ -1,15 +1,18 @@
-"""One ``main`` for every node executable: init, EventsExecutor, clean shutdown."""
+"""Spinning in one place: the spin loop, and ``main`` of every node executable (init, executor, clean shutdown)."""
 from __future__ import annotations
 
 import inspect
 import signal
 import sys
+import time
 from pathlib import Path
 from typing import Callable
 
 import rclpy
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
@@ -20,11 +23,46 @@ from suspension_common.ros.parameters import unknown_overrides_warning
 from suspension_common.tool import EXIT_INTERRUPTED, report_error
 
 
-def make_executor():
-    """EventsExecutor: several times faster than SingleThreadedExecutor for tight loops."""
-    from rclpy.experimental import EventsExecutor
+def make_executor(context: Context | None = None) -> EventsExecutor:
+    """EventsExecutor of ``context`` (None: the default context).
 
-    return EventsExecutor()
+    Several times faster than SingleThreadedExecutor for tight loops.
+    """
+    return EventsExecutor(context=context)
+
+
+#: Longest single wait of a spin: EventsExecutor.spin() (and any spin without a timeout) of
+#: this rclpy build never dispatches a callback; timed spins do.
+SPIN_SLICE_S = 1.0
+
+
+def spin_until_done(executor, future: Future, timeout_s: float | None = None) -> bool:
+    """Spin ``executor`` until ``future`` is done, its context shuts down or ``timeout_s`` passes.
+
+    Parameters
+    ----------
+    executor : rclpy.executors.Executor
+        The executor with the nodes to serve (an EventsExecutor from :func:`make_executor`).
+    future : rclpy.task.Future
+        What ends the spin when done (a stop request, a client's result).
+    timeout_s : float, optional
+        Give up after this long [s] (wall clock); None: no limit.
+
+    Returns
+    -------
+    bool
+        Whether ``future`` is done.
+    """
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    try:
+        while not future.done() and executor.context.ok():
+            wait_s = SPIN_SLICE_S if deadline is None else min(SPIN_SLICE_S, deadline - time.monotonic())
+            if wait_s <= 0.0:
+                break
+            executor.spin_until_future_complete(future, timeout_sec=wait_s)
+    except ExternalShutdownException:
+        pass   # the context was shut down (a node may end the run itself: the recorder)
+    return future.done()
 
 
 def run_node(factory: Callable[[], Node], args=None) -> int:
@@ -64,13 +102,7 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
             node.get_logger().warning(warning)
         executor = make_executor()
         executor.add_node(node)
-        # EventsExecutor.spin() (and any spin without a timeout) of this rclpy build never
-        # dispatches a callback; timed spins until the stop request do.
-        try:
-            while not stop.done():
-                executor.spin_until_future_complete(stop, timeout_sec=1.0)
-        except ExternalShutdownException:
-            pass
+        spin_until_done(executor, stop)
         reason = stop.result() if stop.done() else reason
     except KeyboardInterrupt:      # Ctrl-C before the handlers above were installed
         return EXIT_INTERRUPTED

@@ -5,3 +5,7 @@ Reading a bag's messages calls rclpy.serialization inside the reading functions 
 rclpy.init, no graph), and :mod:`.scenario_matrix` imports the ROS shell only to write
 its runs as bags.
 """
+
+#: The public submodules (imported on use: importing the package loads none of them).
+__all__ = ["cli", "feb_bands", "frequency_response", "harmonic", "iso2631", "metrics", "plots", "report", "run_timing",
+           "scenario_matrix", "transfer_function"]

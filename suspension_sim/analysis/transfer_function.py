@@ -22,8 +22,8 @@ RESPONSES: dict[str, str] = {
 }
 
 
-def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float, k_s_npm: float,
-                         k_t_npm: float, c_s_nspm: float) -> dict[str, np.ndarray]:
+def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float, k_s_n_per_m: float,
+                         k_t_n_per_m: float, c_s_n_s_per_m: float) -> dict[str, np.ndarray]:
     """Complex transfer functions over z_r for every key of :data:`RESPONSES`.
 
     Parameters
@@ -32,9 +32,9 @@ def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float,
         Frequencies [Hz].
     m_s_kg, m_u_kg : float
         Sprung and unsprung mass [kg], > 0.
-    k_s_npm, k_t_npm : float
+    k_s_n_per_m, k_t_n_per_m : float
         Suspension and tire stiffness [N/m], > 0.
-    c_s_nspm : float
+    c_s_n_s_per_m : float
         Linear damping coefficient [N s/m], >= 0.
 
     Returns
@@ -46,7 +46,7 @@ def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float,
     Raises
     ------
     ParameterError
-        If a mass or stiffness is not positive or ``c_s_nspm`` is negative.
+        If a mass or stiffness is not positive or ``c_s_n_s_per_m`` is negative.
 
     Examples
     --------
@@ -58,9 +58,9 @@ def quarter_car_response(frequency_hz: np.ndarray, m_s_kg: float, m_u_kg: float,
     """
     m_s = check_positive("m_s_kg", m_s_kg, "kg")
     m_u = check_positive("m_u_kg", m_u_kg, "kg")
-    k_s = check_positive("k_s_npm", k_s_npm, "N/m")
-    k_t = check_positive("k_t_npm", k_t_npm, "N/m")
-    c_s = check_nonnegative("c_s_nspm", c_s_nspm, "N s/m")
+    k_s = check_positive("k_s_n_per_m", k_s_n_per_m, "N/m")
+    k_t = check_positive("k_t_n_per_m", k_t_n_per_m, "N/m")
+    c_s = check_nonnegative("c_s_n_s_per_m", c_s_n_s_per_m, "N s/m")
     s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
     coupling = c_s * s + k_s
     a11 = m_s * s ** 2 + coupling

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from mcap.well_known import MessageEncoding
 
 from suspension_common.errors import BagFormatError
 from suspension_common.params import read_yaml_file
@@ -46,7 +47,7 @@ class TopicRecord:
     offered_qos_profiles: list[dict[str, Any]]
     type_description_hash: str
     message_count: int = 0
-    serialization_format: str = "cdr"
+    serialization_format: str = MessageEncoding.CDR
 
 
 @dataclass

@@ -6,21 +6,17 @@ Regression testing of controllers: the recorded ``SuspensionState`` stream is fe
 recorded ``DamperCommand.current_a`` that answered the same ``seq``. A deterministic
 controller given the same states must reproduce the commands exactly.
 
-    suspension_rerun <bag> <preset or preset.yaml> [--tolerance-a 0] [--dt-s DT]
-    suspension_rerun <bag> --ros [--timeout-s 1] [--connect-timeout-s 10]   # through the controller node on the graph
+This is the plain-Python core; the ``suspension_rerun`` tool and its ROS mode (through a
+controller node on the graph) are :mod:`suspension_sim.nodes.rerun_node`.
 """
 from __future__ import annotations
 
-import argparse
-import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from suspension_sim.bag.completeness import add_allow_incomplete_option, require_complete
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
 from suspension_common.params import ParameterError, check_nonnegative
-from suspension_common.tool import tool_main
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
@@ -55,15 +51,16 @@ class RerunReport:
     def text(self) -> str:
         """Several lines for the terminal, ending with ``REPRODUCED`` or ``DIFFERENT``."""
         lines = [f"compared {self.compared} commands; max |difference| = {self.max_abs_diff_a:.6g} A",
-                 f"mismatching seqs: {len(self.mismatched_seqs)}" + _preview(self.mismatched_seqs)]
+                 f"mismatching seqs: {len(self.mismatched_seqs)}" + preview_seqs(self.mismatched_seqs)]
         if self.unanswered_seqs:
             lines.append(f"states without a recorded command: {len(self.unanswered_seqs)}"
-                         + _preview(self.unanswered_seqs))
+                         + preview_seqs(self.unanswered_seqs))
         lines.append("REPRODUCED" if self.reproduced else "DIFFERENT")
         return "\n".join(lines)
 
 
-def _preview(seqs: list[int], n: int = 10) -> str:
+def preview_seqs(seqs: list[int], n: int = 10) -> str:
+    """`` (s1, s2, ...)`` of the first ``n`` seqs for a message; ``""`` for none."""
     return "" if not seqs else " (" + ", ".join(map(str, seqs[:n])) + (", ..." if len(seqs) > n else "") + ")"
 
 
@@ -199,60 +196,3 @@ def rerun(bag_path, controller: Callable[[Any], float], *, tolerance_a: float = 
     tolerance_a = check_nonnegative("tolerance_a", tolerance_a, "A")
     run = load_run(bag_path, state_topic=state_topic, command_topic=command_topic)
     return compare(run, {state.seq: float(controller(state)) for state in run.states}, tolerance_a)
-
-
-@tool_main("suspension_rerun")
-def main(argv: list[str] | None = None) -> int:
-    """Run ``suspension_rerun``: re-run a bag's states through a controller preset or the ROS graph.
-
-    Parameters
-    ----------
-    argv : list of str, optional
-        ``suspension_rerun`` arguments (bag, preset or ``--ros``, options); None: ``sys.argv[1:]``.
-
-    Returns
-    -------
-    int
-        0 reproduced, 1 different; 2 for bad input, 130 for Ctrl-C,
-        as every tool (:func:`~suspension_common.tool.tool_main`).
-    """
-    parser = argparse.ArgumentParser(prog="suspension_rerun", description=__doc__.splitlines()[0])
-    parser.add_argument("bag", help="bag directory or .mcap with states and commands")
-    parser.add_argument("controller", nargs="?", help="controller preset name (config/controllers/<name>.yaml) "
-                        "or a preset file; not with --ros")
-    parser.add_argument("--ros", action="store_true",
-                        help="send the states to the controller node running on the ROS graph instead")
-    parser.add_argument("--timeout-s", type=float, default=1.0, help="--ros: wait per state for its command [s]")
-    parser.add_argument("--connect-timeout-s", type=float, default=10.0,
-                        help="--ros: give up when no controller subscribes to the states for this long [s]")
-    parser.add_argument("--dt-s", type=float, default=None, help="control period [s] (default: the preset's)")
-    parser.add_argument("--tolerance-a", type=float, default=0.0, help="allowed |difference| [A] (default 0: exact)")
-    parser.add_argument("--state-topic", default=None)
-    parser.add_argument("--command-topic", default=None)
-    add_allow_incomplete_option(parser)
-    args = parser.parse_args(argv)
-    if args.ros == (args.controller is not None):
-        parser.error("give either a controller preset or --ros")
-    verdict = require_complete(args.bag, args.allow_incomplete)
-    if not verdict.complete:
-        print(f"warning: {verdict.text()}", file=sys.stderr)
-    if args.ros:
-        from suspension_sim.nodes.replay_node import rerun_through_ros  # the ROS shell, only here
-
-        run = load_run(args.bag, state_topic=args.state_topic, command_topic=args.command_topic)
-        outputs, timed_out = rerun_through_ros(run, timeout_s=args.timeout_s,
-                                               connect_timeout_s=args.connect_timeout_s)
-        report = compare(run, outputs, args.tolerance_a)
-        if timed_out:
-            print(f"no answer within {args.timeout_s} s to {len(timed_out)} states{_preview(timed_out)}")
-    else:
-        from suspension_ctrl.registry import controller_from_preset  # another package; only needed here
-
-        report = rerun(args.bag, controller_from_preset(args.controller, args.dt_s), tolerance_a=args.tolerance_a,
-                       state_topic=args.state_topic, command_topic=args.command_topic)
-    print(report.text() if verdict.complete else f"{verdict.mark('re-run')}: {verdict.text()}\n{report.text()}")
-    return 0 if report.reproduced else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -18,6 +18,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 
 from suspension_sim.bag import definition, qos as qos_mod
@@ -122,7 +123,7 @@ class BagWriter:
         self._schemas: dict[str, int] = {}
         self._failed: BagWriteError | None = None
         self._closed = False
-        self._guard(lambda: self._mcap.start(profile="ros2", library=LIBRARY))
+        self._guard(lambda: self._mcap.start(profile=Profile.ROS2, library=LIBRARY))
 
     # -- topics and messages -------------------------------------------------
     def add_topic(self, name: str, msg_type: Any, qos: Any = None, *, type_hash: str | None = None,
@@ -158,9 +159,9 @@ class BagWriter:
         def register():
             schema_id = self._schemas.get(full)
             if schema_id is None:
-                schema_id = self._schemas[full] = self._mcap.register_schema(full, "ros2msg", text.encode())
+                schema_id = self._schemas[full] = self._mcap.register_schema(full, SchemaEncoding.ROS2, text.encode())
             metadata = {"offered_qos_profiles": qos_mod.profiles_yaml(profiles), "topic_type_hash": digest}
-            return self._mcap.register_channel(name, "cdr", schema_id, metadata)
+            return self._mcap.register_channel(name, MessageEncoding.CDR, schema_id, metadata)
 
         self._channels[name] = (self._guard(register), record)
         self._summary.topics.append(record)

@@ -38,7 +38,7 @@ def straight_beam(length_m: float, n_elements: int, material: Mapping[str, Any],
     if support_stiffness is None:
         doc["supports"] = {k: v for k, v in ends.items() if v}
     else:
-        keys = {"u": "kx_npm", "v": "ky_npm", "theta": "ktheta_nmprad"}
+        keys = {"u": "kx_n_per_m", "v": "ky_n_per_m", "theta": "ktheta_nm_per_rad"}
         doc["springs"] = [{"name": f"support_{k}", "i": k, **{keys[d]: support_stiffness for d in v}}
                           for k, v in ends.items() if v]
     return build_model(doc)

@@ -14,7 +14,8 @@ import numpy as np
 import yaml
 
 from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
-                                      check_positive, check_range, require, resolve_config_file)
+                                      check_positive, check_range, require, resolve_config_file,
+                                      unknown_names_message)
 from .damping import Wiechert, rayleigh_coefficients
 from .elements import THEORIES, ElementMaterial, FrameElement
 from .model import DIRECTIONS, FrameModel
@@ -22,6 +23,11 @@ from .sections import section_from_params
 from .springs import axial_spring, joint_spring
 
 GROUND = "ground"
+#: Keys of a spring entry: an axial spring (along the line i -> j) or a joint spring (per direction).
+AXIAL_SPRING_KEYS = ("axial_n_per_m", "axial_n_s_per_m")
+JOINT_SPRING_KEYS = ("kx_n_per_m", "ky_n_per_m", "ktheta_nm_per_rad", "cx_n_s_per_m", "cy_n_s_per_m",
+                     "ctheta_nm_s_per_rad")
+SPRING_KEYS = ("name", "i", "j", *AXIAL_SPRING_KEYS, *JOINT_SPRING_KEYS)
 
 
 def resolve_model_path(name_or_path: str | Path) -> Path:
@@ -137,19 +143,22 @@ def build_model(p: Mapping[str, Any]) -> FrameModel:
     springs = []
     for s_i, s in enumerate(p.get("springs") or []):
         sw = f"{w}.springs[{s_i}]"
+        unknown = [k for k in s if k not in SPRING_KEYS]
+        if unknown:   # a misspelt rate would otherwise be a spring of rate 0
+            raise ParameterError(f"{sw}: {unknown_names_message(unknown, SPRING_KEYS, 'key')}")
         sname = str(s.get("name", f"spring{s_i}"))
         i = node_ref(require(s, "i", sw), f"{sw}.i")
         j_name = s.get("j", GROUND)
         j = None if j_name == GROUND else node_ref(j_name, f"{sw}.j")
-        if "axial_npm" in s:
+        if "axial_n_per_m" in s:
             if j is None:
                 raise ParameterError(f"{sw}: an axial spring needs two nodes (j = {j_name!r})")
+            rate, damping = (s.get(key, 0.0) for key in AXIAL_SPRING_KEYS)
             springs.append(axial_spring(sname, i, j, xy[i], xy[j],
-                                        check_nonnegative(f"{sw}.axial_npm", s["axial_npm"], "N/m"),
-                                        check_nonnegative(f"{sw}.axial_nspm", s.get("axial_nspm", 0.0), "N s/m")))
+                                        check_nonnegative(f"{sw}.axial_n_per_m", rate, "N/m"),
+                                        check_nonnegative(f"{sw}.axial_n_s_per_m", damping, "N s/m")))
         else:
-            vals = [check_nonnegative(f"{sw}.{key}", s.get(key, 0.0)) for key in
-                    ("kx_npm", "ky_npm", "ktheta_nmprad", "cx_nspm", "cy_nspm", "ctheta_nmsprad")]
+            vals = [check_nonnegative(f"{sw}.{key}", s.get(key, 0.0)) for key in JOINT_SPRING_KEYS]
             springs.append(joint_spring(sname, i, j, *vals))
 
     nodal_mass = np.zeros((len(node_names), 3))

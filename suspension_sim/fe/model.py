@@ -165,7 +165,7 @@ class FrameModel:
             f[self.dof(node, direction)] += value
         return f
 
-    def distributed_load(self, qy_npm: float, member: str | None = None) -> np.ndarray:
+    def distributed_load(self, qy_n_per_m: float, member: str | None = None) -> np.ndarray:
         """Work-equivalent nodal loads of a uniform load qy [N/m] in global y on a member (or all).
 
         For both theories the fixed-end forces of a uniform load are q l / 2 and
@@ -176,7 +176,7 @@ class FrameModel:
         for k in idx:
             e = self.elements[k]
             L = e.length_m
-            q_local = e.T[:2, :2] @ np.array([0.0, qy_npm])
+            q_local = e.T[:2, :2] @ np.array([0.0, qy_n_per_m])
             fl = np.array([q_local[0] * L / 2, q_local[1] * L / 2, q_local[1] * L * L / 12,
                            q_local[0] * L / 2, q_local[1] * L / 2, -q_local[1] * L * L / 12])
             f[e.dofs] += e.T.T @ fl

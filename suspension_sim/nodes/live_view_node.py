@@ -17,6 +17,7 @@ Foxglove client loses view samples (the SDK drops the oldest of its backlog), ne
 from __future__ import annotations
 
 import foxglove
+from mcap.well_known import MessageEncoding, SchemaEncoding
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -100,8 +101,9 @@ class LiveViewNode(Node):
         return self.server.port
 
     def _channel(self, topic: str, msg_type: str) -> foxglove.Channel:
-        schema = foxglove.Schema(name=msg_type, encoding="ros2msg", data=definition.definition_text(msg_type).encode())
-        return foxglove.Channel(topic, schema=schema, message_encoding="cdr", context=self._foxglove)
+        schema = foxglove.Schema(name=msg_type, encoding=SchemaEncoding.ROS2,
+                                 data=definition.definition_text(msg_type).encode())
+        return foxglove.Channel(topic, schema=schema, message_encoding=MessageEncoding.CDR, context=self._foxglove)
 
     def _forwarder(self, topic: str):
         log = self.channels[topic].log

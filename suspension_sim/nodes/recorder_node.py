@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from suspension_msgs.msg import SimStatus
 
@@ -49,6 +49,7 @@ from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
 from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
 from suspension_common.ros.parameters import declare_specs
 from suspension_common.ros.spin import run_node
+from suspension_sim.ros.bag_qos import adapted_qos
 
 NODE_NAME = "recorder"
 DISCOVERY_PERIOD_S = 0.2
@@ -196,18 +197,9 @@ class RecorderNode(Node):
 
     # -- subscriptions -------------------------------------------------------
     def _subscription_qos(self, topic: str) -> QoSProfile:
-        """Like rosbag2: reliable/transient-local only if every publisher offers it."""
+        """Like rosbag2 (:func:`adapted_qos`); before any publisher, the profile the suite's nodes offer."""
         offered = [p.qos_profile for p in self.get_publishers_info_by_topic(topic)]
-        if offered:
-            reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-            latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-        else:
-            known = KNOWN_QOS.get(topic, CONTROL_QOS)
-            reliable = known.reliability == ReliabilityPolicy.RELIABLE
-            latched = known.durability == DurabilityPolicy.TRANSIENT_LOCAL
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._cfg["queue_depth"],
-                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        return adapted_qos(offered or [KNOWN_QOS.get(topic, CONTROL_QOS)], self._cfg["queue_depth"])
 
     def _subscribe(self, topic: str, msg_type: str) -> None:
         cls = definition.message_class(msg_type)

@@ -1,7 +1,7 @@
-"""ROS 2 replay node: a bag's topics with their recorded timing, and the ROS mode of ``suspension_rerun``.
+"""ROS 2 replay node: a bag's topics with their recorded timing, like ``ros2 bag play``.
 
-The replay node publishes like ``ros2 bag play``; :func:`rerun_through_ros` sends recorded
-states through a running controller node.
+(Recorded states through a running controller node: ``suspension_rerun --ros``,
+:mod:`suspension_sim.nodes.rerun_node`.)
 
 The CDR bytes are republished as recorded (never deserialised), each topic with the
 reliability/durability its publishers offered when it was recorded. Timing is done by
@@ -10,36 +10,22 @@ parameters meanwhile; ``rate`` scales time, ``start_offset_s`` skips the bag's s
 ``loop`` repeats, ``topics`` filters.
 
     replay --ros-args -p bag:=runs/my_run -p rate:=10.0
-    suspension_rerun runs/my_run --ros      # compare a running controller node's commands
-
-:class:`RerunClient` runs in lockstep, like the simulator: it publishes recorded state k
-and waits for the DamperCommand answering seq k before sending state k+1, so the
-controller sees exactly the recorded sequence whatever its speed.
 """
 from __future__ import annotations
 
 import sys
 import threading
-import time
 
-import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
-from suspension_msgs.msg import DamperCommand, SuspensionState
 
-from suspension_sim.bag import qos as qos_mod
 from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
-from suspension_sim.bag.rerun import RecordedRun
-from suspension_common.errors import RunTimeoutError, SuspensionError
-from suspension_common.params import ParameterError, ParamSpec, check_nonnegative, check_positive
-from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
-from suspension_common.ros.qos import HISTORY_QOS
+from suspension_common.errors import SuspensionError
+from suspension_common.params import ParameterError, ParamSpec
 from suspension_common.ros.parameters import declare_specs
-from suspension_common.ros.spin import make_executor, run_node
+from suspension_common.ros.spin import run_node
+from suspension_sim.ros.bag_qos import adapted_qos
 
 REPLAY_DEPTH = 1000  # publisher history: a slow subscriber still gets a burst at rate 10
 ACK_TIMEOUT_S = 1.0  # at the end, wait this long for reliable subscribers to acknowledge
@@ -54,29 +40,6 @@ PARAMETERS = [
               min=0.0, max=3600.0, unit="s"),
     ParamSpec("exit_on_end", True, "Shut the node down when playback ends"),
 ]
-
-
-def publisher_qos(offered_yaml: str) -> QoSProfile:
-    """The recorded publishers' reliability and durability (rosbag2's play behaviour).
-
-    Parameters
-    ----------
-    offered_yaml : str
-        The topic's ``offered_qos_profiles`` as stored in the bag (YAML; ``""`` if none).
-
-    Returns
-    -------
-    rclpy.qos.QoSProfile
-        Keep-last :data:`REPLAY_DEPTH`; reliable unless a recorded publisher was best effort,
-        transient-local only if every recorded publisher was; reliable + volatile when the bag
-        recorded no profile.
-    """
-    offered = qos_mod.profiles_list(offered_yaml)
-    reliable = all(p["reliability"] == "reliable" for p in offered)
-    latched = bool(offered) and all(p["durability"] == "transient_local" for p in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REPLAY_DEPTH,
-                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
 class ReplayNode(Node):
@@ -112,7 +75,8 @@ class ReplayNode(Node):
         topics = None if list(cfg["topics"]) in ([], ["-"]) else list(cfg["topics"])
         source, self._messages = load_messages(cfg["bag"], topics)
         self._topic_publishers = {
-            name: self.create_publisher(message_class(info.type), name, publisher_qos(info.offered_qos_profiles))
+            name: self.create_publisher(message_class(info.type), name,
+                                        adapted_qos(info.offered_qos_profiles, REPLAY_DEPTH))
             for name, info in source.topics.items() if topics is None or name in topics
         }
         self._cfg = cfg
@@ -146,144 +110,6 @@ class ReplayNode(Node):
         """Stop the playback thread (waits up to 2 s for it)."""
         self._stop.set()
         self._thread.join(timeout=2.0)
-
-
-class RerunClient(Node):
-    """Lockstep: state k out, wait for the command answering seq k, then state k+1.
-
-    ``outputs_a`` collects ``{seq: current_a}``; a state not answered within
-    ``timeout_s`` is listed in ``timed_out`` and the run goes on. ``done`` completes at
-    the end. The first state goes out ``start_delay_s`` after a controller subscribed,
-    so the controller's side of the match is complete too. With nothing subscribed to
-    the states for ``connect_timeout_s`` (no controller started, or it left), ``done``
-    fails with a TimeoutError that says so, instead of waiting forever.
-
-    Parameters
-    ----------
-    run : RecordedRun
-        The recorded states (seq order).
-    timeout_s : float, optional
-        Wait per state for its command [s], > 0.
-    start_delay_s : float, optional
-        Wait after a controller subscribed before the first state [s], >= 0.
-    connect_timeout_s : float, optional
-        Give up after this long [s] with nothing subscribed to the states, > 0.
-    **kwargs
-        Passed to :class:`rclpy.node.Node`.
-
-    Attributes
-    ----------
-    outputs_a : dict of int to float
-        seq -> commanded current [A] of each answered state.
-    timed_out : list of int
-        Seqs not answered within ``timeout_s``.
-    done : rclpy.task.Future
-        Result True at the end; exception :class:`RunTimeoutError` without a controller.
-
-    Raises
-    ------
-    ParameterError
-        If a timeout is out of range.
-    """
-
-    def __init__(self, run: RecordedRun, *, timeout_s: float = 1.0, start_delay_s: float = 0.5,
-                 connect_timeout_s: float = 10.0, **kwargs):
-        super().__init__("rerun", **kwargs)
-        self._timeout_s = check_positive("timeout_s", timeout_s, "s")
-        self._start_delay_s = check_nonnegative("start_delay_s", start_delay_s, "s")
-        self._connect_timeout_s = check_positive("connect_timeout_s", connect_timeout_s, "s")
-        self._unmatched_since: float | None = None
-        self._states = run.states
-        self.outputs_a: dict[int, float] = {}
-        self.timed_out: list[int] = []
-        self.done = Future()
-        self._next = 0
-        self._sent_at: float | None = None
-        self._matched_at: float | None = None
-        self._publisher = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
-        self.create_subscription(DamperCommand, COMMAND_TOPIC, self._on_command, HISTORY_QOS)
-        self._timer = self.create_timer(0.02, self._tick)
-
-    def _send_next(self) -> None:
-        if self._next >= len(self._states):
-            self._timer.cancel()
-            self.done.set_result(True)
-            return
-        self._sent_at = time.monotonic()
-        self._publisher.publish(self._states[self._next])
-
-    def _tick(self) -> None:
-        now = time.monotonic()
-        matched = self._publisher.get_subscription_count() > 0
-        if matched:
-            self._unmatched_since = None
-        elif self._unmatched_since is None:
-            self._unmatched_since = now
-        elif now - self._unmatched_since >= self._connect_timeout_s:
-            where = "before the first state" if self._sent_at is None else f"at seq {self._states[self._next].seq}"
-            self._timer.cancel()
-            self.done.set_exception(RunTimeoutError(
-                f"no controller: nothing subscribed to {STATE_TOPIC} for {self._connect_timeout_s:g} s {where}; "
-                "start a controller node (e.g. feb_controller) on the same ROS_DOMAIN_ID"))
-            return
-        if self._sent_at is None:
-            if self._matched_at is None and matched:
-                self._matched_at = now
-            if self._matched_at is not None and now - self._matched_at >= self._start_delay_s:
-                self._send_next()
-        elif not self.done.done() and now - self._sent_at > self._timeout_s:
-            self.timed_out.append(self._states[self._next].seq)
-            self._next += 1
-            self._send_next()
-
-    def _on_command(self, cmd: DamperCommand) -> None:
-        if self._sent_at is None or self.done.done() or cmd.seq != self._states[self._next].seq:
-            return  # not the answer to the state in flight (e.g. a late one after a timeout)
-        self.outputs_a[cmd.seq] = cmd.current_a
-        self._next += 1
-        self._send_next()
-
-
-def rerun_through_ros(run: RecordedRun, *, timeout_s: float = 1.0,
-                      connect_timeout_s: float = 10.0) -> tuple[dict[int, float], list[int]]:
-    """Run ``run``'s states through the controller node on the ROS graph, in lockstep (:class:`RerunClient`).
-
-    Initialises and shuts down rclpy itself; Ctrl-C raises KeyboardInterrupt (rclpy's signal
-    handlers are not installed: the caller ends quietly).
-
-    Parameters
-    ----------
-    run : RecordedRun
-        The recorded states.
-    timeout_s : float, optional
-        Wait per state for its command [s].
-    connect_timeout_s : float, optional
-        Give up after this long [s] with no controller subscribed to the states.
-
-    Returns
-    -------
-    (dict of int to float, list of int)
-        seq -> commanded current [A], and the seqs that got no answer in time.
-
-    Raises
-    ------
-    RunTimeoutError
-        If no controller is on the graph (a TimeoutError).
-    ParameterError
-        If a timeout is out of range.
-    """
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        client = RerunClient(run, timeout_s=timeout_s, connect_timeout_s=connect_timeout_s)
-        executor = make_executor()
-        executor.add_node(client)
-        while not client.done.done() and rclpy.ok():
-            executor.spin_until_future_complete(client.done, timeout_sec=1.0)  # timed: see spin.py
-        if client.done.done():
-            client.done.result()      # raises the TimeoutError of a missing controller
-        return client.outputs_a, client.timed_out
-    finally:
-        rclpy.try_shutdown()
 
 
 def main(args=None) -> int:
