@@ -20,8 +20,11 @@ def report_error(prog: str, exc: BaseException) -> int:
 
 
 def tool_main(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
-    """Decorate a tool's ``main``: a :class:`SuspensionError` prints ``prog: error: <one
-    line>`` and exits 2; Ctrl-C prints ``prog: interrupted`` and exits 130, no traceback."""
+    """Decorate a tool's ``main`` so that errors end it with one line and an exit status.
+
+    A :class:`SuspensionError` prints ``prog: error: <one line>`` and exits 2; Ctrl-C prints
+    ``prog: interrupted`` and exits 130, no traceback.
+    """
     def decorate(main: Callable[..., int]) -> Callable[..., int]:
         @functools.wraps(main)
         def wrapper(*args, **kwargs) -> int:

@@ -80,8 +80,10 @@ class FESimulation(Simulation):
 
     # --- stepping ---------------------------------------------------------------------
     def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """(point names, axial, bending, shear, von Mises [Pa]) at the preset's recovery points
-        for the current sample, static preload included; None without recovery points."""
+        """(point names, axial, bending, shear, von Mises [Pa]) at the preset's recovery points.
+
+        For the current sample, static preload included; None without recovery points.
+        """
         if self._maps is None:
             return None
         s = self._maps.recover(self._u_static + self._y[:self._n_free])

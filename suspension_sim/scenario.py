@@ -34,6 +34,20 @@ _NAMES = {s.name for s in SCENARIO_PARAMETERS}
 
 @dataclass(frozen=True)
 class Scenario:
+    """One simulated run: plant preset, road, speed, duration, control period, substeps, seed.
+
+    Examples
+    --------
+    The default speed is 20 km/h; every value is checked when the scenario is built:
+
+    >>> round(Scenario("demo", "sedan_mr").speed_mps * 3.6, 12)
+    20.0
+    >>> Scenario("demo", "sedan_mr", duration_s=-1.0)
+    Traceback (most recent call last):
+        ...
+    suspension_common.errors.ParameterError: duration_s = -1.0 s is out of range; allowed is [0.001, 100000.0]
+    """
+
     name: str
     plant: str
     road: dict = field(default_factory=lambda: {"type": "flat"})
@@ -69,15 +83,25 @@ class Scenario:
         return out
 
     def speed(self) -> SpeedProfile:
+        """The vehicle speed over time: ``speed_profile``, or the constant ``speed_mps``."""
         return SpeedProfile.parse(self.speed_profile, self.speed_mps)
 
     @property
     def n_steps(self) -> int:
-        """Control periods in the duration (a hair of rounding slack, so 3.0 s / 1 ms = 3000)."""
+        """Control periods in the duration, with a hair of rounding slack.
+
+        Examples
+        --------
+        4.033 s / 1 ms is 4033.0000000000005 in floating point; the run has 4033 periods:
+
+        >>> Scenario("demo", "sedan_mr", duration_s=4.033).n_steps
+        4033
+        """
         return max(1, math.ceil(self.duration_s / self.control_period_s - 1e-9))
 
 
 def list_scenarios() -> list[str]:
+    """Names of the scenario files under config/scenarios/."""
     return config_names("scenarios")
 
 

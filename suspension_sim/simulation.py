@@ -31,6 +31,7 @@ _CHECKPOINT_FORMAT = 1
 
 class StateSample:
     """One plant sample; attribute names are those of suspension_msgs/SuspensionState."""
+
     __slots__ = STATE_FIELDS
 
     def __init__(self, plant: str, values: np.ndarray):
@@ -42,6 +43,7 @@ class StateSample:
         self.plant = plant
 
     def as_dict(self) -> dict[str, Any]:
+        """``{field: value}`` in STATE_FIELDS order."""
         return {name: getattr(self, name) for name in STATE_FIELDS}
 
     def __repr__(self) -> str:
@@ -57,6 +59,8 @@ def command_value(command_a) -> float:
 
 
 class Simulation:
+    """The quarter car of a scenario, stepped one control period per :meth:`advance`, checkpointable."""
+
     #: Road heights and sample stamps are computed for this many control periods at a
     #: time, in blocks aligned to multiples of it, so a resumed run sees exactly the same
     #: numbers.
@@ -94,13 +98,17 @@ class Simulation:
         self._evaluate(lo)
 
     def advance(self, command_a: float) -> None:
-        """Hold ``command_a`` for one control period. Out-of-range commands are clamped
-        and counted; NaN/inf (or a non-number) counts as a clamp to the lower limit."""
+        """Hold ``command_a`` for one control period.
+
+        Out-of-range commands are clamped and counted; NaN/inf (or a non-number) counts as a
+        clamp to the lower limit.
+        """
         i = self._block_index(self._k)
         self.clamp_count += self._step_kernel(self._y, command_value(command_a), i, self._out)
         self._k += 1
 
     def sample(self) -> StateSample:
+        """The current sample as a :class:`StateSample` (a copy)."""
         return StateSample(self.params.name, self._out)
 
     def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -109,24 +117,30 @@ class Simulation:
 
     @property
     def values(self) -> np.ndarray:
-        """The current sample as a read-only float vector in kernel.OUT_FIELDS order
-        (cheap; valid until the next advance/reset/restore)."""
+        """The current sample as a read-only float vector in kernel.OUT_FIELDS order.
+
+        Cheap; valid until the next advance/reset/restore.
+        """
         return self._values
 
     @property
     def step_index(self) -> int:
+        """Control periods run so far (the seq of the current sample)."""
         return self._k
 
     @property
     def t_s(self) -> float:
+        """Simulated time of the current sample [s]."""
         return self._k * self._dt
 
     @property
     def n_steps(self) -> int:
+        """Control periods of the scenario's duration."""
         return self._n_steps
 
     @property
     def finished(self) -> bool:
+        """Whether the scenario's duration has been run."""
         return self._k >= self._n_steps
 
     # --- checkpoints ------------------------------------------------------------------
@@ -137,6 +151,7 @@ class Simulation:
                 "command_a": float(self._out[kernel.OUT["command_a"]]), "clamp_count": self.clamp_count}
 
     def restore(self, checkpoint: dict[str, Any]) -> None:
+        """Continue from a :meth:`checkpoint` of this scenario and plant; any other is a CheckpointError."""
         if checkpoint.get("format") != _CHECKPOINT_FORMAT:
             raise CheckpointError(f"checkpoint format = {checkpoint.get('format')!r} is not supported; "
                                   f"allowed: {_CHECKPOINT_FORMAT}")
@@ -201,8 +216,10 @@ class Simulation:
 
 
 def sample_stamps(first: int, t_grid: np.ndarray, x_grid: np.ndarray, speed) -> np.ndarray:
-    """(seq, t_s, x_m, speed_mps) of the samples first ... first + n of a block of n periods,
-    from its stage times and distances (:func:`road_time_grid`): the samples lie at the
-    periods' first stages and at the block's last end."""
+    """(seq, t_s, x_m, speed_mps) of the samples first ... first + n of a block of n periods.
+
+    From the block's stage times and distances (:func:`road_time_grid`): the samples lie at
+    the periods' first stages and at the block's last end.
+    """
     t_k, x_k = np.append(t_grid[:, 0], t_grid[-1, -1]), np.append(x_grid[:, 0], x_grid[-1, -1])
     return np.column_stack((np.arange(first, first + len(t_k)), t_k, x_k, speed.speed_mps(t_k)))

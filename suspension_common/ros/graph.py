@@ -37,8 +37,10 @@ def gid_text(gid: bytes) -> str:
 
 
 def publisher_nodes(node: Node, topic: str) -> dict[bytes, str]:
-    """``{GID bytes: '/namespace/node'}`` of every publisher on ``topic`` (a graph query:
-    call it from a slow timer, never per message)."""
+    """``{GID bytes: '/namespace/node'}`` of every publisher on ``topic``.
+
+    A graph query: call it from a slow timer, never per message.
+    """
     out = {}
     for info in node.get_publishers_info_by_topic(topic):
         ns = info.node_namespace.rstrip("/")

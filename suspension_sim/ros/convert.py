@@ -32,15 +32,27 @@ def set_stamp(msg_time: Time, t_s: float) -> None:
 
 
 def stamp(t_s: float) -> Time:
+    """Simulation time in seconds as a new builtin_interfaces/Time (rounded to the ns).
+
+    Examples
+    --------
+    >>> t = stamp(12.345678901)
+    >>> t.sec, t.nanosec
+    (12, 345678901)
+    >>> stamp(0.1 + 0.2).nanosec   # 0.30000000000000004 s
+    300000000
+    """
     out = Time()
     set_stamp(out, t_s)
     return out
 
 
 def fill_state(msg: SuspensionState, values, plant: str) -> bool:
-    """Copy a plant output vector (kernel.OUT_FIELDS order, as ``Simulation.values``) into
-    a SuspensionState message in place. True when every value is finite: one sum over the
-    floats the message takes anyway (a NaN or an infinity anywhere makes it non-finite)."""
+    """Copy a plant output vector (kernel.OUT_FIELDS order, as ``Simulation.values``) into a message.
+
+    The SuspensionState is filled in place. True when every value is finite: one sum over
+    the floats the message takes anyway (a NaN or an infinity anywhere makes it non-finite).
+    """
     v = values.tolist()
     set_stamp(msg.header.stamp, v[_T])
     floats = v[_FLOATS]
