@@ -228,6 +228,23 @@ def test_reanchor_from_another_thread_ends_a_long_wait():
     assert thread.stop(timeout_s=HANG_S)
 
 
+def test_after_a_reanchor_the_thread_sleeps_again():
+    """The wake-up a reanchor causes is used once: the thread then sleeps, not spins."""
+    reads = [0]
+
+    def counting_clock():
+        reads[0] += 1
+        return time.perf_counter()
+
+    thread, done = _long_wait_thread(clock=counting_clock)
+    thread.reanchor(0.5)       # step 1 now even further away
+    time.sleep(0.1)            # it wakes, reads the clock once, sleeps (if later: within the window)
+    before = reads[0]
+    time.sleep(0.2)            # asleep it reads the clock once at most; spinning, ~10^5 times
+    assert reads[0] - before <= 2 and done == [0]
+    assert thread.stop(timeout_s=HANG_S)
+
+
 def test_stop_from_the_thread_itself_is_refused():
     errors = []
     thread = SteppingThread(lambda: thread.stop(), Schedule(PERIOD_S, 1.0, time.perf_counter()), None,
