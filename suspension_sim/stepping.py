@@ -50,7 +50,8 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
-from typing import Callable, ContextManager, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator
+from typing import ContextManager
 
 from suspension_common.params import ParameterError, check_int, check_nonnegative, check_positive
 
@@ -131,7 +132,7 @@ class SteppingThread:
                  spin_s: float = DEFAULT_SPIN_S, clock: Callable[[], float] = time.perf_counter,
                  sleep: Callable[[float], object] | None = None,
                  on_error: Callable[[BaseException], object] | None = None,
-                 priority: int = 0, cpus: Sequence[int] = (), name: str = "simulator-stepping"):
+                 priority: int = 0, cpus: Iterable[int] = (), name: str = "simulator-stepping"):
         self._step = step
         self._schedule = schedule
         self._stats = stats
@@ -333,23 +334,30 @@ def _process_cpus() -> set[int]:
     return os.sched_getaffinity(os.getpid()) if hasattr(os, "sched_getaffinity") else set()
 
 
-def check_os_scheduling(priority: int, cpus: Sequence[int]) -> tuple[int, tuple[int, ...]]:
-    """Validate a SCHED_FIFO priority (0: leave as is) and a CPU set (empty: leave as is)."""
-    priority = check_int("priority", priority, 0)
+def check_os_scheduling(priority: int, cpus: Iterable[int], *, priority_name: str = "priority",
+                        cpus_name: str = "cpus") -> tuple[int, tuple[int, ...]]:
+    """Validate a SCHED_FIFO priority (0: leave as is) and a CPU set (empty: leave as is).
+
+    The errors name the values as ``priority_name`` and ``cpus_name`` (a node passes the
+    names of its parameters).
+    """
+    priority = check_int(priority_name, priority, 0)
     if priority and hasattr(os, "SCHED_FIFO"):
         lo, hi = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(os.SCHED_FIFO)
         if not lo <= priority <= hi:
-            raise ParameterError(f"priority = {priority} is out of range; allowed: 0 (leave as is) "
+            raise ParameterError(f"{priority_name} = {priority} is out of range; allowed: 0 (leave as is) "
                                  f"or a SCHED_FIFO priority in [{lo}, {hi}]")
-    cpus = tuple(check_int("cpus", c, 0) for c in cpus)
+    if isinstance(cpus, (str, bytes)) or not isinstance(cpus, Iterable):
+        raise ParameterError(f"{cpus_name} = {cpus!r} is not allowed; a list of CPU numbers is required")
+    cpus = tuple(sorted({check_int(cpus_name, c, 0) for c in cpus}))
     allowed = _process_cpus()
     if allowed and not set(cpus) <= allowed:
-        raise ParameterError(f"cpus = {list(cpus)} is not allowed; this process may run on CPUs {sorted(allowed)} "
-                             "(empty: leave as is)")
+        raise ParameterError(f"{cpus_name} = {list(cpus)} is not allowed; this process may run on CPUs "
+                             f"{sorted(allowed)} (empty: leave as is)")
     return priority, cpus
 
 
-def apply_os_scheduling(priority: int, cpus: Sequence[int]) -> list[str]:
+def apply_os_scheduling(priority: int, cpus: Iterable[int]) -> list[str]:
     """Give the calling thread SCHED_FIFO at ``priority``, pin it to ``cpus``, wake it on time.
 
     ``priority`` 0 and an empty ``cpus`` leave those as they are; the least timer slack
@@ -371,5 +379,5 @@ def apply_os_scheduling(priority: int, cpus: Sequence[int]) -> list[str]:
             os.sched_setaffinity(0, cpus)
         except (AttributeError, OSError) as exc:
             warnings.append(f"CPU affinity {list(cpus)} refused ({type(exc).__name__}: {exc}): "
-                            f"running on any CPU; {_GRANT_CPUS}")
+                            f"running on CPUs {sorted(_process_cpus())}; {_GRANT_CPUS}")
     return warnings

@@ -19,7 +19,8 @@ import pytest
 
 from suspension_common.params import ParameterError
 from suspension_sim.stepping import (DEFAULT_SPIN_S, MAX_SLEEP_S, SWITCH_INTERVAL_S, Schedule, SteppingThread,
-                                     apply_os_scheduling, gc_paused, short_switch_interval)
+                                     apply_os_scheduling, check_os_scheduling, gc_paused,
+                                     short_switch_interval)
 from suspension_sim.timing import TimingStats
 
 PERIOD_S = 1e-3
@@ -347,11 +348,19 @@ def test_sched_fifo_is_asked_for_the_calling_thread(monkeypatch):
     assert apply_os_scheduling(0, []) == [] and len(calls) == 1     # 0: left as is
 
 
+def test_os_scheduling_errors_name_the_callers_parameters():
+    with pytest.raises(ParameterError, match=r"realtime_cpu = \[4096\] is not allowed"):
+        check_os_scheduling(0, [4096], priority_name="realtime_priority", cpus_name="realtime_cpu")
+    with pytest.raises(ParameterError, match="realtime_priority = 100 is out of range"):
+        check_os_scheduling(100, [], priority_name="realtime_priority", cpus_name="realtime_cpu")
+
+
 @pytest.mark.parametrize("priority, cpus, match", [
     (os.sched_get_priority_max(os.SCHED_FIFO) + 1, [], r"priority = \d+ is out of range; allowed: 0 .* \[1, 99\]"),
     (-1, [], "priority = -1 is out of range"),
     (1.5, [], "priority = 1.5 is not an integer"),
     (0, [4096], r"cpus = \[4096\] is not allowed; this process may run on CPUs \[0"),
+    (0, "0", "cpus = '0' is not allowed; a list of CPU numbers is required"),
 ])
 def test_bad_os_scheduling_is_refused_by_name(priority, cpus, match):
     with pytest.raises(ParameterError, match=match):
