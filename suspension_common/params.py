@@ -61,10 +61,10 @@ def check_positive(name: str, value: Any, unit: str = "") -> float:
     --------
     >>> check_positive("sprung_mass_kg", 400, "kg")
     400.0
-    >>> check_positive("sprung_mass_kg", -1.0, "kg")
+    >>> check_positive("sprung_mass_kg", 0.0, "kg")
     Traceback (most recent call last):
         ...
-    suspension_common.errors.ParameterError: sprung_mass_kg = -1.0 kg is not allowed; it must be > 0
+    suspension_common.errors.ParameterError: sprung_mass_kg = 0.0 kg is not allowed; it must be > 0
     """
     x = check_finite(name, value)
     if x <= 0.0:

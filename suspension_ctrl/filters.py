@@ -21,11 +21,12 @@ class RecursiveFilter:
 
     Examples
     --------
-    y[n] = x[n] + 0.5 y[n-1] (one section [b0, b1, b2, a0, a1, a2]): its impulse response is 0.5^n:
+    y[n] = x[n] + y[n-1] - 0.25 y[n-2], one section [b0, b1, b2, a0, a1, a2] with a double
+    pole at 0.5: its impulse response is (n + 1) 0.5^n:
 
-    >>> f = RecursiveFilter([[1.0, 0.0, 0.0, 1.0, -0.5, 0.0]])
-    >>> [f.step(x) for x in (1.0, 0.0, 0.0, 0.0)]
-    [1.0, 0.5, 0.25, 0.125]
+    >>> f = RecursiveFilter([[1.0, 0.0, 0.0, 1.0, -1.0, 0.25]])
+    >>> [f.step(x) for x in (1.0, 0.0, 0.0, 0.0, 0.0)]
+    [1.0, 1.0, 0.75, 0.5, 0.3125]
     """
 
     __slots__ = ("_sections",)

@@ -39,8 +39,8 @@ def stamp(t_s: float) -> Time:
     >>> t = stamp(12.345678901)
     >>> t.sec, t.nanosec
     (12, 345678901)
-    >>> stamp(0.1 + 0.2).nanosec   # 0.30000000000000004 s
-    300000000
+    >>> stamp(1.001).nanosec   # 1.001e9 ns is 1000999999.9999999 in floating point
+    1000000
     """
     out = Time()
     set_stamp(out, t_s)
