@@ -20,7 +20,9 @@ from suspension_common.params import ParameterError, check_int, check_positive
 from ..plant.batch import MAX_GROUP_RUNS
 from .design import RunSpec, Study
 from .runs import batch_groups, batchable, run_chunk
+from .report import write_report
 from .store import ResultStore
+from .tuning import tune
 
 #: ``--scheduler`` values that are not an address.
 LOCAL, IN_PROCESS = "local", "inprocess"
@@ -92,7 +94,7 @@ class DaskExecutor:
 
         Closing the iterator early cancels the tasks not yet finished.
         """
-        from distributed import as_completed
+        from distributed import as_completed  # Dask's distributed (~0.3 s) only for a cluster, never in-process
 
         futures = [self.client.submit(fn, item, pure=False, retries=2) for item in items]
         try:
@@ -136,7 +138,7 @@ def open_executor(scheduler: str = LOCAL, workers: int | None = None):
     if scheduler == IN_PROCESS:
         yield InProcessExecutor()
         return
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # Dask's distributed (~0.3 s) only for a cluster
 
     if scheduler == LOCAL:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
@@ -298,14 +300,12 @@ def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers
         log(f"[study] {study.name}: {len(study.runs)} runs{' and a tuning' if optimize else ''} on "
             f"{executor.address}")
         if optimize:
-            from .tuning import tune
 
             ResultStore(out)   # creates the folder, or says why it cannot
             tuned = tune(study.optimize, study.plants[0], study.roads, executor, out, log)
             study = study.with_controllers([tuned])
         table = execute_study(study, out, executor, progress, log, chunk_sim_s)
     if report:
-        from .report import write_report
 
         log(f"[study] report: {write_report(study, table, out)}")
     return table

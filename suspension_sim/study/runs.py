@@ -13,6 +13,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from suspension_ctrl.registry import make_controller
 from ..analysis.metrics import compute_metrics
 from ..analysis.scenario_matrix import plant_reference
 from ..plant import kernel
@@ -20,6 +21,8 @@ from ..plant.batch import MAX_GROUP_RUNS, simulate_batch
 from ..plant.quarter_car import QuarterCarParams, road_time_grid
 from ..runner import Trajectory, run_offline
 from ..simulation import Simulation, sample_stamps
+from ..stress.component import load_component
+from ..stress.postprocess import analyse
 from .design import RunSpec, StressSpec, definition_digest
 
 #: Result columns after the factors: the stress and fatigue summary of the study's component.
@@ -49,7 +52,6 @@ def plant_of(run: RunSpec):
 
 @lru_cache(maxsize=None)
 def _component(name: str):
-    from ..stress.component import load_component
 
     return load_component(name)
 
@@ -132,8 +134,6 @@ def run_stepped(run: RunSpec) -> Trajectory:
     Trajectory
         The run's trajectory (:func:`suspension_sim.runner.run_offline`).
     """
-    from suspension_ctrl.registry import make_controller
-
     c = run.controller
     if c.is_constant:
         current_a = c.current_a
@@ -163,8 +163,6 @@ def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, 
         ``stress_component`` and :data:`STRESS_COLUMNS` (``peak_von_mises_pa`` in Pa,
         ``fatigue_damage_per_km`` in 1/km, the others dimensionless).
     """
-    from ..stress.postprocess import analyse
-
     params = plant_of(run)
     static_load_n, stroke_m = plant_reference(params)
     sc = run.scenario

@@ -10,110 +10,24 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
 
-from ..analysis.metrics import METRIC_INFO, compute_metrics
+from scipy.optimize import differential_evolution
+
+from suspension_common.params import unflatten
+from suspension_ctrl.registry import make_controller
+from ..analysis.metrics import compute_metrics
 from ..analysis.scenario_matrix import plant_reference
-from suspension_common.params import ParameterError, check_choice, check_int, check_positive, flatten, unflatten
-from .design import (ControllerSetting, PlantVariant, RoadCase, RunSpec, _ranges, check_keys, definition_digest,
-                     load_roads)
+from .design import ControllerSetting, PlantVariant, RoadCase, RunSpec, TuningSpec
 from .runs import plant_of, run_stepped
 
-OPTIMIZE_KEYS = ("preset", "ranges", "weights", "stroke_usage_max", "maxiter", "popsize", "seed", "roads")
 #: Penalty per unit of relative stroke-usage excess: large against costs of order 1.
 STROKE_PENALTY = 10.0
-
-
-@dataclass
-class TuningSpec:
-    """The parsed ``optimize`` section of a study.
-
-    Parameters
-    ----------
-    base : ControllerSetting
-        The preset's setting the search starts from.
-    ranges : dict of str to (float, float)
-        Law parameter -> [min, max] searched (units of the parameter).
-    weights : dict of str to float
-        Metric (:data:`.metrics.METRIC_INFO` key) -> weight of its normalised population mean in the cost.
-    stroke_usage_max : float
-        Mean stroke usage [-] above which the cost is penalised.
-    maxiter, popsize, seed : int
-        Differential-evolution generations, population size factor and seed.
-    roads : list of RoadCase or None
-        The population tuned on; None: the study's roads.
-    """
-
-    base: ControllerSetting            # the preset's setting the search starts from
-    ranges: dict[str, tuple[float, float]]
-    weights: dict[str, float]
-    stroke_usage_max: float
-    maxiter: int
-    popsize: int
-    seed: int
-    roads: list[RoadCase] | None       # None: the study's roads
-
-    def digest(self) -> str:
-        """Hash of the whole search (a ``tuning.json`` with the same digest is reused)."""
-        return definition_digest({"base": self.base.definition(), "ranges": self.ranges, "weights": self.weights,
-                                  "stroke": self.stroke_usage_max, "de": [self.maxiter, self.popsize, self.seed],
-                                  "roads": None if self.roads is None else [r.definition() for r in self.roads]})
-
-
-def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str) -> TuningSpec:
-    """Validate a study's ``optimize`` section.
-
-    Parameters
-    ----------
-    d : object
-        The section: ``preset``, ``ranges``, and optionally ``weights`` (default comfort and road
-        holding, 1 each), ``stroke_usage_max`` (default 1), ``maxiter`` (10), ``popsize`` (8),
-        ``seed`` (0) and ``roads`` (a roads section; default the study's).
-    controllers : sequence of ControllerSetting
-        The study's settings; ``preset`` must be one of their presets at its own values.
-    where : str
-        Name of the section in error messages.
-
-    Returns
-    -------
-    TuningSpec
-        The search.
-
-    Raises
-    ------
-    ParameterError
-        If ``d`` is not a mapping, has an unknown key, names a preset not in the study, a range of
-        a non-numeric or unknown parameter, an unknown metric, or a value out of range.
-    """
-    if not isinstance(d, Mapping):
-        raise ParameterError(f"{where} = {d!r} must be a mapping with keys {', '.join(OPTIMIZE_KEYS)}")
-    check_keys(d, OPTIMIZE_KEYS, where)
-    presets = {c.preset: c for c in controllers if c.preset and not c.factors}
-    preset = check_choice(f"{where}.preset", str(d.get("preset", "")), presets)
-    base = presets[preset]
-    ranges = _ranges(d.get("ranges", {}), f"{where}.ranges")
-    if not ranges:
-        raise ParameterError(f"{where}.ranges is empty; give [min, max] for at least one parameter")
-    own = dict(base.params)
-    for name in ranges:
-        if name not in own or isinstance(own[name], (bool, str, tuple)):
-            numeric = sorted(k for k, v in own.items() if isinstance(v, (int, float)) and not isinstance(v, bool))
-            raise ParameterError(f"{where}.ranges: '{name}' is not a numeric parameter of preset {preset}; "
-                                 f"numeric ones: {', '.join(numeric)}")
-    weights = {}
-    for name, w in flatten(d.get("weights", {"a_w_rms_mps2": 1.0, "tire_load_rms_ratio": 1.0})).items():
-        weights[check_choice(f"{where}.weights", name, METRIC_INFO)] = check_positive(f"{where}.weights.{name}", w)
-    roads = load_roads(d["roads"], f"{where}.roads") if "roads" in d else None
-    stroke_max = check_positive(f"{where}.stroke_usage_max", d.get("stroke_usage_max", 1.0))
-    return TuningSpec(base, ranges, weights, stroke_max,
-                      check_int(f"{where}.maxiter", d.get("maxiter", 10), 1, 10000),
-                      check_int(f"{where}.popsize", d.get("popsize", 8), 2, 1000),
-                      check_int(f"{where}.seed", d.get("seed", 0), 0, 2 ** 31 - 1), roads)
 
 
 def setting_with(base: ControllerSetting, values: Mapping[str, float], label: str) -> ControllerSetting:
@@ -138,8 +52,6 @@ def setting_with(base: ControllerSetting, values: Mapping[str, float], label: st
     ParameterError
         If the law refuses the values.
     """
-    from suspension_ctrl.registry import make_controller
-
     params = {**dict(base.params), **values}
     make_controller(base.strategy, params, base.control_period_s)
     return replace(base, label=label, params=tuple(sorted(params.items())), factors=tuple(values.items()))
@@ -229,8 +141,6 @@ def tune(spec: TuningSpec, plant: PlantVariant, roads: Sequence[RoadCase], execu
     ControllerSetting
         The tuned setting, labelled ``"<preset> (tuned)"``.
     """
-    from scipy.optimize import differential_evolution
-
     roads = spec.roads if spec.roads is not None else list(roads)
     objective = Objective(spec, plant, roads)
     record_path = out_dir / "tuning.json"
