@@ -54,7 +54,8 @@ def test_interval_helpers():
 @pytest.mark.slow
 def test_script_reproduces_the_shipped_feb_bands():
     """scripts/derive_feb_bands.py on the default grid and sedan_mr prints the very soft bands
-    config/controllers/feb.yaml ships (its comment says they come from there)."""
+    config/controllers/feb.yaml ships (its comment says they come from there).
+    """
     script = Path(__file__).resolve().parent.parent / "scripts" / "derive_feb_bands.py"
     done = subprocess.run([sys.executable, str(script), "--no-progress"], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

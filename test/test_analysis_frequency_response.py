@@ -139,7 +139,8 @@ def two_dof_response(f_hz, m_s, m_u, k_s, k_t, c_s):
 def test_freq_response_tool_end_to_end_on_a_linear_plant(tmp_path):
     """The installed tool, a small grid, a linear plant: the open-loop CSV (every current) and
     the closed-loop CSV (a controller whose current the linear damper ignores) both give the
-    analytic transfer function, gain and phase; the report and its plots are written."""
+    analytic transfer function, gain and phase; the report and its plots are written.
+    """
     (tmp_path / "linear.yaml").write_text(LINEAR_SEDAN_YAML)
     (tmp_path / "grid.yaml").write_text(SMALL_GRID_YAML)
     tool = Path(sys.executable).with_name("suspension_freq_response")

@@ -1,5 +1,6 @@
 """Estimators inside the controllers: FEB frequency estimate and band switching, and the
-band-limited integration of the body accelerometer, against the analytic truth of sinusoids."""
+band-limited integration of the body accelerometer, against the analytic truth of sinusoids.
+"""
 import math
 from types import SimpleNamespace
 
@@ -90,7 +91,8 @@ def run_filter(filt, x):
 def test_body_velocity_and_position_follow_a_sinusoid_above_cutoff(cutoff_hz, f_hz):
     """Body motion z = Z sin(w t): the estimates follow w Z cos(w t) and Z sin(w t) with the
     documented relative error sqrt(2) w_c / w (velocity) and 2 w_c / w (position); the
-    amplitude itself is within 1 %."""
+    amplitude itself is within 1 %.
+    """
     w, wc, z_amp = 2 * math.pi * f_hz, 2 * math.pi * cutoff_hz, 0.02
     t = np.arange(1, int(12.0 / (0.7 * wc) / DT) + 1) * DT  # 12 time constants of the high-pass
     accel = -z_amp * w * w * np.sin(w * t)
@@ -116,7 +118,8 @@ def test_accelerometer_offset_gives_no_velocity_drift():
 
 def test_mix1_estimated_velocity_is_published_and_tracks_truth():
     """Mix-1 integrates the accelerometer itself; its estimate matches the true velocity of a
-    2 Hz body motion (cut-off 0.5 Hz here for a short run) to the documented error."""
+    2 Hz body motion (cut-off 0.5 Hz here for a short run) to the documented error.
+    """
     f_hz, z_amp, cutoff_hz = 2.0, 0.01, 0.5
     w = 2 * math.pi * f_hz
     c = make_controller("mix1", {"integrator_cutoff_hz": cutoff_hz}, DT)
@@ -137,8 +140,9 @@ def test_integrator_refuses_cutoff_near_nyquist():
 
 
 def test_band_pass_edges_one_rounding_apart_are_refused_by_name():
-    """lo < hi, yet lo/(fs/2) == hi/(fs/2): SciPy cannot design the filter; the user gets a
-    ParameterError naming both edges (found by the fuzz test), not a ValueError."""
+    """With lo < hi, yet lo/(fs/2) == hi/(fs/2): SciPy cannot design the filter; the user gets a
+    ParameterError naming both edges (found by the fuzz test), not a ValueError.
+    """
     from suspension_common.params import ParameterError
 
     lo, hi = 3.97162513923631, 3.9716251392363104

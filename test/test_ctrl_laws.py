@@ -1,5 +1,6 @@
 """Control laws against hand-computed states on both sides of every switching condition,
-the fail-safe wrapper, the registry and the presets."""
+the fail-safe wrapper, the registry and the presets.
+"""
 import math
 import subprocess
 import sys
@@ -72,7 +73,7 @@ def test_switching_function_values():
 
 
 def test_groundhook_wheel_velocity_from_deflection_rate():
-    """zu' = zs' - z_def': with zs' = 0 (at rest, estimate 0) zu' = -z_def', so -zu' z_def' = z_def'^2 > 0."""
+    """Here zu' = zs' - z_def': with zs' = 0 (at rest, estimate 0) zu' = -z_def', so -zu' z_def' = z_def'^2 > 0."""
     assert decide("groundhook", None, v_def_mps=0.1).mode == MODE_HARD
     assert decide("groundhook", None, v_def_mps=-0.1).mode == MODE_HARD
 
@@ -133,7 +134,8 @@ def test_plausible_range_is_closed_and_per_field(strategy):
 def test_sensor_range_specs_cover_every_signal_and_match_the_presets():
     """Each signal a law may read has a min and a max with a description and a unit; the
     defaults are symmetric and lie in their own spec range; every preset that sets a range
-    sets the documented default (docs/controllers.md lists the defaults)."""
+    sets the documented default (docs/controllers.md lists the defaults).
+    """
     names = [s.name for s in controller_specs()]
     assert len(names) == len(set(names))
     by_name = {s.name: s for s in RANGE_SPECS}

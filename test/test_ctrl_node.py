@@ -1,5 +1,6 @@
 """Controller node in-process: a test publisher drives it, commands are checked; run-time
-strategy change and refused parameters through the real SetParameters service; fail-safe."""
+strategy change and refused parameters through the real SetParameters service; fail-safe.
+"""
 import math
 import time
 
@@ -204,7 +205,8 @@ def test_any_message_field_values_give_a_valid_command(rig, started, strategy):
     """Fuzz through the node: arbitrary floats (NaN, inf, huge, subnormal) in every signal
     field of the states -> every state answered, the current finite and in [i_min_a,
     i_max_a], a valid mode, fail-safe and counted exactly when a field the law reads is
-    non-finite or outside the node's sensor_range parameters."""
+    non-finite or outside the node's sensor_range parameters.
+    """
     node = started(strategy, use_true_velocity=strategy in ("skyhook", "groundhook"))
     uses = node._controller.law.uses
     bounds = {f: (node.get_parameter(f"sensor_range.{f}.min").value, node.get_parameter(f"sensor_range.{f}.max").value)

@@ -139,7 +139,8 @@ def test_a_malformed_csv_is_a_one_line_error(tmp_path):
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory, traj):
     """The run as the recorder would hold it: states, the command answering each, a status
-    every 100 steps and /clock; log time = T0 + 1 ms per step + a little per topic."""
+    every 100 steps and /clock; log time = T0 + 1 ms per step + a little per topic.
+    """
     path = tmp_path_factory.mktemp("bag") / "run"
     rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])
     with BagWriter(path) as writer:

@@ -1,5 +1,6 @@
 """Frame elements against beam theory: the SPEC's Timoshenko validation beam (statics; its frequencies
-are in test_fe_timoshenko_frequencies.py), cantilevers, slenderness."""
+are in test_fe_timoshenko_frequencies.py), cantilevers, slenderness.
+"""
 import numpy as np
 import pytest
 
@@ -61,7 +62,8 @@ def test_cantilever_frequencies_euler_bernoulli():
 
 def test_timoshenko_tends_to_euler_bernoulli_when_slender():
     """First-mode ratio Timoshenko / Euler-Bernoulli (with rotary inertia rho I on w': the
-    Rayleigh beam), against theory at L/h = 2.5: sqrt(E I k^4 / (rho A + rho I k^2)), k = pi / L."""
+    Rayleigh beam), against theory at L/h = 2.5: sqrt(E I k^4 / (rho A + rho I k^2)), k = pi / L.
+    """
     ratios = []
     for length in (1.0, 4.0, 16.0):
         f = {}

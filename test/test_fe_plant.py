@@ -58,7 +58,8 @@ def test_factory_picks_the_plant_and_the_shipped_scenarios_run():
 def test_near_rigid_links_match_the_rigid_link_quarter_car(tmp_path, current_a):
     """Links and joints 1000x stiffer and massless, all unsprung mass (45 kg) at the wheel
     centre and no structural damping: the FE corner is then the quarter car of
-    wishbone.yaml (motion ratio 0.5). Both carry the same MR damper over a 50 mm bump."""
+    wishbone.yaml (motion ratio 0.5). Both carry the same MR damper over a 50 mm bump.
+    """
     model = write_model(tmp_path, {"fe_model": {
         "base": "wishbone_flexible", "name": "wishbone_near_rigid",
         "materials": {"link": {"E_pa": 210e12, "rho_kgpm3": 0.0}, "axle": {"E_pa": 1050e12, "rho_kgpm3": 0.0},
@@ -110,7 +111,8 @@ def _energy_j(sim):
 def test_undamped_free_vibration_keeps_its_energy(tmp_path, model, damping, conserved):
     """Passive zero-rate damper, bilateral tire, no stops: after a short bump the corner
     vibrates freely; with no damping Newmark (gamma 1/2, beta 1/4) keeps the energy to
-    rounding, each damping option (modal, Rayleigh, viscoelastic links) dissipates it."""
+    rounding, each damping option (modal, Rayleigh, viscoelastic links) dissipates it.
+    """
     preset = write_preset(tmp_path, model=model, damping=damping, tire={"lift_off": False},
                           damper={"type": "linear", "damping_n_s_per_m": 0.0},
                           end_stops={"enabled": False, "stroke_m": 0.1, "rate_n_per_m": 0.0})
@@ -134,7 +136,8 @@ def test_undamped_free_vibration_keeps_its_energy(tmp_path, model, damping, cons
 def test_static_stress_at_the_strut_mount_matches_hand_statics():
     """At rest the lower arm is a beam pinned at the inner pivot, loaded up at the ball
     joint by the wheel load less the outboard weight (upper arm: a horizontal two-force
-    link) and held by the strut at mid-arm: M = V a at the strut mount, sigma = M c / I."""
+    link) and held by the strut at mid-arm: M = V a at the strut mount, sigma = M c / I.
+    """
     sim = make_simulation(load_scenario("wishbone_fe_bump"))
     names, axial, bending, shear, vm = sim.stresses()
     m, g = sim.model, sim.params.gravity_mps2

@@ -33,7 +33,8 @@ ENDS = {"simply_supported": ("pinned", "roller"), "cantilever": ("clamped", "fre
 def ss_frequencies_hz(length_m, n_modes=3):
     """Lowest natural frequencies of the simply supported Timoshenko beam: for w = W sin kx,
     psi = P cos kx (k = n pi / L), rho A rho I / (kGA) w^4 - (rho A + rho I k^2
-    + rho A E I k^2 / (kGA)) w^2 + E I k^4 = 0, both roots; n = 0 leaves w^2 = kGA / (rho I)."""
+    + rho A E I k^2 / (kGA)) w^2 + E I k^4 = 0, both roots; n = 0 leaves w^2 = kGA / (rho I).
+    """
     kga = KAPPA * G * A
     w2 = [kga / (RHO * INERTIA_M4)]
     for n in range(1, n_modes + 1):
@@ -51,7 +52,8 @@ def cantilever_equation(w_radps, length_m):
     r^2 = I / (A L^2), s^2 = E I / (kGA L^2):
     2 + (b^2 (r^2 - s^2)^2 + 2) cosh(b alpha) cos(b beta)
       - b (r^2 + s^2) / sqrt(1 - b^2 r^2 s^2) sinh(b alpha) sin(b beta) = 0.
-    Above the cut-off b r s = 1 alpha turns imaginary; complex arithmetic keeps one real form."""
+    Above the cut-off b r s = 1 alpha turns imaginary; complex arithmetic keeps one real form.
+    """
     b = np.sqrt(RHO * A * w_radps ** 2 * length_m ** 4 / (E * INERTIA_M4))
     r2, s2 = INERTIA_M4 / (A * length_m ** 2), E * INERTIA_M4 / (KAPPA * G * A * length_m ** 2)
     root = np.sqrt((r2 - s2) ** 2 + 4 / b ** 2 + 0j)
@@ -79,7 +81,8 @@ EXACT = {"simply_supported": ss_frequencies_hz, "cantilever": cantilever_frequen
 
 def fe_bending_frequencies_hz(length_m, n_elements, ends, n_modes=3):
     """Lowest frequencies of the (v, theta) block: for a beam along x it is exactly
-    decoupled from the axial DOFs, so no mode needs classifying."""
+    decoupled from the axial DOFs, so no mode needs classifying.
+    """
     m = straight_beam(length_m, n_elements, MAT, SEC, "timoshenko", *ENDS[ends])
     bending = m.free_dofs % 3 != 0
     K = m.reduce(m.stiffness()).toarray()[np.ix_(bending, bending)]
@@ -93,7 +96,8 @@ def fe_bending_frequencies_hz(length_m, n_elements, ends, n_modes=3):
 def test_bending_frequencies_converge_to_timoshenko_theory(ends, slenderness):
     """Modes 1-3: above the exact value at every mesh (Ritz bound), the error falling under
     each mesh halving, by at least 3.5x from 16 to 32 elements (second order), and at 32
-    elements within 0.015 % (mode 1) and 0.25 % (modes 2, 3) for L/h = 20 ... 2."""
+    elements within 0.015 % (mode 1) and 0.25 % (modes 2, 3) for L/h = 20 ... 2.
+    """
     length = slenderness * H
     exact = EXACT[ends](length)
     err = np.array([fe_bending_frequencies_hz(length, n, ends) / exact - 1.0 for n in MESHES])
@@ -117,7 +121,7 @@ def test_spec_beam_frequencies_match_timoshenko_theory():
 
 
 def test_euler_bernoulli_limit_is_the_hermite_mass():
-    """phi = 0 gives the cubic Hermite consistent mass plus rho I int N'^T N' dx, bit for bit."""
+    """A shear parameter phi = 0 gives the cubic Hermite consistent mass plus rho I int N'^T N' dx, bit for bit."""
     sec, L = section_from_params(SEC), 0.7
     m = RHO * A * L
     hermite = m / 420.0 * np.array([[156.0, 22 * L, 54.0, -13 * L], [22 * L, 4 * L * L, 13 * L, -3 * L * L],

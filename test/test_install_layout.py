@@ -99,7 +99,8 @@ def test_every_offline_tool_answers_help():
 @pytest.mark.ros
 def test_every_per_law_executable_starts_declares_its_law_and_stops_on_sigint():
     """lib/semiactive_suspension/<law>_controller, as `ros2 run` starts it: the node's
-    strategy parameter (asked over ROS) is its law, and SIGINT ends it with status 0."""
+    strategy parameter (asked over ROS) is its law, and SIGINT ends it with status 0.
+    """
     procs = {law: subprocess.Popen([str(PREFIX / "lib" / PACKAGE / f"{law}_controller"), "--ros-args",
                                     "-r", f"__node:=exe_{law}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                    text=True) for law in STRATEGIES}

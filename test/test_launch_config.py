@@ -97,7 +97,8 @@ def _launch_tree():
 
 def test_the_launch_ends_with_the_run_unless_kept_alive():
     """A handler shuts the launch down when the recorder exits, unless keep_alive; the
-    simulator's shutdown_on_finish is the negation of keep_alive (default false)."""
+    simulator's shutdown_on_finish is the negation of keep_alive (default false).
+    """
     tree = _launch_tree()
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
     args = {c.args[0].value: keywords(c) for c in calls if getattr(c.func, "id", "") == "DeclareLaunchArgument"}
@@ -135,7 +136,8 @@ def test_the_launch_ends_with_the_run_unless_kept_alive():
 def test_the_nodes_of_the_launch_end_by_themselves_after_the_run(tmp_path):
     """What the launch relies on, with the launch's params file: the simulator (with
     shutdown_on_finish, as the launch sets it) and the recorder exit 0 after the run, the
-    bag complete; only the controller is left for the launch's shutdown."""
+    bag complete; only the controller is left for the launch's shutdown.
+    """
     import signal
     import subprocess
     import sys

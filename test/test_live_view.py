@@ -99,7 +99,8 @@ WIRE: dict[str, list[bytes]] = {}
 @pytest.fixture
 def loop():
     """(context, publisher node, publishers by topic) on a private graph; the node also keeps
-    the wire bytes of every message (WIRE), the truth for "forwarded unchanged"."""
+    the wire bytes of every message (WIRE), the truth for "forwarded unchanged".
+    """
     WIRE.clear()
     with ros_context() as context:
         node = rclpy.create_node("fake_loop", context=context)
@@ -117,7 +118,8 @@ def loop():
 @contextmanager
 def live_view(context, node, pubs, **params):
     """The live view on a free port, matched with the publishers, and a client subscribed
-    to every channel: (view, executor, client)."""
+    to every channel: (view, executor, client).
+    """
     overrides = [Parameter("port", value=0)] + [Parameter(k, value=v) for k, v in params.items()]
     view = LiveViewNode(context=context, parameter_overrides=overrides)
     executor = make_executor(context, node, view)

@@ -78,7 +78,7 @@ def test_mr_force_in_simulation_is_vertical_law_at_the_state():
 
 @numba.njit
 def _worst_tanh_ulp(x):
-    """max over x of |kernel.tanh - libm tanh| in ulp of the libm value, and where."""
+    """The largest |kernel.tanh - libm tanh| over x, in ulp of the libm value, and where."""
     worst, at = 0.0, 0.0
     for v in x:
         ref = np.tanh(v)               # scalar np.tanh in numba is the libm call

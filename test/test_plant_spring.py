@@ -1,5 +1,6 @@
 """Force-deflection table springs: interpolation, extrapolation, and the table through the
-integrators (stepped and batched), against the constant-rate spring as truth."""
+integrators (stepped and batched), against the constant-rate spring as truth.
+"""
 import dataclasses
 
 import numpy as np

@@ -64,7 +64,8 @@ class FakeSimulator:
 @contextmanager
 def recorder_with_fake_simulator(tmp_path, extra=(), grace_s=0.2):
     """A recorder writing ``tmp_path/run`` and a fake simulator matched to it, in one executor:
-    yields (bag path, recorder, simulator, executor)."""
+    yields (bag path, recorder, simulator, executor).
+    """
     out = tmp_path / "run"
     with ros_context() as ctx:
         rec = recorder_node.RecorderNode(context=ctx, parameter_overrides=[
@@ -284,7 +285,8 @@ def test_sigterm_and_sigint_finalise_the_bag(tmp_path, sig):
 
 def test_records_a_lockstep_run_of_the_suite_and_rerun_reproduces_it(tmp_path):
     """Simulator + controller node + recorder: the bag closes on FINISHED, nothing is lost,
-    and re-running the states through the same (deterministic) law gives the same commands."""
+    and re-running the states through the same (deterministic) law gives the same commands.
+    """
     from suspension_ctrl.nodes import controller_node
     from suspension_ctrl.registry import controller_from_preset
     from suspension_sim.nodes import simulator_node

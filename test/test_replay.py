@@ -116,7 +116,8 @@ def test_replay_options_are_validated(bag):
 
 class TinyLaw:
     """A deterministic law with memory (so order matters): a discrete skyhook-like switch
-    on a first-order filtered body velocity."""
+    on a first-order filtered body velocity.
+    """
 
     def __init__(self):
         self.v_filtered = 0.0
@@ -230,7 +231,8 @@ def _qos_of(profile):
 @pytest.mark.ros
 def test_replay_publishes_each_topic_with_its_recorded_qos(tmp_path):
     """rosbag2's play rule: reliable only if every recorded publisher was, transient-local
-    (latched) only if every one was; no recorded profile: reliable + volatile."""
+    (latched) only if every one was; no recorded profile: reliable + volatile.
+    """
     best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
     recorded = {"/latched": (SimStatus, STATUS_QOS), "/lossy": (SuspensionState, best_effort),
                 "/mixed": (DamperCommand, [CONTROL_QOS, best_effort]), "/unrecorded": (DamperCommand, None)}

@@ -110,7 +110,8 @@ ISO8608_GD_N0_M3 = dict(zip("ABCDEFGH", np.array([16, 64, 256, 1024, 4096, 16384
 
 def test_iso8608_one_seed_doubles_the_height_exactly_per_class():
     """Gd scales by 4 per class and the phases come from the seed alone: every height doubles
-    exactly (powers of two are exact in binary floating point), so does the RMS."""
+    exactly (powers of two are exact in binary floating point), so does the RMS.
+    """
     x = np.arange(0.0, 300.0, 0.013)
     heights = [ISO8608Road(c, seed=4).height_m(x) for c in "ABCDEFGH"]
     for lower, upper in zip(heights[:-1], heights[1:]):
@@ -124,7 +125,8 @@ def test_iso8608_rms_matches_the_integral_of_the_class_line(iso_class):
     whole number of cycles, so on the grid nodes the cosines are orthogonal and the mean
     square is sum a_i^2 / 2 = sum Gd(n_i) dn for any phases: the midpoint rule of the
     integral of Gd over the band. Its error for the convex n^-2 line is bounded by the number
-    of components: 0 <= integral - sum <= dn^2/24 (dn f''(n_min) + f'(n_max) - f'(n_min))."""
+    of components: 0 <= integral - sum <= dn^2/24 (dn f''(n_min) + f'(n_max) - f'(n_min)).
+    """
     n_min, dn, n_components = 0.02, 0.002, 1400
     n_max = n_min + n_components * dn
     road = ISO8608Road(iso_class, seed=9, n_min_cpm=n_min, n_max_cpm=n_max, n_components=n_components,

@@ -37,7 +37,7 @@ def ament_prefix(monkeypatch):
 
 
 def walked_files(share: Path) -> dict[Path, Path]:
-    """relative path -> path of every file os.walk sees under ``share`` (no link following)."""
+    """Relative path -> path of every file os.walk sees under ``share`` (no link following)."""
     found = {}
     for top, _dirs, names in os.walk(share):
         for name in names:
@@ -81,7 +81,8 @@ def test_package_prefix_and_share_directory_are_the_venv(ament_prefix):
 
 def test_params_files_by_path_under_share_config(ament_prefix):
     """The launch file's default params file and the README's --params-file paths load,
-    with the same content as the config the nodes read."""
+    with the same content as the config the nodes read.
+    """
     get_prefix, _ = ament_prefix
     config = Path(get_prefix(PACKAGE)) / "share" / PACKAGE / "config"
     loop = load_params_file(config / "loop.yaml", node="simulator")

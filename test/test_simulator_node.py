@@ -78,7 +78,8 @@ def test_lockstep_over_ros_equals_offline_runner_bit_for_bit(graph, strategy):
 def test_bad_commands_are_rejected_counted_and_never_crash(graph):
     """A test controller answers each state with NaN, inf, an out-of-range current and a wrong
     seq before the valid answer: exactly those are counted, and the run equals the offline
-    run with the valid constant current."""
+    run with the valid constant current.
+    """
     executor, add, probe, states, statuses = graph
     sim = add(simulator(duration_s=0.2))
     pub = probe.create_publisher(DamperCommand, COMMAND_TOPIC, CONTROL_QOS)
@@ -125,7 +126,8 @@ def test_runtime_strategy_swap_through_parameter_service(graph):
 def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
     """The controller's own executor stops (a hung ECU); once it is gone from the graph (its
     executor shut down: the process killed), a new controller takes over. While the hung
-    one is still on the graph, the run stays locked onto it (test/faults/test_shared_graph.py)."""
+    one is still on the graph, the run stays locked onto it (test/faults/test_shared_graph.py).
+    """
     executor, add, probe, states, statuses = graph
     timeout_s = 0.5   # generous: the two executors take turns on a loaded machine
     sim = add(simulator(duration_s=1.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.0))
@@ -154,7 +156,8 @@ def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
 def test_status_keeps_coming_on_the_wall_clock_while_the_loop_waits(graph):
     """The periodic status runs on the wall clock: a lockstep loop whose controller never
     answers (and whose fail-safe is far off) still reports, at status_period_s (median
-    interval between arrivals within a factor 3 either way: the executor takes turns)."""
+    interval between arrivals within a factor 3 either way: the executor takes turns).
+    """
     executor, add, probe, states, statuses = graph
     period_s = 0.05
     sim = add(simulator(duration_s=1.0, command_timeout_s=30.0, status_period_s=period_s, wait_for_subscribers=1))
@@ -198,7 +201,8 @@ def test_realtime_keeps_its_factor_free_runs_faster_and_both_hold_commands(graph
     the test's wall clock; free mode (a reset of the same simulator) makes more steps per
     wall second than that. Both hold the latest command (zero-order hold): every applied
     current is one the controller sent, some steps apply an older one, none waits long
-    enough for the fail-safe, whose current (0.77 A) the controller never sends."""
+    enough for the fail-safe, whose current (0.77 A) the controller never sends.
+    """
     executor, add, probe, states, statuses = graph
     rtf, duration_s, failsafe_a = 4.0, 2.0, 0.77
     sim = add(simulator(duration_s=duration_s, mode="realtime", real_time_factor=rtf,

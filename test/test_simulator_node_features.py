@@ -47,7 +47,8 @@ def reset(executor, probe):
 def test_clock_carries_the_states_time_only_when_asked(graph, publish_clock):
     """/clock (best effort, depth 1: a slow reader may miss some) says the time of the state
     just published: each clock is a state's stamp, in order, the last one the end of the run.
-    publish_clock false: none at all, although /clock has a subscriber."""
+    publish_clock false: none at all, although /clock has a subscriber.
+    """
     executor, add, probe, states, statuses = graph
     clocks = Collector(probe, Clock, CLOCK_TOPIC, CLOCK_QOS)
     sim = add(simulator(duration_s=0.3, publish_clock=publish_clock))
@@ -72,7 +73,8 @@ def test_deadline_misses_counted_when_realtime_cannot_keep_up_and_never_in_locks
     """Realtime at RTF 50 asks for a step every 20 us of wall time, which Python on this
     machine cannot keep: steps start late and are counted (at most one per step). Lockstep
     has no deadlines. Either way the status RTF is simulated over the test's wall time
-    within a factor 2 (the test starts its clock at the first state)."""
+    within a factor 2 (the test starts its clock at the first state).
+    """
     executor, add, probe, states, statuses = graph
     duration_s = 1.0
     sim = add(simulator(duration_s=duration_s, mode=mode, real_time_factor=50.0))
@@ -94,7 +96,8 @@ def test_failsafe_current_beyond_the_plant_range_is_clamped_counted_and_explaine
     """A plant whose damper takes at most 1 A, a matched but silent controller and a 2 A
     fail-safe: every one of the 200 steps applies the fail-safe, clamped to 1 A, so
     current_clamps = 200 and every state's applied command is 1 A; the status message says
-    why the fail-safe engaged. A reset with a controller that answers clears the message."""
+    why the fail-safe engaged. A reset with a controller that answers clears the message.
+    """
     executor, add, probe, states, statuses = graph
     preset = yaml.safe_load(config_path("presets", "sedan_mr.yaml").read_text())
     preset["/**"]["ros__parameters"]["damper"]["current_max_a"] = 1.0
@@ -128,7 +131,8 @@ def test_failsafe_current_beyond_the_plant_range_is_clamped_counted_and_explaine
 def test_free_mode_reads_commands_only_between_batches_of_free_batch_steps(graph):
     """Free mode runs free_batch_steps steps per executor turn and reads commands between
     turns, so the held current changes only at batch boundaries (steps 0, B, 2B, ...). A test
-    controller answers state k with k mA, so the current would change at every read."""
+    controller answers state k with k mA, so the current would change at every read.
+    """
     executor, add, probe, states, statuses = graph
     batch = 37
     sim = add(simulator(duration_s=1.0, mode="free", free_batch_steps=batch))
@@ -148,7 +152,8 @@ def test_steps_before_the_first_command_apply_the_failsafe_current_without_a_tim
     """Free mode never waits, so its first batch runs before a controller (here one not
     spun yet, as in another process) can answer: those steps apply the fail-safe current,
     but command_timeout_s has not passed, so it is no timeout and the fail-safe is not
-    engaged; the commands then take over."""
+    engaged; the commands then take over.
+    """
     executor, add, probe, states, statuses = graph
     failsafe_a, batch = 0.77, 50
     sim = add(simulator(duration_s=0.5, mode="free", failsafe_current_a=failsafe_a, free_batch_steps=batch))
@@ -179,7 +184,8 @@ def test_free_mode_with_no_command_at_all_engages_the_failsafe_after_the_timeout
 
 def test_wait_for_subscribers_zero_starts_at_once_on_an_empty_graph():
     """No subscriber and no controller: wait_for_subscribers 0 starts (and, in free mode,
-    finishes) anyway; the default 1 keeps waiting."""
+    finishes) anyway; the default 1 keeps waiting.
+    """
     executor = EventsExecutor()
     nodes = {n: simulator_node.SimulatorNode(parameter_overrides=[
         Parameter("duration_s", value=0.1), Parameter("mode", value="free"), Parameter("wait_for_subscribers", value=n),
@@ -217,7 +223,8 @@ def test_scenario_parameter_changed_while_running_applies_at_the_next_reset(grap
 # --- parameter descriptors ----------------------------------------------------------------
 def assert_descriptors_match(node, specs):
     """Every parameter the node declares (but those every rclpy node has) has a spec and a
-    non-empty description starting with the spec's; numbers carry the spec's range."""
+    non-empty description starting with the spec's; numbers carry the spec's range.
+    """
     by_name = {s.name: s for s in specs}
     bare = rclpy.create_node("bare", context=node.context)
     declared = set(node._parameters) - set(bare._parameters)

@@ -15,8 +15,9 @@ WRITTEN = [VENV / ".bootstrap", SITE / "suspension_msgs", VENV / "lib" / "semiac
 
 
 def snapshot() -> dict[str, tuple]:
-    """relative path -> (link target or content hash, mtime, mode) of every entry under WRITTEN,
-    symlinks not followed; Python's byte-code caches are not bootstrap's."""
+    """Relative path -> (link target or content hash, mtime, mode) of every entry under WRITTEN,
+    symlinks not followed; Python's byte-code caches are not bootstrap's.
+    """
     out = {}
     for top in WRITTEN:
         entries = [top] + ([Path(d) / n for d, dirs, names in os.walk(top) for n in dirs + names]

@@ -98,7 +98,8 @@ def test_a_burst_of_outliers_gives_failsafe_for_exactly_those_steps(stream, conf
 def test_without_the_range_check_the_outlier_lingers(stream):
     """Negative control (the issue's report): with the a_s range opened up to 1e4 m/s^2 a
     single 1e3 m/s^2 sample enters Skyhook's velocity integrator, and its commands still
-    differ from the reference's seconds later."""
+    differ from the reference's seconds later.
+    """
     wide = {"sensor_range": {"a_s_mps2": {"min": -1e4, "max": 1e4}}}
     samples = list(stream)
     samples[OUTLIER_K] = {**stream[OUTLIER_K], "a_s_mps2": 1e3}

@@ -1,5 +1,6 @@
 """Ctrl-C in any long-running tool: a one-line 'interrupted', exit status 130, no traceback
-(the study also says how to resume); a bad value: one line, exit status 2."""
+(the study also says how to resume); a bad value: one line, exit status 2.
+"""
 import signal
 import subprocess
 import sys

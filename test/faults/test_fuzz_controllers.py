@@ -42,7 +42,8 @@ def spec_values(spec: ParamSpec):
 @st.composite
 def valid_params(draw, strategy):
     """Every parameter of the law and the sensor ranges, each from its spec, the ones bound
-    to each other drawn so that the set is valid (a refusal is then a failure)."""
+    to each other drawn so that the set is valid (a refusal is then a failure).
+    """
     specs = {s.name: s for s in law_specs(strategy) + RANGE_SPECS}
     values = {name: draw(spec_values(s)) for name, s in specs.items() if not isinstance(s.default, list)}
     i_min = draw(st.floats(0.0, 10.0, exclude_max=True))
@@ -70,7 +71,8 @@ def valid_params(draw, strategy):
 
 def invalid(sample: dict, params: dict, uses) -> bool:
     """The truth the guard must follow, from the drawn values: any signal read non-finite or
-    outside its range, or a dt_s outside the control periods."""
+    outside its range, or a dt_s outside the control periods.
+    """
     lo, hi = CONTROL_PERIOD_RANGE_S
     if not (math.isfinite(sample["dt_s"]) and lo <= sample["dt_s"] <= hi):
         return True
@@ -114,7 +116,8 @@ ANY_VALUE = st.one_of(st.floats(), st.sampled_from(SPECIAL), st.integers(-2 ** 7
 def test_any_parameter_value_is_accepted_or_refused_by_name(data):
     """Whatever value a user gives any controller parameter (a params file, ``-p``, a set
     while running), it is either accepted, and then every law builds and steps with it, or
-    refused with a ParameterError naming the parameter; nothing else escapes."""
+    refused with a ParameterError naming the parameter; nothing else escapes.
+    """
     spec = data.draw(st.sampled_from(controller_specs()), label="parameter")
     value = data.draw(st.one_of(ANY_VALUE, spec_values(spec) if not isinstance(spec.default, list) else ANY_VALUE),
                       label="value")
@@ -143,7 +146,8 @@ PRESETS = st.one_of(
 @given(doc=PRESETS)
 def test_any_preset_file_builds_a_controller_or_fails_in_one_line_naming_it(tmp_path_factory, doc):
     """A controller preset of any structure and values: a controller, or one ParameterError
-    line that starts with the file's name."""
+    line that starts with the file's name.
+    """
     path = tmp_path_factory.mktemp("preset") / "preset.yaml"
     path.write_text(yaml.safe_dump(doc))
     try:

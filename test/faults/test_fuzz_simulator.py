@@ -38,7 +38,8 @@ COUNTERS = ("commands_accepted", "commands_rejected_invalid", "commands_rejected
 @pytest.fixture
 def loop():
     """A lockstep simulator that runs with no controller and a far-off fail-safe, and a probe
-    (one per test: hypothesis's examples share it)."""
+    (one per test: hypothesis's examples share it).
+    """
     executor = EventsExecutor()
     sim = SimulatorNode(parameter_overrides=[Parameter("wait_for_subscribers", value=0),
                                              Parameter("duration_s", value=1e4),

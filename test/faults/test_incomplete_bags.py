@@ -45,7 +45,8 @@ def run():
 
 def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISHED, end_run_id=0, close=True):
     """Bag of ``run``: every state and its command, except seqs in ``skip`` and after ``last_state``;
-    status RUNNING then ``end`` with step = the run's real step count."""
+    status RUNNING then ``end`` with step = the run's real step count.
+    """
     rows, plant = run
     steps = len(rows) - 1
     bag = BagWriter(path)

@@ -105,7 +105,8 @@ def test_ctrl_c_ends_a_waiting_rerun_quietly(tmp_path):
 
 def test_ctrl_c_while_a_node_is_still_starting_ends_quietly_with_130():
     """run_node (every node executable): Ctrl-C before the node is up (here: inside its
-    constructor) is no traceback, and the status says 'interrupted' (128 + SIGINT)."""
+    constructor) is no traceback, and the status says 'interrupted' (128 + SIGINT).
+    """
     code = ("import sys; from suspension_common.ros.spin import run_node\n"
             "def factory():\n    raise KeyboardInterrupt\n"
             "sys.exit(run_node(factory, ['simulator']))")

@@ -26,7 +26,8 @@ HANG_S = 20.0  # only bounds a hang
 
 def record(tmp_path, script, *extra):
     """Recorder and fake simulator in one executor; ``script(sim, spin, recorder)`` plays the
-    run. Returns (bag path, custom_data of its metadata.yaml, the recorder)."""
+    run. Returns (bag path, custom_data of its metadata.yaml, the recorder).
+    """
     with recorder_with_fake_simulator(tmp_path, extra, grace_s=0.1) as (out, rec, sim, executor):
         def spin(condition=lambda: False, timeout_s=0.2):
             return spin_until(executor, condition, timeout_s)

@@ -1,5 +1,6 @@
 """Start-up parameters at the ROS layer: an integer where a double is declared is taken,
-and a name no node declares is named with the closest known ones (not silently ignored)."""
+and a name no node declares is named with the closest known ones (not silently ignored).
+"""
 import rclpy
 import pytest
 from rclpy.context import Context

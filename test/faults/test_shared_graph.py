@@ -133,7 +133,8 @@ def test_controller_warns_when_the_states_come_from_more_than_one_publisher(grap
 def test_simulator_in_an_enclave_refuses_to_start_on_a_middleware_without_dds_security(tmp_path):
     """Measured (docs/ros_graph.md): the PyPI Fast DDS is built without -DSECURITY=ON, so
     ROS_SECURITY_ENABLE=true (strategy Enforce) must stop the node loudly, not run it open.
-    rcl only needs the enclave folder to exist; the middleware refuses before reading it."""
+    rcl only needs the enclave folder to exist; the middleware refuses before reading it.
+    """
     (tmp_path / "enclaves" / "suspension" / "simulator").mkdir(parents=True)
     env = {**os.environ, "ROS_SECURITY_ENABLE": "true", "ROS_SECURITY_STRATEGY": "Enforce",
            "ROS_SECURITY_KEYSTORE": str(tmp_path)}
@@ -146,8 +147,9 @@ def test_simulator_in_an_enclave_refuses_to_start_on_a_middleware_without_dds_se
 
 @pytest.mark.parametrize("executor_type", [rclpy.executors.SingleThreadedExecutor, EventsExecutor])
 def test_commands_reach_the_lock_under_either_executor_convention(executor_type):
-    """rclpy 9.1's EventsExecutor hands a (msg, info) callback one tuple, the other executors
-    two arguments (suspension_common/ros/graph.py): the simulator steps and locks under both."""
+    """The rclpy 9.1 EventsExecutor hands a (msg, info) callback one tuple, the other executors
+    two arguments (suspension_common/ros/graph.py): the simulator steps and locks under both.
+    """
     executor = executor_type()
     sim = simulator(duration_s=0.01, wait_for_subscribers=0, command_timeout_s=60.0)
     probe = rclpy.create_node("convention_probe")
