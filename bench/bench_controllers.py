@@ -1,5 +1,7 @@
-"""Controller-side cost per control step: core laws alone, and the ROS node in a lockstep
-round trip (a driver publishes a state, waits for the command), one process, EventsExecutor.
+"""Controller-side cost per control step: core laws alone, and the ROS node in a lockstep round trip.
+
+The node runs in one process on an EventsExecutor; a driver publishes a state and waits
+for the command.
 
 Run: ``.venv/bin/python bench/bench_controllers.py [steps]``. Prints microseconds per step and the
 ratio to the budget (100 us per step at 1 kHz for ~5x real time including the simulator side).
@@ -24,6 +26,7 @@ def _sample(k: int) -> SimpleNamespace:
 
 
 def core_us_per_step(strategy: str, steps: int) -> float:
+    """Microseconds per ``step_state`` of the core controller, on pre-built samples."""
     controller = make_controller(strategy, None, DT_S)
     samples = [_sample(k) for k in range(steps)]
     t0 = time.perf_counter()
@@ -81,6 +84,7 @@ def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
+    """Print core and node cost per step for every law, with the ratio to the budget."""
     argv = sys.argv[1:] if argv is None else argv
     steps = int(argv[0]) if argv else 5000
     print(f"{'strategy':<12}{'core us':>9}{'budget/core':>13}{'node cb us':>12}{'budget/cb':>11}"

@@ -81,6 +81,7 @@ def core_rtf(scenario: str, strategy: str, steps: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000, help="control periods per measured run")
     ap.add_argument("--repeats", type=int, default=3, help="measured runs per figure (median)")

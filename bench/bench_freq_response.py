@@ -18,6 +18,7 @@ from suspension_sim.plant.presets import load_plant_preset
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--every", type=int, default=1,
                     help="use every n-th frequency of the grid (1 = the full map; 6 = a 10-frequency quick look)")

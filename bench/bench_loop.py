@@ -65,6 +65,8 @@ TRANSPORT_HINT = ("if the partner runs but never answers, Fast DDS shared memory
 
 @dataclass
 class Series:
+    """Loop rates of one configuration over the repetitions, with notes on unclean runs."""
+
     label: str
     processes: int
     rates: list[float] = field(default_factory=list)
@@ -75,12 +77,16 @@ class Series:
 
     @property
     def median(self) -> float:
+        """Median loop rate [steps/s]."""
         return statistics.median(self.rates)
 
 
 class Bench:
-    """One executor in this process, holding every node that lives here; one simulator for
-    all loop runs, each run started by its reset service (so endpoints stay matched)."""
+    """One executor in this process, holding every node that lives here.
+
+    One simulator serves all loop runs, each run started by its reset service (so endpoints
+    stay matched).
+    """
 
     def __init__(self):
         self.executor = make_executor()
@@ -94,16 +100,20 @@ class Bench:
         self._partners: list[subprocess.Popen] = []
 
     def add(self, node):
+        """Spin ``node`` on the bench's executor; returns it."""
         self.executor.add_node(node)
         return node
 
     def remove(self, node) -> None:
+        """Take ``node`` off the executor and destroy it."""
         self.executor.remove_node(node)
         node.destroy_node()
 
     def spin_until(self, done, timeout_s: float, what: str) -> None:
-        """Run the executor's own loop (as ``spin()`` in a node process does) until ``done()``
-        or a partner process died; a 10 ms poll timer ends it."""
+        """Run the executor's own loop until ``done()`` or a partner process died.
+
+        As ``spin()`` in a node process does; a 10 ms poll timer ends it.
+        """
         future = Future()
 
         def poll():
@@ -150,8 +160,10 @@ class Bench:
         return self._final_status()
 
     def warm_up_loop(self, what: str) -> None:
-        """Short runs until one is a clean lockstep loop: the new controller is up and matched
-        both ways (a run can start while a just-stopped partner still shows in the graph)."""
+        """Short runs until one is a clean lockstep loop: the new controller is up and matched both ways.
+
+        A run can start while a just-stopped partner still shows in the graph.
+        """
         deadline = time.monotonic() + CONNECT_TIMEOUT_S
         while status_notes(self.loop(WARMUP_STEPS), WARMUP_STEPS):
             if time.monotonic() > deadline:
@@ -159,8 +171,10 @@ class Bench:
                                    f"{TRANSPORT_HINT}")
 
     def _final_status(self) -> SimStatus:
-        """Subscribed only now (the status is transient local), so nothing but the loop runs
-        while it is measured."""
+        """The run's last status, subscribed only now (transient local).
+
+        So nothing but the loop runs while it is measured.
+        """
         latest = []
         sub = self.probe.create_subscription(SimStatus, STATUS_TOPIC, latest.append, STATUS_QOS)
         try:
@@ -191,6 +205,7 @@ class Bench:
 
     @contextmanager
     def in_process(self, node):
+        """Context: ``node`` spins on the bench's executor for the block, then is destroyed."""
         self.add(node)
         try:
             yield node
@@ -214,6 +229,7 @@ def status_notes(status: SimStatus, steps: int) -> set[str]:
 
 
 def controller_argv(strategy: str) -> list[str]:
+    """Command line of a controller process running ``strategy`` at the bench's control period."""
     exe = Path(sys.executable).with_name("controller")
     if not exe.exists():
         raise SystemExit(f"console script {exe} not found: install the package first (make setup)")
@@ -248,6 +264,7 @@ def measure(bench: Bench, processes: int, strategies: list[str], steps: int, rep
 
 
 def print_table(results: list[list[Series]], steps: int, repeats: int) -> None:
+    """Print the medians, spreads and ratios to the ping-pong ceiling of every configuration."""
     print(f"\nLockstep closed loop at {1 / CONTROL_PERIOD_S:g} Hz, {steps} steps per run, median of {repeats} runs "
           f"(ping-pong: of all its runs, one before each loop run)\n")
     header = (f"{'configuration':<46} {'steps/s':>8} {'RTF':>7} {'min-max steps/s':>16} {'/ceiling':>8} "
@@ -279,6 +296,7 @@ def _floor3(ratio: float) -> float:
 
 
 def main() -> int:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=5000, help="control periods (1 ms each) per run; default 5000")
     ap.add_argument("--repeats", type=int, default=7, help="runs per configuration, the median is reported; default 7")

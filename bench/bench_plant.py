@@ -25,6 +25,7 @@ SUBSTEPS = 10
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--runs", type=int, default=32, help="runs in the batch")

@@ -34,16 +34,18 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from suspension_msgs.msg import DamperCommand, SuspensionState  # noqa: E402
 
 from suspension_sim.bag.reader import read_bag  # noqa: E402
-from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC  # noqa: E402
 from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] a process has used so far (from /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def run(rate_hz: float, seconds: float, workdir: Path, qos: QoSProfile) -> dict:
+    """Publish state/command pairs at ``rate_hz`` for ``seconds`` to a recorder process; what its bag holds."""
     workdir.mkdir(exist_ok=True)
     out = workdir / f"bench_{int(rate_hz)}"
     recorder = subprocess.Popen([sys.executable, "-m", "suspension_sim.nodes.recorder_node", "--ros-args",
@@ -87,6 +89,7 @@ def run(rate_hz: float, seconds: float, workdir: Path, qos: QoSProfile) -> dict:
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", type=float, nargs="+", default=[1000.0, 2000.0, 5000.0])
     parser.add_argument("--seconds", type=float, default=5.0)

@@ -34,6 +34,7 @@ WARM_UP_S = 10.0
 
 
 def rss_mib(pid: int) -> float:
+    """Resident set size of a process [MiB] (from /proc)."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024.0
@@ -41,6 +42,7 @@ def rss_mib(pid: int) -> float:
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated (= wall) seconds of the run")
     args = ap.parse_args()

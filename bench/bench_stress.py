@@ -25,6 +25,7 @@ def synthetic_history(duration_s: float, rate_hz: float, seed: int = 0) -> dict[
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=60.0, help="seconds of history (default 60)")
     ap.add_argument("--rate", type=float, default=1000.0, help="sample rate in Hz (default 1000)")

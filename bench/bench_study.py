@@ -38,6 +38,7 @@ STUDY = """study:
 
 
 def timed(study, executor) -> float:
+    """Runs per second of the whole study on ``executor``, from an empty folder."""
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
         execute_study(study, out, executor, log=lambda s: None)
@@ -61,10 +62,12 @@ def machine_scaling(pool) -> float:
 
 
 def spread(values: list[float]) -> str:
+    """``median m (min a, max b)`` of the values."""
     return f"median {statistics.median(values):.3f} (min {min(values):.3f}, max {max(values):.3f})"
 
 
 def main() -> None:
+    """Run the benchmark and print its table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--full", action="store_true", help="also run mr_tradeoff.yaml (a few minutes)")

@@ -25,6 +25,7 @@ PACKAGE = "semiactive_suspension"
 
 
 def generate_launch_description():
+    """Simulator, controller and recorder of one closed loop, from a params file and launch arguments."""
     params_file = LaunchConfiguration("params_file")
     controller = LaunchConfiguration("controller")
     keep_alive = LaunchConfiguration("keep_alive")
@@ -56,8 +57,10 @@ def generate_launch_description():
 
 
 def _shutdown_if_failed(event, context):
-    """A simulator that exits with an error ends the launch now, not when the recorder
-    notices it is gone (the DDS lease, ~20 s)."""
+    """End the launch as soon as the simulator exits with an error.
+
+    Not only when the recorder notices it is gone (the DDS lease, ~20 s).
+    """
     if event.returncode != 0:
         return [EmitEvent(event=Shutdown(reason=f"the simulator exited with status {event.returncode}"))]
     return []

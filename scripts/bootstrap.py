@@ -58,15 +58,18 @@ for scenario in scenarios:
 
 
 def log(text: str) -> None:
+    """Print one progress line, prefixed ``[bootstrap]``."""
     print(f"[bootstrap] {text}", flush=True)
 
 
 def run(cmd: list[str], **kw) -> None:
+    """Log and run a command; a failure stops the bootstrap (CalledProcessError)."""
     log(" ".join(str(c) for c in cmd))
     subprocess.run([str(c) for c in cmd], check=True, **kw)
 
 
 def digest(paths: list[Path]) -> str:
+    """SHA-256 over the files' paths (relative to the repository) and contents, in sorted order."""
     h = hashlib.sha256()
     for path in sorted(paths):
         h.update(str(path.relative_to(ROOT)).encode())
@@ -75,11 +78,13 @@ def digest(paths: list[Path]) -> str:
 
 
 def up_to_date(step: str, key: str) -> bool:
+    """Whether ``step`` last ran with this input ``key`` (its stamp under .venv/.bootstrap/)."""
     stamp = STAMPS / step
     return stamp.is_file() and stamp.read_text() == key
 
 
 def mark_done(step: str, key: str) -> None:
+    """Record that ``step`` ran with input ``key``."""
     STAMPS.mkdir(parents=True, exist_ok=True)
     (STAMPS / step).write_text(key)
 
@@ -108,12 +113,14 @@ def check_tools() -> None:
 
 
 def step_venv() -> None:
+    """Step 1: create .venv with Python 3.11, unless it exists."""
     if PY.exists():
         return
     run([find_python(), "-m", "venv", VENV])
 
 
 def step_dependencies() -> None:
+    """Step 2: pip install requirements.txt pinned by constraints.txt, when either changed."""
     files = [ROOT / "requirements.txt", ROOT / "constraints.txt"]
     key = digest(files)
     if up_to_date("dependencies", key):
@@ -124,6 +131,7 @@ def step_dependencies() -> None:
 
 
 def step_messages() -> None:
+    """Step 3: build and install suspension_msgs (msg_defs/) with CMake, when it or the pins changed."""
     sources = [p for p in (ROOT / "msg_defs").rglob("*") if p.is_file()]
     key = digest(sources) + digest([ROOT / "constraints.txt"])
     marker = VENV / "lib" / f"python{PY_VERSION[0]}.{PY_VERSION[1]}" / "site-packages" / MSG_PACKAGE
@@ -143,6 +151,7 @@ def step_messages() -> None:
 
 
 def step_project() -> None:
+    """Step 4: pip install -e this project, when setup.py, setup.cfg or package.xml changed."""
     key = digest([ROOT / "setup.py", ROOT / "setup.cfg", ROOT / "package.xml"])
     if up_to_date("project", key):
         return
@@ -152,7 +161,7 @@ def step_project() -> None:
 
 
 def console_scripts() -> dict[str, str]:
-    """name -> 'module:function' of this project's console scripts, from its metadata."""
+    """Map each console script of this project (from its metadata) to its 'module:function'."""
     out = subprocess.run(
         [PY, "-c", "import importlib.metadata as m\n"
          f"for e in m.distribution('{PACKAGE}').entry_points:\n"
@@ -162,6 +171,7 @@ def console_scripts() -> dict[str, str]:
 
 
 def write_if_changed(path: Path, text: str, mode: int | None = None) -> None:
+    """Write ``text`` to ``path`` only if its content differs (logging the write); set ``mode`` either way."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if not path.is_file() or path.read_text() != text:
         path.write_text(text)
@@ -176,6 +186,7 @@ def shown(path: Path) -> Path:
 
 
 def link(path: Path, target: Path) -> None:
+    """Make ``path`` a symlink to ``target``, replacing whatever is there unless it already links there."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.is_symlink() and path.resolve() == target.resolve():
         return
@@ -188,8 +199,11 @@ def link(path: Path, target: Path) -> None:
 
 
 def share_files(root: Path = ROOT) -> dict[Path, Path]:
-    """share/<package>/ entry (relative path) -> source file: package.xml and every file
-    under SHARE_TREES, the files setup.py's data_files install."""
+    """Map each share/<package>/ entry (relative path) to its source file.
+
+    These are package.xml and every file under SHARE_TREES: the files setup.py's data_files
+    install.
+    """
     files = {Path("package.xml"): root / "package.xml"}
     for folder in SHARE_TREES:
         for path in sorted((root / folder).rglob("*")):
@@ -199,9 +213,11 @@ def share_files(root: Path = ROOT) -> dict[Path, Path]:
 
 
 def lay_out_share(share: Path, files: dict[Path, Path]) -> None:
-    """Make ``share`` hold exactly ``files`` (relative path -> source) as per-file symlinks
-    in real directories. Directory symlinks (the old layout) are unlinked, never walked,
-    so nothing under the source tree is touched."""
+    """Make ``share`` hold exactly ``files`` (relative path -> source) as per-file symlinks in real directories.
+
+    Directory symlinks (the old layout) are unlinked, never walked, so nothing under the
+    source tree is touched.
+    """
     if share.is_symlink():
         share.unlink()
     for top, dirs, names in os.walk(share, topdown=False):   # followlinks=False
@@ -218,6 +234,7 @@ def lay_out_share(share: Path, files: dict[Path, Path]) -> None:
 
 
 def step_ros_layout() -> None:
+    """Step 5: the colcon-like layout of the venv prefix (ament index, share/, lib/<package>/)."""
     write_if_changed(VENV / "share" / "ament_index" / "resource_index" / "packages" / PACKAGE, "")
     lay_out_share(VENV / "share" / PACKAGE, share_files())
     lib = VENV / "lib" / PACKAGE
@@ -258,6 +275,7 @@ def warm_compile_cache(env: dict[str, str] | None = None) -> None:
 
 
 def main() -> int:
+    """Run every step (each skipped when its inputs are unchanged) and say where the venv is."""
     check_tools()
     step_venv()
     step_dependencies()

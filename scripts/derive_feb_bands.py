@@ -37,6 +37,7 @@ def soft_bands_param(soft, f_max_hz: float) -> list[float]:
 
 @tool_main("derive_feb_bands.py")
 def main(argv: list[str] | None = None) -> int:
+    """Derive FEB's soft bands of a plant preset and print them (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--plant", default="sedan_mr", help="plant preset name or YAML path (default: sedan_mr)")
     ap.add_argument("--grid", default=str(DEFAULT_GRID_FILE), help="frequency grid params file")
