@@ -81,12 +81,14 @@ def run_through_ros(scenario: str, controller_preset: str, bag_dir: Path, timeou
 
 
 def identical_to_offline(scenario: str, controller_preset: str, state: dict) -> bool:
+    """Whether a recorded run's states equal the offline runner's bit for bit (IDENTITY_FIELDS)."""
     sc = load_scenario(scenario)
     traj = run_offline(sc, controller_from_preset(controller_preset, sc.control_period_s))
     return all(np.array_equal(traj[f], state[f]) for f in IDENTITY_FIELDS)
 
 
 def stress_summary(state: dict) -> dict[str, float]:
+    """Peak von Mises stress, yield safety factor, dynamic load factor and damage/km at the arm's critical point."""
     result = analyse(load_component(STRESS_COMPONENT), state, mode="quasi_static")
     crit = result.critical
     return {"peak_von_mises_mpa": crit.peak_von_mises_pa / 1e6, "safety_factor_yield": crit.safety_factor_yield,
@@ -108,6 +110,7 @@ COLUMNS = (  # (key, header, scale, format)
 
 
 def table(rows: list[dict]) -> str:
+    """The Markdown results table: one row per scenario and controller, COLUMNS plus ROS == offline."""
     header = ["scenario", "controller"] + [c[1] for c in COLUMNS] + ["ROS == offline"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in rows:
@@ -118,6 +121,7 @@ def table(rows: list[dict]) -> str:
 
 
 def write_report(out: Path, rows: list[dict], states: dict) -> Path:
+    """Write the demo report (table and figures) into ``out``; returns its path."""
     rep = Report("Semi-active suspension demo: MR study Test 1 and Test 2 through ROS 2")
     rep.heading("What ran")
     rep.paragraph("Each row is one lockstep closed loop of the simulator, controller and recorder nodes over "
@@ -139,6 +143,7 @@ def write_report(out: Path, rows: list[dict], states: dict) -> Path:
 
 @tool_main("suspension_demo")
 def main(argv=None) -> int:
+    """Console script ``suspension_demo``: every scenario x controller through ROS, recorded, analysed, reported."""
     parser = argparse.ArgumentParser(prog="suspension_demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("demo_out"), help="output folder (default: demo_out)")
