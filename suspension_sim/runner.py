@@ -50,8 +50,10 @@ class Trajectory(Mapping):
 
     @classmethod
     def from_dataframe(cls, frame, scenario: str = "") -> "Trajectory":
-        """From a DataFrame with one column per field (``t_s`` as a column or the index,
-        as :meth:`to_dataframe` gives it)."""
+        """From a DataFrame with one column per field.
+
+        ``t_s`` may be a column or the index, as :meth:`to_dataframe` gives it.
+        """
         if "t_s" not in frame.columns and frame.index.name == "t_s":
             frame = frame.reset_index()
         # plant as a numpy str column (pandas keeps strings as objects), as from_values makes it
@@ -84,10 +86,12 @@ class Trajectory(Mapping):
 
     @property
     def n_samples(self) -> int:
+        """Number of samples (rows)."""
         return len(self._columns["seq"])
 
     @property
     def fields(self) -> tuple[str, ...]:
+        """The state fields, in STATE_FIELDS order."""
         return STATE_FIELDS
 
     def to_dataframe(self):
@@ -99,17 +103,21 @@ class Trajectory(Mapping):
                             index=pd.Index(self._columns["t_s"], name="t_s"))
 
     def save_csv(self, path: str | Path) -> None:
-        """Header of field names in STATE_FIELDS order; floats with 17 significant digits so
-        they read back exactly; booleans as 1/0."""
+        """Write a CSV: a header of field names in STATE_FIELDS order, then one row per sample.
+
+        Floats have 17 significant digits so they read back exactly; booleans are 1/0.
+        """
         frame = self.to_dataframe().reset_index()[list(STATE_FIELDS)]
         frame = frame.astype({f: np.int8 for f in BOOL_FIELDS})
         frame.to_csv(path, index=False, float_format="%.17g", na_rep="nan", lineterminator="\n")
 
     def save_npz(self, path: str | Path) -> None:
+        """Write every column and the scenario name into an .npz file."""
         np.savez(path, scenario=np.array(self.scenario), **self._columns)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
+        """A trajectory written by :meth:`save_csv` or :meth:`save_npz`."""
         path = Path(path)
         if not path.is_file():
             raise ParameterError(f"trajectory file {path} does not exist")
