@@ -250,7 +250,7 @@ class Supervisor:
 
     # --- steps ----------------------------------------------------------------------------
     def state_published(self, seq: int) -> None:
-        """State ``seq`` went out: commands are checked against it; lockstep times its wait."""
+        """State ``seq`` goes out now: commands are checked against it; lockstep times its wait."""
         self._last_seq = seq
         if self._lockstep:
             self._waiting_since_s = self._clock()

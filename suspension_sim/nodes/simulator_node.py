@@ -544,8 +544,16 @@ class SimulatorNode(Node):
         elif sim.finished:
             self._finish()
 
+    def _looping(self, mode: str) -> bool:
+        """Tell whether the run goes on in ``mode``.
+
+        A loop callback of another mode (an event the executor queued before that mode's
+        timer was replaced) then does nothing.
+        """
+        return self._run_state == RUNNING and self._cfg["mode"] == mode
+
     def _lockstep_watchdog(self) -> None:
-        if self._supervisor.watchdog_expired() and self._run_state == RUNNING:
+        if self._supervisor.watchdog_expired() and self._looping("lockstep"):
             why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
             self._step(self._supervisor.engage(why))
 
@@ -574,7 +582,7 @@ class SimulatorNode(Node):
         And end the run once the stepping thread has ended it.
         """
         stepper = self._stepper
-        if self._run_state != RUNNING:
+        if not self._looping("realtime"):
             return
         if stepper is None:
             if not self._supervisor.awaiting_first_command:
@@ -594,7 +602,7 @@ class SimulatorNode(Node):
 
     def _free_tick(self) -> None:
         for _ in range(self._cfg["free_batch_steps"]):
-            if self._run_state != RUNNING:
+            if not self._looping("free"):
                 return
             self._step(self._held_current())
 
@@ -605,8 +613,8 @@ class SimulatorNode(Node):
         A non-finite one is published too: the recording shows the blow-up.
         """
         finite = fill_state(self._state_msg, self._sim.values, self._plant_name)
+        self._supervisor.state_published(self._state_msg.seq)   # before: the answer may come at once
         self._state_pub.publish(self._state_msg)
-        self._supervisor.state_published(self._state_msg.seq)
         stresses = self._sim.stresses() if self._stress_pub is not None else None
         if stresses is not None:
             m = self._stress_msg

@@ -1,0 +1,240 @@
+"""The simulator node's run control and realtime timing, in-process (no launch).
+
+Start and reset without a false fail-safe; answers to the previous run counted apart;
+real_time_factor changed mid-run; lateness statistics against a listener's own receive
+times; realtime at 2 and 5 kHz.
+
+Truth: the states' seqs and stamps (k * control_period_s), causality (a state is received
+after it was released, and a run's schedule starts after the test asked for it), the
+guarantee of ``time.sleep`` (at least as long as asked), and counts the test makes happen.
+No wall-clock thresholds: time limits only bound a hang.
+"""
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+
+from ros_helpers import spin_until
+from suspension_common.ros.qos import HISTORY_QOS
+from suspension_common.topics import COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC
+from suspension_ctrl.nodes.controller_node import ControllerNode
+from suspension_sim.nodes import simulator_node
+from suspension_sim.timing import BIN_RATIO, LOWEST_S
+from test_simulator_node import FINISHED, final_status, ros, simulator  # noqa: F401 (fixtures)
+
+pytest_plugins = ["graph_fixture"]
+HANG_S = 60.0
+RUNNING = SimStatus.STATE_RUNNING
+
+
+def reset(executor, probe):
+    future = probe.create_client(Trigger, RESET_SERVICE).call_async(Trigger.Request())
+    assert spin_until(executor, future.done, HANG_S) and future.result().success, future.result()
+
+
+def wait_for_controller(executor, probe, subscribers=2):
+    """The controller matched both ways as the start-up would wait for it (a reset starts at once)."""
+    assert spin_until(executor, lambda: probe.count_publishers(COMMAND_TOPIC) >= 1
+                      and probe.count_subscribers(STATE_TOPIC) >= subscribers, HANG_S)
+    spin_until(executor, lambda: False, simulator_node.STARTUP_SETTLE_S)
+
+
+def assert_every_state_once_in_order(states, n_steps, dt_s):
+    seqs = states.column("seq")
+    assert np.array_equal(seqs, np.arange(n_steps + 1)), "states lost, repeated or reordered"
+    stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in states.messages])
+    assert stamps == pytest.approx(np.arange(n_steps + 1) * dt_s, abs=1e-9), "simulated time not continuous"
+
+
+# --- no false fail-safe ------------------------------------------------------------------
+@pytest.mark.parametrize("mode", ["lockstep", "realtime", "free"])
+def test_start_and_a_reset_long_after_the_last_command_engage_no_failsafe(graph, mode):
+    """The command timeout of a run runs from that run's start.
+
+    A reset twice command_timeout_s after the previous run's last command must not start
+    in the fail-safe.
+    """
+    executor, add, probe, states, statuses = graph
+    timeout_s = 0.3
+    sim = add(simulator(duration_s=0.2, mode=mode, command_timeout_s=timeout_s, real_time_factor=2.0))
+    add(ControllerNode(strategy="skyhook"))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    spin_until(executor, lambda: False, 2 * timeout_s)
+    reset(executor, probe)
+    assert spin_until(executor, lambda: sim.run_state == FINISHED and sim.status.run_id == 1, HANG_S)
+    final = final_status(executor, statuses)
+    assert final.run_id == 1 and final.step == 200
+    assert not any(s.failsafe_active or s.command_timeouts for s in statuses.messages), \
+        [(s.run_id, s.step, s.message) for s in statuses.messages if s.failsafe_active or s.command_timeouts]
+    assert all(s.message == "" for s in statuses.messages), {s.message for s in statuses.messages}
+
+
+def test_answers_to_the_previous_run_are_counted_apart_from_rejected_commands(graph, capfd):
+    """Lockstep, the probe as the controller: 10 steps, a reset, then late answers.
+
+    To states 5 and 9 of the run before, one to a state no run published, and the answer
+    to state 0.
+    """
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=1.0, wait_for_subscribers=1, command_timeout_s=60.0))
+    pub = probe.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
+    assert spin_until(executor, lambda: sim.run_state == RUNNING, HANG_S)
+
+    def send(seq):
+        pub.publish(DamperCommand(seq=seq, current_a=1.0, controller="probe"))
+
+    for seq in range(10):
+        send(seq)
+        assert spin_until(executor, lambda: sim.simulation.step_index == seq + 1, HANG_S)
+    reset(executor, probe)
+    for seq in (5, 9, 500, 0):
+        send(seq)
+    assert spin_until(executor, lambda: sim.simulation.step_index == 1, HANG_S)
+    send(1)
+    assert spin_until(executor, lambda: sim.simulation.step_index == 2, HANG_S)
+    sim.on_shutdown("test end")           # ends the run: the summary goes to the log
+    s = sim.status
+    assert (s.run_id, s.commands_previous_run, s.commands_rejected_seq, s.commands_accepted) == (1, 2, 1, 2)
+    assert s.commands_rejected_invalid == s.commands_rejected_foreign == 0
+    err = capfd.readouterr().err
+    assert "1 commands rejected (0 invalid current, 1 wrong seq, 0 foreign), 2 late answers to the previous run" \
+        in err, err[-2000:]
+
+
+# --- real_time_factor changed while running --------------------------------------------
+def test_real_time_factor_changed_mid_run_both_ways_keeps_time_continuous_and_the_loop_closed(graph):
+    """RTF 1, then 0.25 at state 1000, then 2 at state 1100.
+
+    A schedule kept on its first anchor would freeze after the first change (until the
+    wall clock caught up: 3 s without a state, so the 1 s command timeout would engage the
+    fail-safe) and burst after the second (the rest of the run at once on one command
+    most of a second old). Re-anchored,
+    every state comes once, in order, on the simulated time grid, the fail-safe never
+    engages and no applied command is older than a fraction of that burst. The slow rate
+    takes effect: no step is released before its deadline, so state 1100 cannot arrive
+    before the change plus (1100 - the next step then) slow periods.
+    """
+    executor, add, probe, states, statuses = graph
+    dt_s, n = 0.001, 2000
+    sim = add(simulator(duration_s=n * dt_s, mode="realtime", real_time_factor=1.0, command_timeout_s=1.0))
+    add(ControllerNode(strategy="skyhook"))
+    received = {}
+    probe.create_subscription(SuspensionState, STATE_TOPIC,
+                              lambda m: received.setdefault(m.seq, time.monotonic()), HISTORY_QOS)
+    changes = []
+    for at_state, rtf in ((1000, 0.25), (1100, 2.0)):
+        assert spin_until(executor, lambda: len(states.messages) > at_state, HANG_S)
+        changed_at = time.monotonic()
+        assert sim.set_parameters([Parameter("real_time_factor", value=rtf)])[0].successful
+        changes.append((changed_at, sim.simulation.step_index + 1))   # at most the next step then
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    (slow_at, slow_from), _ = changes
+    assert spin_until(executor, lambda: 1100 in received, 5)
+    assert received[1100] >= slow_at + (1100 - slow_from) * dt_s / 0.25, "RTF 0.25 did not take effect"
+    final = final_status(executor, statuses)
+    assert spin_until(executor, lambda: len(states.messages) == n + 1, 5)
+    assert_every_state_once_in_order(states, n, dt_s)
+    assert final.step == n and final.command_timeouts == 0
+    assert not any(s.failsafe_active for s in statuses.messages) and final.commands_accepted > 0
+    assert 0.0 < final.command_age_max_s < 0.5, f"a command {final.command_age_max_s} s old was applied"
+
+
+def test_mode_changes_while_running_realtime_lockstep_free_and_back(graph):
+    executor, add, probe, states, statuses = graph
+    dt_s, n = 0.001, 1200
+    sim = add(simulator(duration_s=n * dt_s, mode="realtime", real_time_factor=4.0, command_timeout_s=5.0))
+    add(ControllerNode(strategy="skyhook"))
+    for at_state, mode in ((200, "lockstep"), (400, "free"), (600, "realtime"), (800, "lockstep")):
+        assert spin_until(executor, lambda: len(states.messages) > at_state, HANG_S)
+        assert sim.set_parameters([Parameter("mode", value=mode)])[0].successful
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    final = final_status(executor, statuses)
+    assert spin_until(executor, lambda: len(states.messages) == n + 1, 5)
+    assert_every_state_once_in_order(states, n, dt_s)
+    assert final.mode == "lockstep" and final.command_timeouts == 0
+
+
+# --- lateness statistics ------------------------------------------------------------------
+def test_lateness_statistics_agree_with_a_listeners_receive_times(graph):
+    """Lateness statistics within the bounds a stall and the listener's receive times set.
+
+    One step of the run is made to take at least STALL periods (a sleep in the plant's
+    advance, on the stepping thread). Lower bounds, from the sleep's guarantee and the
+    deadlines the steps after it missed: lateness_max >= STALL - 1 periods and at least
+    STALL - 1 deadline misses; the late steps are run, none skipped (every state once, in
+    order). Upper bounds, from causality: step k is due no earlier than T0 + k * period (T0:
+    before the test asked for the run) and released no later than the listener received
+    its state, so each reported lateness percentile is at most that of r_k - T0 - k *
+    period (the report is a bin's upper edge: 2 % above at most).
+    """
+    executor, add, probe, states, statuses = graph
+    dt_s, n, stall, stalled_step = 0.001, 400, 20, 150
+    sim = add(simulator(duration_s=n * dt_s, mode="realtime", wait_for_subscribers=64))   # started by the reset
+    add(ControllerNode(strategy="skyhook"))
+    received = []
+    probe.create_subscription(SuspensionState, STATE_TOPIC, lambda m: received.append((time.monotonic(), m.seq)),
+                              HISTORY_QOS)
+    wait_for_controller(executor, probe, subscribers=3)
+    t0 = time.monotonic()
+    reset(executor, probe)
+    core = sim.simulation                # the reset's (the stall is 150 periods away yet)
+    advance = core.advance
+
+    def stalling_advance(current_a):
+        if core.step_index == stalled_step:
+            time.sleep(stall * dt_s)
+        advance(current_a)
+
+    core.advance = stalling_advance
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    final = final_status(executor, statuses)
+    assert spin_until(executor, lambda: len(received) == n + 1, 5)
+    assert [seq for _, seq in received] == list(range(n + 1)), "a state lost, repeated or reordered"
+    assert final.command_timeouts == 0 and final.mode == "realtime"
+
+    assert final.lateness_max_s >= (stall - 1) * dt_s, final
+    assert final.deadline_misses >= stall - 1, final
+    r = np.array([t for t, _ in received[1:]])                  # states 1..n: the scheduled steps
+    bound_s = r - t0 - np.arange(1, n + 1) * dt_s
+    assert final.lateness_max_s <= bound_s.max(), (final.lateness_max_s, bound_s.max())
+    for p, reported in ((50, final.lateness_p50_s), (99, final.lateness_p99_s)):
+        listener = float(np.percentile(bound_s, p, method="inverted_cdf"))
+        assert reported <= listener * BIN_RATIO + LOWEST_S, (p, reported, listener)
+    assert 0.0 <= final.lateness_p50_s <= final.lateness_p99_s <= final.lateness_max_s
+    assert 0.0 < final.command_age_p99_s <= final.command_age_max_s
+
+
+# --- multi-rate ---------------------------------------------------------------------------
+@pytest.mark.parametrize("rate_hz", [2000, 5000])
+def test_realtime_at_2_and_5_khz_completes_with_every_state_delivered(graph, rate_hz):
+    executor, add, probe, states, statuses = graph
+    dt_s = 1.0 / rate_hz
+    n = rate_hz // 4
+    sim = add(simulator(duration_s=n * dt_s, mode="realtime", control_period_s=dt_s))
+    add(ControllerNode(strategy="skyhook", parameter_overrides=[Parameter("control_period_s", value=dt_s)]))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    final = final_status(executor, statuses)
+    assert spin_until(executor, lambda: len(states.messages) == n + 1, 10)
+    assert_every_state_once_in_order(states, n, dt_s)
+    assert final.step == n and final.command_timeouts == 0 and final.commands_accepted > 0
+    assert final.lateness_max_s >= final.lateness_p99_s > 0.0
+
+
+def test_scheduling_parameters_are_applied_or_refused_with_a_warning_and_the_run_goes_on(graph, capfd):
+    """SCHED_FIFO priority and CPU pinning of the stepping thread: granted or warned about.
+
+    Granted (a privileged process) or refused with a warning that says how to allow it;
+    either way the run completes. A CPU this process may not use is refused at once.
+    """
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=0.1, mode="realtime", realtime_priority=10, realtime_cpu=0))
+    add(ControllerNode(strategy="skyhook"))
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    err = capfd.readouterr().err
+    refused = "SCHED_FIFO priority 10 refused" in err
+    assert not refused or "CAP_SYS_NICE" in err
+    result = sim.set_parameters([Parameter("realtime_cpu", value=4095)])[0]
+    assert not result.successful and "cpus" in result.reason and "\n" not in result.reason
