@@ -18,9 +18,9 @@ the start of period i, row i+1 the one at its end (STAMP_FIELDS).
 FE corner plant (the second part of the module). The linear structure (mass, damping,
 stiffness, viscoelastic branches of the FE model) is one Newmark step written as a dense
 map ``x' = A x + B f`` on the state x = [u, v, a, q...] of the free DOFs
-(:meth:`NewmarkStepper.transition_matrices`: the effective matrix is factorised once, A and
-B are built from it). Two forces are not linear and enter ``f`` at the end of each step
-(implicit, as Newmark treats loads):
+(:meth:`suspension_sim.fe.newmark.NewmarkStepper.transition_matrices`: the effective
+matrix is factorised once, A and B are built from it). Two forces are not linear and
+enter ``f`` at the end of each step (implicit, as Newmark treats loads):
 
 * g0: strut force along the strut, ``-(F_MR(e, e', i) + F_stop(e))`` (tension positive
   resists extension, so the ends are pulled together), with e the strut elongation;
