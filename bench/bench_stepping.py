@@ -74,13 +74,24 @@ def run_thread(period_s: float, n: int, priority: int, cpus: list[int]) -> np.nd
     """Lateness of ``n`` steps of a SteppingThread whose step does nothing."""
     rec = Lateness(n)
     following = iter(range(1, n))
-    thread = SteppingThread(lambda: next(following, None), Schedule(period_s, 1.0, time.perf_counter() + START_DELAY_S),
-                            rec, priority=priority, cpus=cpus, name="bench-stepping")
+    done = threading.Event()
+
+    def step() -> int | None:
+        k = next(following, None)
+        if k is None:
+            done.set()
+        return k
+
+    thread = SteppingThread(step, Schedule(period_s, 1.0, time.perf_counter() + START_DELAY_S), rec,
+                            on_error=lambda exc: done.set(), priority=priority, cpus=cpus, name="bench-stepping")
     thread.start()
     for warning in thread.os_warnings:
         print(f"warning: {warning}")
-    while thread.alive:
-        time.sleep(0.05)
+    # Block without the GIL, as the bare loop's join does: a main thread polling here takes
+    # the GIL now and then, and preempted while holding it (normal priority, a loaded
+    # machine), it stalls even a SCHED_FIFO stepping thread.
+    done.wait()
+    thread.stop()
     if thread.error is not None:
         raise thread.error
     return rec.values[:rec.n]

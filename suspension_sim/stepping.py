@@ -38,6 +38,11 @@ load average 2-4 from other work; 2026-12-15):
 * OS scheduling, the largest lever on a shared machine: under a load of 4 on 2 cores a
   bare hybrid loop was late p99 2.8-18 ms at normal priority and 4-27 us with SCHED_FIFO
   50. Ask for it (``priority``) where the OS allows; the thread runs on as it is where not.
+  The GIL makes the process one unit, though: a normal thread preempted while it holds
+  the GIL stalls a SCHED_FIFO one (priority inversion). So the executor thread wants
+  SCHED_FIFO too, below the stepping thread: the simulator node with skyhook in one
+  process, 1 kHz, load 3, missed 8-26 of 5000 deadlines (command age p99 2-4 ms) with
+  the stepping thread at 50 alone, 0-7 (p99 1 ms at most) with the executor at 40 too.
   Pinning (``cpus``) helps only with SCHED_FIFO: a normal thread pinned to a busy CPU
   cannot move away.
 """
