@@ -126,8 +126,8 @@ class SteppingThread:
     so both take effect at once even in a long wait; an injected sleep (a fake clock's) is
     called in slices of at most MAX_SLEEP_S. ``priority`` and ``cpus`` are applied to the
     thread when it starts (see :func:`apply_os_scheduling`); the OS's refusals are in
-    :attr:`os_warnings` once :meth:`start` returns. The cyclic GC is paused while the thread
-    runs (:func:`gc_paused`).
+    :attr:`os_warnings` once :meth:`start` returns. While the thread runs, the cyclic GC is
+    paused (:func:`gc_paused`) and the switch interval short (:func:`short_switch_interval`).
 
     An exception in ``step`` (or in ``stats``) ends the thread; it is kept in :attr:`error`
     and passed to ``on_error`` (called on the stepping thread), never swallowed.
@@ -152,6 +152,7 @@ class SteppingThread:
         self._lock = threading.Lock()    # guards _pending_rate (written by any thread, read by ours)
         self._pending_rate: tuple[float, float] | None = None   # (real_time_factor, wall time asked)
         self._started = threading.Event()
+        # daemon: a node that dies without stop() must not keep the interpreter from exiting
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self.error: BaseException | None = None
         self.os_warnings: list[str] = []
