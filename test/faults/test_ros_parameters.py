@@ -4,6 +4,7 @@ and a name no node declares is named with the closest known ones (not silently i
 import rclpy
 import pytest
 from rclpy.context import Context
+from rclpy.parameter import Parameter
 
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_sim.nodes.recorder_node import RecorderNode
@@ -31,6 +32,23 @@ def test_integer_for_double_and_misspelled_names(cls, given, double, typo, meant
         hook = getattr(node, "on_shutdown", None)
         if hook is not None:
             hook()
+        node.destroy_node()
+    finally:
+        context.try_shutdown()
+
+
+def test_integer_for_double_while_running_is_refused_and_the_value_kept():
+    # declare_specs converts start-up values only; rclpy refuses a set of another type
+    # before any callback sees it, so the old value stays (suspension_common/ros/parameters.py).
+    context = Context()
+    rclpy.init(context=context, args=["--ros-args", "-p", "mix1.alpha_radps:=10"])
+    try:
+        node = ControllerNode(context=context)
+        (result,) = node.set_parameters([Parameter("mix1.alpha_radps", value=20)])
+        assert not result.successful and "Wrong parameter type" in result.reason
+        assert node.get_parameter("mix1.alpha_radps").value == 10.0
+        (result,) = node.set_parameters([Parameter("mix1.alpha_radps", value=20.0)])
+        assert result.successful and node.get_parameter("mix1.alpha_radps").value == 20.0
         node.destroy_node()
     finally:
         context.try_shutdown()
