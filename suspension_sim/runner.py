@@ -95,8 +95,10 @@ class Trajectory(Mapping):
         return STATE_FIELDS
 
     def to_dataframe(self):
-        """pandas DataFrame indexed by ``t_s`` (simulation time, s); the other fields are
-        columns in STATE_FIELDS order, with their numpy dtypes."""
+        """The trajectory as a pandas DataFrame indexed by ``t_s`` (simulation time, s).
+
+        The other fields are columns in STATE_FIELDS order, with their numpy dtypes.
+        """
         import pandas as pd
 
         return pd.DataFrame({f: self._columns[f] for f in STATE_FIELDS if f != "t_s"},
@@ -130,8 +132,10 @@ class Trajectory(Mapping):
 
 
 def _read_csv(path: Path):
-    """A save_csv file as a DataFrame with the field dtypes (pandas >= 3 parses floats
-    round-trip exact by default; test_dataframes checks it bit for bit)."""
+    """A save_csv file as a DataFrame with the field dtypes.
+
+    pandas >= 3 parses floats round-trip exact by default; test_dataframes checks it bit for bit.
+    """
     import pandas as pd
 
     dtypes = {f: (str if f == "plant" else np.int64 if f == "seq" else np.int8 if f in BOOL_FIELDS else np.float64)
