@@ -24,7 +24,7 @@ def _config_dir() -> Path:
     if checkout.is_dir():
         return checkout
     try:
-        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import get_package_share_directory  # only in a colcon install
 
         return Path(get_package_share_directory(PACKAGE)) / "config"
     except (ImportError, LookupError):

@@ -1,6 +1,7 @@
 """Offline runner: Simulation + controller callable -> Trajectory (CSV / NPZ)."""
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
 from collections.abc import Callable, Iterator, Mapping
@@ -14,7 +15,7 @@ from .plant import kernel
 from .plant.fe_corner import FECornerParams
 from .plant.quarter_car import QuarterCarParams
 from .plant_factory import make_simulation
-from .scenario import Scenario
+from .scenario import Scenario, list_scenarios, load_scenario
 from .simulation import BOOL_FIELDS, STATE_FIELDS, StateSample
 
 #: What the runner steps with: state -> commanded current [A] (a suspension_ctrl Controller,
@@ -99,7 +100,7 @@ class Trajectory(Mapping):
 
         The other fields are columns in STATE_FIELDS order, with their numpy dtypes.
         """
-        import pandas as pd
+        import pandas as pd  # pandas (~0.4 s) only for the DataFrame export
 
         return pd.DataFrame({f: self._columns[f] for f in STATE_FIELDS if f != "t_s"},
                             index=pd.Index(self._columns["t_s"], name="t_s"))
@@ -136,7 +137,7 @@ def _read_csv(path: Path):
 
     pandas >= 3 parses floats round-trip exact by default; test_dataframes checks it bit for bit.
     """
-    import pandas as pd
+    import pandas as pd  # pandas (~0.4 s) only for the DataFrame export
 
     dtypes = {f: (str if f == "plant" else np.int64 if f == "seq" else np.int8 if f in BOOL_FIELDS else np.float64)
               for f in STATE_FIELDS}
@@ -170,10 +171,6 @@ def run_offline(scenario: Scenario, controller: CommandFunction, duration_s: flo
 @tool_main("suspension_run_offline")
 def main(argv: list[str] | None = None) -> int:
     """``suspension_run_offline``: one scenario at a constant (passive) current to CSV/NPZ."""
-    import argparse
-
-    from .scenario import list_scenarios, load_scenario
-
     ap = argparse.ArgumentParser(prog="suspension_run_offline",
                                  description="Run a plant scenario offline at a constant damper current.")
     ap.add_argument("scenario", help=f"name ({', '.join(list_scenarios())}) or path to a scenario YAML")

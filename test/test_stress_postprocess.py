@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from suspension_sim.bag import reader
 from suspension_common.params import ParameterError
 from suspension_sim.runner import Trajectory
 from suspension_sim.simulation import BOOL_FIELDS, STATE_FIELDS
 from suspension_sim.stress import (analyse, get_material, load_component, load_history, load_materials,
                                    von_mises_beam, von_mises_principal)
+from suspension_sim.stress import history as history_module
 from suspension_sim.stress.equivalent import signed_von_mises
 
 STATIC_STRUT_N = 7848.0     # lower_a_arm.yaml: 2 x 400 kg x 9.81 m/s^2 at the mid-arm mount
@@ -197,7 +197,7 @@ def test_bag_paths_go_through_the_bag_reader(tmp_path, monkeypatch):
         calls.append((path, topics))
         return {"/suspension/state": {"t_s": np.arange(3) * 0.01, "spring_force_n": np.ones(3)}}
 
-    monkeypatch.setattr(reader, "read_bag", fake_read_bag)
+    monkeypatch.setattr(history_module, "read_bag", fake_read_bag)   # the reader load_history calls
     bag_dir = tmp_path / "run_bag"
     bag_dir.mkdir()
     assert np.array_equal(load_history(bag_dir)["spring_force_n"], np.ones(3))

@@ -11,8 +11,15 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
-from ..bag.completeness import add_allow_incomplete_option
 from suspension_common.tool import tool_main
+from suspension_ctrl.registry import load_controller_preset
+from ..bag.completeness import add_allow_incomplete_option, require_complete
+from ..plant.presets import load_plant_preset
+from .frequency_response import DEFAULT_GRID_FILE, controller_map, current_map, load_grid
+from .metrics import METRIC_INFO, compute_metrics, read_state
+from .report import Report, frequency_report, matrix_report
+from .run_timing import TIMING_INFO, read_run_timing
+from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS, load_matrix, plant_reference, run_matrix
 
 
 def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentParser,
@@ -23,13 +30,6 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 
 # --- metrics ----------------------------------------------------------------------------
 def _metrics(args: argparse.Namespace) -> int:
-    from ..bag.completeness import require_complete
-    from ..plant.presets import load_plant_preset
-    from .metrics import METRIC_INFO, compute_metrics, read_state
-    from .report import Report
-    from .run_timing import TIMING_INFO, read_run_timing
-    from .scenario_matrix import plant_reference
-
     rows, incomplete, timings = [], [], []
     for source in args.inputs:
         verdict = require_complete(source, args.allow_incomplete)
@@ -97,12 +97,6 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
 
 # --- frequency response -----------------------------------------------------------------
 def _freq_response(args: argparse.Namespace) -> int:
-    from suspension_ctrl.registry import load_controller_preset
-
-    from ..plant.presets import load_plant_preset
-    from .frequency_response import controller_map, current_map, load_grid
-    from .report import frequency_report
-
     params = load_plant_preset(args.plant)
     grid = load_grid(args.grid, n_frequencies=args.n_frequencies, amplitudes_m=args.amplitudes,
                      currents_a=args.currents)
@@ -137,8 +131,6 @@ def freq_response_main(argv: Sequence[str] | None = None) -> int:
         0 once the report is written; 2 for bad input, 130 for Ctrl-C,
         as every tool (:func:`~suspension_common.tool.tool_main`).
     """
-    from .frequency_response import DEFAULT_GRID_FILE
-
     p = argparse.ArgumentParser(prog="suspension_freq_response", description=(
         "Stepped-sine frequency response (gains of zs'', zs, zdef, zt over zr) of a plant preset per constant "
         "current (batched plant) and per controller preset (offline runner), with CSVs, PNG plots and a report."))
@@ -160,9 +152,6 @@ def freq_response_main(argv: Sequence[str] | None = None) -> int:
 
 # --- scenario matrix --------------------------------------------------------------------
 def _matrix(args: argparse.Namespace) -> int:
-    from .report import matrix_report
-    from .scenario_matrix import load_matrix, run_matrix
-
     scenarios, controllers = load_matrix(args.matrix, args.scenarios, args.controllers)
     results = run_matrix(scenarios, controllers, duration_s=args.duration, save_dir=args.out / "runs",
                          save_format=args.save, progress=not args.no_progress)
@@ -185,8 +174,6 @@ def matrix_main(argv: Sequence[str] | None = None) -> int:
         0 once the report is written; 2 for bad input, 130 for Ctrl-C,
         as every tool (:func:`~suspension_common.tool.tool_main`).
     """
-    from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS
-
     p = argparse.ArgumentParser(prog="suspension_matrix", description=(
         "Run controllers x scenarios offline and write a table (CSV, Markdown), plots and a report. "
         "Default matrix: MR Test 1 bump, MR Test 2 ISO D, sweeper bumps A/B/C at 5/10/15 km/h."))

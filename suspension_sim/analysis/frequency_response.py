@@ -25,6 +25,9 @@ from ..plant.batch import harmonic_road, simulate_batch
 from ..plant.quarter_car import QuarterCarParams
 from .harmonic import harmonic_gain, required_duration, steady_window
 from .transfer_function import RESPONSES
+from suspension_ctrl.registry import make_controller
+from ..runner import run_offline
+from ..scenario import Scenario
 
 DEFAULT_GRID_FILE = config_path("analysis", "frequency_response.yaml")
 _FIELDS = tuple(RESPONSES) + ("z_r_m",)
@@ -334,11 +337,6 @@ def current_map(params: QuarterCarParams, grid: FrequencyGrid, *, control_period
 def _controller_point(params: QuarterCarParams, spec: ControllerSpec, amplitude_m: float, frequency_hz: float,
                       grid: FrequencyGrid, control_period_s: float, substeps: int) -> dict[str, complex]:
     """Gains of one closed-loop run (module level so worker processes can run it)."""
-    from suspension_ctrl.registry import make_controller
-
-    from ..runner import run_offline
-    from ..scenario import Scenario
-
     _, duration = _steps(grid, frequency_hz, control_period_s)
     # The harmonic road is defined by distance, z_r = Y sin(2 pi f x / v); any speed v gives the same input.
     scenario = Scenario("frequency_response", params.name,

@@ -15,6 +15,8 @@ import numpy as np
 from suspension_common.params import ParameterError, check_nonnegative, check_positive
 from suspension_common.topics import STATE_TOPIC
 from .iso2631 import sample_rate_of, weighted_rms
+from ..runner import Trajectory
+from ..bag.reader import read_bag
 
 #: SuspensionState fields the metrics read.
 REQUIRED_FIELDS = ("t_s", "a_s_mps2", "z_def_m", "v_def_mps", "z_t_m", "tire_force_n", "damper_force_n",
@@ -186,10 +188,7 @@ def read_state(path: str | Path, topic: str = STATE_TOPIC) -> dict[str, np.ndarr
     """
     path = Path(path)
     if not path.is_dir():
-        from ..runner import Trajectory
-
         return dict(Trajectory.load(path).columns)
-    from ..bag.reader import read_bag  # lazy: only bag users need the bag stack
 
     topics = read_bag(path)
     if topic not in topics:

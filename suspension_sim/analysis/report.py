@@ -13,6 +13,9 @@ from pathlib import Path
 from typing import Sequence
 
 from suspension_common.params import ParameterError
+from .metrics import METRIC_INFO
+from .scenario_matrix import summary_table, write_csv
+from .transfer_function import RESPONSES
 
 
 @dataclass
@@ -197,10 +200,7 @@ def matrix_report(results, folder: str | Path,
     (pathlib.Path, pathlib.Path)
         ``scenario_matrix.md`` and ``scenario_matrix.html``.
     """
-    from . import plots
-    from .metrics import METRIC_INFO
-    from .scenario_matrix import summary_table, write_csv
-
+    from . import plots  # matplotlib (~0.4 s) only when figures are drawn
     folder = Path(folder)
     fig_dir = folder / "figures"
     csv_path = write_csv(results, folder / "scenario_matrix.csv")
@@ -271,8 +271,7 @@ def frequency_report(folder: str | Path, current_map=None, controller_map=None, 
     ParameterError
         If neither map is given.
     """
-    from . import plots
-    from .transfer_function import RESPONSES
+    from . import plots  # matplotlib (~0.4 s) only when figures are drawn
 
     folder = Path(folder)
     fig_dir = folder / "figures"

@@ -99,7 +99,7 @@ def read_run_timing(path: str | Path, topic: str = STATUS_TOPIC) -> RunTiming | 
     """
     if not is_bag_path(path):
         return None
-    from rclpy.serialization import deserialize_message  # lazy: analysis never imports rclpy at import time
+    from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
     source = BagSource(path)
     last = None

@@ -22,6 +22,10 @@ from ..runner import Trajectory, run_offline
 from ..scenario import Scenario, load_scenario
 from suspension_common.topics import STATE_TOPIC
 from .metrics import METRIC_INFO, compute_metrics
+from ..bag.definition import message_class
+from ..bag.writer import BagWriter
+from ..plant.kernel import OUT_FIELDS
+from suspension_ctrl.registry import controller_from_preset
 
 DEFAULT_MATRIX_FILE = config_path("analysis", "scenario_matrix.yaml")
 SAVE_FORMATS = ("none", "npz", "bag")
@@ -219,11 +223,8 @@ def write_state_bag(traj: Trajectory, path: Path) -> Path:
     pathlib.Path
         The bag folder.
     """
-    from ..bag.definition import message_class
-    from ..bag.writer import BagWriter
-    from ..plant.kernel import OUT_FIELDS
-    from ..ros.convert import fill_state
-    from suspension_common.ros.qos import HISTORY_QOS
+    from ..ros.convert import fill_state  # the ROS shell (rclpy) only to write bags: analysis imports without it
+    from suspension_common.ros.qos import HISTORY_QOS  # likewise
 
     state_cls = message_class("suspension_msgs/msg/SuspensionState")
     rows = np.column_stack([np.asarray(traj[name], dtype=float) for name in OUT_FIELDS])
@@ -268,8 +269,6 @@ def run_matrix(scenarios: Mapping[str, Scenario], controllers: Sequence[str], *,
         If ``save_format`` is unknown or needs a missing ``save_dir``, ``duration_s`` is not
         positive, or a preset cannot be loaded.
     """
-    from suspension_ctrl.registry import controller_from_preset
-
     check_choice("save_format", save_format, SAVE_FORMATS)
     if save_format != "none" and save_dir is None:
         raise ParameterError(f"save_format = {save_format!r} needs save_dir")

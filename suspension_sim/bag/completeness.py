@@ -26,6 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from suspension_common.errors import BagFormatError
+from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
+from suspension_sim.bag.definition import message_class
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
@@ -248,8 +251,6 @@ def check_bag(path: str | Path) -> Completeness:
     ParameterError
         If the path does not exist or holds no ``.mcap`` file.
     """
-    from suspension_sim.bag.reader import BagSource
-
     source = BagSource(path)
     verdict = Completeness(str(path))
     trackers: dict[str, SeqTracker] = {}
@@ -273,8 +274,6 @@ def check_bag(path: str | Path) -> Completeness:
 
 def _recorder_end(source) -> str:
     """Why the recorder closed the bag, from its metadata.yaml ('' if it did not say)."""
-    from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
-
     if not (source.path.is_dir() and (source.path / METADATA_FILE).is_file()):
         return ""
     return str((read_metadata(source.path).get("custom_data") or {}).get(END_KEY, ""))
@@ -283,9 +282,7 @@ def _recorder_end(source) -> str:
 def _run_reasons(statuses: list[bytes], states: list[SeqTracker], recorder_end: str) -> list[str]:
     if not statuses:
         return []   # no status topic recorded (e.g. an offline run saved as a bag): nothing to compare
-    from rclpy.serialization import deserialize_message  # works without rclpy.init
-
-    from suspension_sim.bag.definition import message_class
+    from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
     cls = message_class(STATUS_TYPE)
     decoded = [deserialize_message(data, cls) for data in statuses]

@@ -270,7 +270,7 @@ _TIME_TYPES = {("builtin_interfaces", "Time"), ("builtin_interfaces", "Duration"
 
 def _column_plan(cls, prefix: str = "", path: str = "") -> list[tuple[str, Callable, Callable]]:
     """(column name, getter, list -> array) for every leaf field of a message class."""
-    from rosidl_parser.definition import AbstractGenericString, BasicType, NamespacedType
+    from rosidl_parser.definition import AbstractGenericString, BasicType, NamespacedType  # ROS's IDL, on use only
 
     plan = []
     for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES):
@@ -329,7 +329,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str,
     BagFormatError
         If a file is not MCAP or a topic has no schema.
     """
-    from rclpy.serialization import deserialize_message  # works without rclpy.init
+    from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
     topics = None if topics is None else list(topics)
     source = BagSource(path)

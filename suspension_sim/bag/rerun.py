@@ -114,7 +114,7 @@ def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | N
     BagFormatError
         If the bag cannot be read.
     """
-    from rclpy.serialization import deserialize_message  # works without rclpy.init
+    from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
     source = BagSource(bag_path)
     raw = list(source.messages())

@@ -198,7 +198,7 @@ class BagWriter:
             raise ParameterError(f"topic = '{topic}' was not added to bag '{self.path}'; "
                                  f"known: {', '.join(self._channels)}") from None
         if not isinstance(msg, (bytes, bytearray, memoryview)):
-            from rclpy.serialization import serialize_message  # works without rclpy.init
+            from rclpy.serialization import serialize_message  # on use: bag/, analysis/ import without rclpy
 
             msg = serialize_message(msg)
         sequence = record.message_count

@@ -21,9 +21,9 @@ from .model import FrameModel
 
 def plot_mode_shapes(model: FrameModel, result: ModalResult, path: str | Path, n: int | None = None) -> Path:
     """Plot the first ``n`` (default all) mode shapes over the undeformed frame into ``path``."""
-    import matplotlib
+    import matplotlib  # matplotlib (~0.4 s) only when figures are drawn
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # after choosing the Agg backend
 
     n = min(n or len(result.frequencies_hz), len(result.frequencies_hz))
     cols = min(n, 3)

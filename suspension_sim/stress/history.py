@@ -12,6 +12,7 @@ import numpy as np
 
 from suspension_common.params import CSV_SEPARATORS, ParameterError, read_text_file
 from suspension_common.topics import STATE_TOPIC
+from ..bag.reader import read_bag
 
 CSV_FORM = ("a CSV with a header row of SuspensionState field names (t_s, chassis_force_n, ...) and "
             "comma-separated rows is required")
@@ -23,7 +24,6 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
     if not path.exists():
         raise ParameterError(f"history {path} does not exist")
     if path.is_dir() or path.suffix == ".mcap":
-        from ..bag.reader import read_bag  # a bag is optional: only bag users need the reader
         return {k: np.asarray(v) for k, v in read_bag(path, [STATE_TOPIC])[STATE_TOPIC].items()}
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:

@@ -45,9 +45,9 @@ def _critical_point(results: Mapping[str, StressResult]) -> str:
 def write_report(component: ComponentModel, results: Mapping[str, StressResult], out_dir: str | Path,
                  warnings: Sequence[str] = ()) -> Path:
     """Write the stress report (Markdown and figures) of the runs into ``out_dir``; returns the Markdown path."""
-    import matplotlib
+    import matplotlib  # matplotlib (~0.4 s) only when figures are drawn
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # after choosing the Agg backend
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -16,7 +16,8 @@ from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 from suspension_ctrl.registry import controller_from_preset
 from suspension_sim import demo
 from suspension_sim.analysis import cli
-from suspension_sim.bag import completeness, rerun, restore
+from suspension_sim.bag import completeness, restore
+from suspension_sim.nodes import rerun_node
 from suspension_sim.bag.completeness import SeqTracker, check_bag, require_complete
 from suspension_sim.bag.playback import load_messages
 from suspension_sim.bag.reader import BagSource
@@ -132,12 +133,12 @@ def test_stress_report_refuses_and_marks(tmp_path, run, capsys):
 
 def test_rerun_refuses_and_marks(tmp_path, run, capsys):
     bag = write_bag(tmp_path / "aborted", run, end=SimStatus.STATE_ABORTED)
-    assert rerun.main([str(bag), "passive"]) == 2
+    assert rerun_node.main([str(bag), "passive"]) == 2
     assert "last status ABORTED" in capsys.readouterr().err
-    assert rerun.main([str(bag), "passive", "--allow-incomplete"]) == 0  # the recorded states do reproduce
+    assert rerun_node.main([str(bag), "passive", "--allow-incomplete"]) == 0  # the recorded states do reproduce
     out = capsys.readouterr().out
     assert out.startswith("re-run [INCOMPLETE RUN]: bag") and "REPRODUCED" in out
-    assert rerun.main([str(write_bag(tmp_path / "fine", run)), "passive"]) == 0
+    assert rerun_node.main([str(write_bag(tmp_path / "fine", run)), "passive"]) == 0
     assert "INCOMPLETE" not in capsys.readouterr().out
 
 
