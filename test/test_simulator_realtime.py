@@ -13,10 +13,12 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
+from ros_fixtures import make_executor, ros_context
 from ros_helpers import spin_until
 from suspension_common.ros.qos import HISTORY_QOS
 from suspension_common.topics import COMMAND_TOPIC, RESET_SERVICE, STATE_TOPIC
@@ -238,3 +240,27 @@ def test_scheduling_parameters_are_applied_or_refused_with_a_warning_and_the_run
     assert not refused or "CAP_SYS_NICE" in err
     result = sim.set_parameters([Parameter("realtime_cpu", value=4095)])[0]
     assert not result.successful and "cpus" in result.reason and "\n" not in result.reason
+
+
+# --- start-up: the first answer is not lost -------------------------------------------------
+def test_the_answer_to_a_state_waits_until_the_state_publishers_command_reader_is_matched():
+    """The start-up race made deterministic: the first answer waits for the command reader.
+
+    A state source publishes state 0 before its command reader exists (as the simulator's
+    reader not yet matched by the controller's writer, 1 launch in 15). A volatile writer
+    drops what it publishes before a reader is matched, so the answer must wait for the
+    reader: it arrives once the reader exists.
+    """
+    with ros_context() as context:
+        source = rclpy.create_node("late_reader_simulator", context=context)
+        states = source.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
+        controller = ControllerNode("passive", context=context)
+        executor = make_executor(context, source, controller)
+        assert spin_until(executor, lambda: states.get_subscription_count() == 1, HANG_S)
+        states.publish(SuspensionState(seq=0, plant="sedan_mr"))
+        assert spin_until(executor, lambda: controller._last_seq == 0, HANG_S)
+        spin_until(executor, lambda: False, 0.2)       # the answer is computed, not yet deliverable
+        commands = []
+        source.create_subscription(DamperCommand, COMMAND_TOPIC, commands.append, HISTORY_QOS)
+        assert spin_until(executor, lambda: commands, HANG_S), "the answer to state 0 was lost"
+        assert [c.seq for c in commands] == [0]

@@ -17,8 +17,10 @@ A state whose seq does not increase (simulator reset) restarts the law's estimat
 from __future__ import annotations
 
 import math
+import time
 
 from rclpy.node import Node
+from rclpy.timer import Timer
 from suspension_msgs.msg import DamperCommand, SuspensionState
 
 from suspension_common.params import ParamSpec
@@ -35,6 +37,12 @@ from ..registry import NODE_SPECS, check_params, controller_specs, make_controll
 PERIOD_TOLERANCE = 0.01
 #: Wall time between counts of the state topic's publishers (a graph query: never per state).
 GRAPH_CHECK_PERIOD_S = 2.0
+#: A run's first answer waits until this controller's command writer has matched the
+#: command reader of every node that publishes states (a writer drops what it publishes
+#: before it matched a reader: the simulator's first command was lost); checked this
+#: often, and at most MATCH_HOLD_S for a state source without a command reader.
+MATCH_POLL_PERIOD_S = 0.005
+MATCH_HOLD_S = 2.0
 #: The message fields of each step, read and filled in one call each (see suspension_sim.ros.convert).
 _READ_HEAD = field_reader(SuspensionState, ("seq", "t_s", "header"))
 #: Measurements' signals of a state, by whether the law reads the true motion.
@@ -99,6 +107,9 @@ class ControllerNode(Node):
         self._failsafe_logged = False
         self._period_warned = False
         self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
+        self._matched = False                          # the command path of this run is matched
+        self._match_timer: Timer | None = None         # polls while an answer is held
+        self._held_since = 0.0
         self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, self._on_state, CONTROL_QOS)
         self._state_publishers = 1
         self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_state_publishers)
@@ -135,6 +146,26 @@ class ControllerNode(Node):
                                       "controller answers the states of all of them, mixed")
         self._state_publishers = n
 
+    def _command_path_matched(self) -> bool:
+        """Tell whether each node publishing states has a command reader this writer matched.
+
+        Graph queries: once per run, then only while an answer is held.
+        """
+        state_nodes = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(STATE_TOPIC)}
+        readers = self.get_subscriptions_info_by_topic(COMMAND_TOPIC)
+        self._matched = (state_nodes <= {(i.node_namespace, i.node_name) for i in readers}
+                         and self._publisher.get_subscription_count() >= len(readers))
+        return self._matched
+
+    def _publish_when_matched(self) -> None:
+        """Publish the held answer once the command path is matched (or MATCH_HOLD_S passed)."""
+        if not self._command_path_matched() and time.monotonic() - self._held_since < MATCH_HOLD_S:
+            return
+        self._matched = True
+        self.destroy_timer(self._match_timer)
+        self._match_timer = None
+        self._publisher.publish(self._command)
+
     def _set_period(self, dt_s: float) -> None:
         self._dt_s = dt_s
         self._period_tolerance_s = PERIOD_TOLERANCE * dt_s
@@ -145,6 +176,7 @@ class ControllerNode(Node):
         if seq <= self._last_seq:
             self.get_logger().info(f"state seq went back to {seq}: new run, estimators restarted")
             controller = self._controller = self._build(self._values)
+            self._matched = False      # maybe another simulator: its reader may be new
         elif (seq == self._last_seq + 1 and not self._period_warned
               and abs(t_s - self._last_t_s - self._dt_s) > self._period_tolerance_s):
             self._period_warned = True
@@ -158,7 +190,11 @@ class ControllerNode(Node):
         _WRITE_COMMAND(command, (header, seq, out.current_a, out.mode, out.estimated_frequency_hz,
                                  out.body_velocity_estimate_mps, out.switching_function,
                                  controller.invalid_input_count))
-        self._publisher.publish(command)
+        if self._matched or (self._match_timer is None and self._command_path_matched()):
+            self._publisher.publish(command)
+        elif self._match_timer is None:      # hold it (and then the latest answer) until matched
+            self._held_since = time.monotonic()
+            self._match_timer = self.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
         if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True
             self.get_logger().warning(
