@@ -25,7 +25,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RTF = 0.02
-DURATION_S = 0.2
+DURATION_S = 0.1
 #: Bounds a hang only: the child compiles every kernel from scratch (tens of seconds on a loaded machine).
 CHILD_TIMEOUT_S = 600
 
