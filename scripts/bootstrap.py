@@ -23,7 +23,7 @@ hash is kept under ``.venv/.bootstrap/``):
    sources, the config or the pins change, or numba's own key (a compiled module's
    modification time, NUMBA_CACHE_DIR) does.
 
-A second run with nothing changed only re-checks step 5 and takes about a second.
+A second run with nothing changed only re-checks steps 5 and 6 and takes about a second.
 """
 from __future__ import annotations
 
