@@ -239,7 +239,7 @@ def test_scheduling_parameters_are_applied_or_refused_with_a_warning_and_the_run
     refused = "SCHED_FIFO priority 10 refused" in err
     assert not refused or "CAP_SYS_NICE" in err
     result = sim.set_parameters([Parameter("realtime_cpu", value=4095)])[0]
-    assert not result.successful and "cpus" in result.reason and "\n" not in result.reason
+    assert not result.successful and "realtime_cpu = [4095]" in result.reason and "\n" not in result.reason
 
 
 # --- start-up: the first answer is not lost -------------------------------------------------

@@ -1,10 +1,12 @@
 """ROS 2 simulator node: the plant in the loop.
 
 It owns one core :class:`~suspension_sim.simulation.Simulation` (the very object the
-offline runner steps) and only turns messages, parameters and timers into calls on it:
-publish state k, take the DamperCommand answering it, ``advance``, repeat.
+offline runner steps) and a :class:`~suspension_sim.supervisor.Supervisor` (command
+validation and the fail-safe watchdog, pure Python on an injected clock), and only wires
+them to topics, parameters, timers and, in realtime mode, a stepping thread: publish
+state k, take the DamperCommand answering it, ``advance``, repeat.
 
-Modes (parameter ``mode``):
+Modes (parameter ``mode``; it may change while running, in any direction):
 
 * ``lockstep``: state k+1 is computed only when the command answering state k arrives,
   so results are deterministic and bit-identical to the offline runner. If no valid
@@ -13,13 +15,34 @@ Modes (parameter ``mode``):
   count, so a loaded machine does not trip it); while the fail-safe is active each step
   waits only ``failsafe_wait_s`` for a command, so a run with a dead controller still
   completes, and a controller that answers again takes over at once.
-* ``realtime``: a wall-clock loop at ``real_time_factor``; the latest command is held
-  (zero-order hold); command age and deadline misses are reported in the status.
-* ``free``: as fast as possible, holding the latest command, never waiting.
+* ``realtime``: a :class:`~suspension_sim.stepping.SteppingThread` releases the steps on
+  absolute wall-clock deadlines at ``real_time_factor`` (sleep, then spin the last
+  150 us; no drift); a late step runs at once, none is skipped, and each step's lateness
+  goes into the run's :class:`~suspension_sim.timing.TimingStats` (p50/p99/max lateness,
+  deadline misses, command age in every status). The latest command is held (zero-order
+  hold). The run's clock starts at its first command (the answer to state 0), so the
+  first period is under control; with none after ``command_timeout_s``, the fail-safe
+  engages and the clock starts anyway. Changing ``real_time_factor`` re-anchors the
+  schedule at the current step: no freeze, no burst. ``realtime_priority`` (SCHED_FIFO)
+  and ``realtime_cpu`` (affinity) apply to the stepping thread; what the OS refuses is
+  logged as a warning and the run goes on at normal priority.
+* ``free``: as fast as possible, holding the latest command, never waiting; commands are
+  read between batches of ``free_batch_steps``.
 
-In realtime and free mode the steps before the first command apply the fail-safe current;
-the fail-safe engages (and counts) once ``command_timeout_s`` passes without a command,
-counted from the start of the run.
+Threads (realtime): the stepping thread only steps, publishes the state (and /clock,
+stress) and asks the supervisor for the held current (which may engage the fail-safe and
+publish a status); the executor thread takes the commands (the supervisor hands the
+latest over under its lock), publishes the periodic status, and does every change of the
+run: reset, mode change, the end of the run (it sees the stepping thread end), shutdown.
+Each such change first stops and joins the stepping thread. Status messages go out from
+either thread, one at a time (a lock). Lockstep and free mode run on the executor.
+
+The fail-safe engages only when ``command_timeout_s`` passes without a valid command,
+counted from the start of the run or the last valid command; realtime and free steps
+before the first command apply the fail-safe current without counting. A release clears
+the engagement's ``message``. Answers to the run before a reset (a seq ahead of this run's
+newest state that the previous run published) are counted in ``commands_previous_run``,
+not as rejected commands; the run summary names each counter.
 
 Integrity on a shared graph: in lockstep the run locks onto the publisher (DataWriter GID)
 of the first accepted command; commands from any other publisher are rejected and counted
@@ -33,10 +56,11 @@ graph unless ``allow_shared_graph`` is set. Graph queries run on a slow wall-clo
 step itself only compares the publisher GID of each command.
 
 Runs end loudly: FINISHED at the end of the scenario, FAULT (and the run stops) when the
-plant state goes non-finite, ABORTED when the node is shut down (SIGINT/SIGTERM) before the
-end; each is the latched status, with the reason in ``message``. Scenario parameters are
-checked by building the plant, road and files they name; a reset that cannot build its
-scenario answers ``success=false`` with the reason and the previous scenario stays.
+plant state goes non-finite or the stepping thread fails, ABORTED when the node is shut
+down (SIGINT/SIGTERM) before the end; each is the latched status, with the reason in
+``message``. Scenario parameters are checked by building the plant, road and files they
+name (which also compiles their kernels, before any run's clock); a reset that cannot
+build its scenario answers ``success=false`` with the reason and the previous scenario stays.
 """
 from __future__ import annotations
 
@@ -198,7 +222,8 @@ class SimulatorNode(Node):
     def _check_os_scheduling(cfg: dict[str, Any]) -> tuple[int, tuple[int, ...]]:
         """The stepping thread's (priority, cpus), checked against what this OS allows."""
         cpu = cfg["realtime_cpu"]
-        return check_os_scheduling(cfg["realtime_priority"], () if cpu < 0 else (cpu,))
+        return check_os_scheduling(cfg["realtime_priority"], () if cpu < 0 else (cpu,),
+                                   priority_name="realtime_priority", cpus_name="realtime_cpu")
 
     def _on_node_change(self, values: dict) -> None:
         cfg = {**self._cfg, **values}
