@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_realtime.py [--duration-s 60] [--fast-duration-s 20]
                                              [--rates 1000,2000,5000] [--repeats 3]
+                                             [--priority 0] [--with-publisher]
 
 Per control rate and repetition, one after the other on the same machine in the same
 minutes:
@@ -18,11 +19,15 @@ simulated time of the state, k * period for the bare loop), with the anchor esti
 from the measurement itself as the minimum of ``time - t_k / RTF`` over the run (robust:
 it needs no shared clock, and only the least delayed sample sets it, so a constant
 transport latency drops out). Lateness = time - schedule (>= 0); a deadline miss is a
-sample later than one period after its schedule. Reported: misses and the p50 / p99 /
-p99.9 / max lateness for both, the ratios sim / bare, and the simulator's own view (its
-last SimStatus, as recorded in the bag). Goal (issue #18): misses <= 2x and p99 <= 2x the
-bare loop's, judged on the medians over --repeats. The numbers go to stdout and to a
-JSON file (--json).
+sample later than one period after its schedule. The simulator's initial state (seq 0)
+goes out when the run is set up, before its clock starts: it has no deadline and is left
+out. Reported: misses and the p50 / p99 / p99.9 / max lateness for both, the ratios sim /
+bare, and the simulator's own view (its last SimStatus, as recorded in the bag).
+``--priority`` runs the simulator's stepping thread, the bare loops and the listener
+(every thread of it: the measuring process is no worse off than what it measures) under
+SCHED_FIFO at that priority; controller and recorder stay at normal priority. Goal (issue
+#18): misses <= 2x and p99 <= 2x the bare loop's, judged on the medians over --repeats.
+The numbers go to stdout and to a JSON file (--json).
 """
 from __future__ import annotations
 
@@ -54,6 +59,7 @@ SCENARIO = "mr_test2_iso_d"
 #: Processes need seconds to start (venv, imports, discovery) on a loaded machine.
 START_TIMEOUT_S = 120.0
 PERCENTILES = (50.0, 99.0, 99.9)
+WORST = 5                                  # latest samples kept (schedule offset, lateness) to show when it happened
 DEFAULT_JSON = REPO / "bench" / "results" / "bench_realtime.json"
 
 
@@ -66,8 +72,10 @@ def lateness_stats(times_s: np.ndarray, schedule_offsets_s: np.ndarray, period_s
     late_s = times_s - schedule_offsets_s
     late_s = late_s - late_s.min()
     p50, p99, p999 = np.percentile(late_s, PERCENTILES, method="inverted_cdf")
+    worst = np.sort(np.argsort(late_s)[-WORST:])
     return {"samples": int(late_s.size), "misses": int(np.count_nonzero(late_s > period_s)),
-            "p50_s": float(p50), "p99_s": float(p99), "p999_s": float(p999), "max_s": float(late_s.max())}
+            "p50_s": float(p50), "p99_s": float(p99), "p999_s": float(p999), "max_s": float(late_s.max()),
+            "worst": [[float(schedule_offsets_s[i]), float(late_s[i])] for i in worst]}
 
 
 # --- the bare loop (a process of its own) ---------------------------------------------------
@@ -97,7 +105,7 @@ def bare_loop(period_s: float, n: int, tick=None) -> dict:
 
 
 def bare_publisher(period_s: float, n: int, timeout_s: float) -> dict:
-    """The bare loop publishing a state (t_s = k * period) at each tick, then a FINISHED status.
+    """The bare loop publishing a state (seq k + 1 at t_s = (k + 1) * period) at each tick, then a FINISHED status.
 
     What rclpy and DDS alone add to the lateness a listener sees.
     """
@@ -119,7 +127,7 @@ def bare_publisher(period_s: float, n: int, timeout_s: float) -> dict:
             time.sleep(0.05)
 
         def publish(k: int) -> None:
-            msg.seq, msg.t_s = k, k * period_s
+            msg.seq, msg.t_s = k + 1, (k + 1) * period_s   # numbered as the simulator's steps
             states.publish(msg)
 
         stats = bare_loop(period_s, n, publish)
@@ -152,7 +160,7 @@ def listen(period_s: float, n: int, timeout_s: float) -> dict:
     def on_state(msg: SuspensionState) -> None:
         now_s = clock()                  # first: the arrival time is what is measured
         i = count[0]
-        if i < n:
+        if i < n and msg.seq:            # seq 0, the initial state, goes out before the run's clock starts
             arrived_s[i], t_s[i] = now_s, msg.t_s
             count[0] = i + 1
 
@@ -200,28 +208,31 @@ def _child_json(argv: list[str], out: Path, log: Path, timeout_s: float, env: di
     return json.loads(out.read_text())
 
 
-def measure_bare(period_s: float, duration_s: float, tmp: Path, env: dict) -> dict:
+def measure_bare(period_s: float, duration_s: float, priority: int, tmp: Path, env: dict) -> dict:
     """The bare loop in a process of its own."""
     n = int(round(duration_s / period_s))
-    return _child_json([sys.executable, __file__, "--bare-loop", "--period-s", repr(period_s), "--samples", str(n)],
+    return _child_json([sys.executable, __file__, "--bare-loop", "--period-s", repr(period_s), "--samples", str(n),
+                        "--priority", str(priority)],
                        tmp / "bare.json", tmp / "bare.log", duration_s + START_TIMEOUT_S, env)
 
 
-def _start_listener(period_s: float, n: int, duration_s: float, tmp: Path, env: dict, log) -> subprocess.Popen:
+def _start_listener(period_s: float, n: int, duration_s: float, priority: int, tmp: Path, env: dict,
+                    log) -> subprocess.Popen:
     """The listener process, writing tmp/listener.json when the run ends."""
     return subprocess.Popen([sys.executable, __file__, "--listener", "--period-s", repr(period_s), "--samples", str(n),
+                             "--priority", str(priority),
                              "--timeout-s", repr(duration_s + START_TIMEOUT_S), "--out", str(tmp / "listener.json")],
                             stdout=log, stderr=subprocess.STDOUT, env=env)
 
 
-def measure_publisher(period_s: float, duration_s: float, tmp: Path, env: dict) -> dict:
+def measure_publisher(period_s: float, duration_s: float, priority: int, tmp: Path, env: dict) -> dict:
     """The bare loop publishing to the listener: the lateness the listener sees, and its own."""
     n = int(round(duration_s / period_s))
     with open(tmp / "listener.log", "w") as log:
-        listener = _start_listener(period_s, n, duration_s, tmp, env, log)
+        listener = _start_listener(period_s, n, duration_s, priority, tmp, env, log)
         try:
             own = _child_json([sys.executable, __file__, "--bare-publisher", "--period-s", repr(period_s),
-                               "--samples", str(n), "--timeout-s", repr(START_TIMEOUT_S)],
+                               "--samples", str(n), "--priority", str(priority), "--timeout-s", repr(START_TIMEOUT_S)],
                               tmp / "publisher.json", tmp / "publisher.log", duration_s + 2 * START_TIMEOUT_S, env)
             listener.wait(timeout=START_TIMEOUT_S)
         finally:
@@ -236,7 +247,7 @@ def measure_publisher(period_s: float, duration_s: float, tmp: Path, env: dict) 
     return result
 
 
-def measure_sim(period_s: float, duration_s: float, tmp: Path, env: dict) -> dict:
+def measure_sim(period_s: float, duration_s: float, priority: int, tmp: Path, env: dict) -> dict:
     """One realtime run with controller, recorder and listener.
 
     What the listener saw, plus the bag's state count and the timing of its last status.
@@ -244,7 +255,7 @@ def measure_sim(period_s: float, duration_s: float, tmp: Path, env: dict) -> dic
     from suspension_sim.analysis.run_timing import read_run_timing
     from suspension_sim.bag.reader import read_bag
 
-    n = int(round(duration_s / period_s)) + 1    # seq 0 is the initial state
+    n = int(round(duration_s / period_s))    # the states of the steps (seq 1..n); seq 0 is the initial state
     bag = tmp / "bag"
     ros = ["--ros-args", "--log-level", "warn"]
     logs = {name: open(tmp / f"{name}.log", "w") for name in ("recorder", "controller", "listener", "simulator")}
@@ -255,12 +266,13 @@ def measure_sim(period_s: float, duration_s: float, tmp: Path, env: dict) -> dic
         procs["controller"] = subprocess.Popen(
             [str(BIN / "controller"), *ros, "-p", f"strategy:={STRATEGY}", "-p", f"control_period_s:={period_s!r}"],
             stdout=logs["controller"], stderr=subprocess.STDOUT, env=env)
-        listener = procs["listener"] = _start_listener(period_s, n, duration_s, tmp, env, logs["listener"])
+        listener = procs["listener"] = _start_listener(period_s, n, duration_s, priority, tmp, env,
+                                                       logs["listener"])
         # Starts when controller, recorder and listener subscribe to the states.
         procs["simulator"] = subprocess.Popen(
             [str(BIN / "simulator"), *ros, "-p", f"scenario:={SCENARIO}", "-p", f"duration_s:={duration_s!r}",
              "-p", f"control_period_s:={period_s!r}", "-p", "mode:=realtime", "-p", "real_time_factor:=1.0",
-             "-p", "wait_for_subscribers:=3", "-p", "shutdown_on_finish:=true"],
+             "-p", "wait_for_subscribers:=3", "-p", "shutdown_on_finish:=true", "-p", f"realtime_priority:={priority}"],
             stdout=logs["simulator"], stderr=subprocess.STDOUT, env=env)
         listener.wait(timeout=duration_s + 2 * START_TIMEOUT_S)
         procs["recorder"].wait(timeout=30.0)     # closes its bag on FINISHED
@@ -302,6 +314,9 @@ def summarise(rate_hz: float, duration_s: float, runs: list[dict]) -> dict:
     med = {kind: {key: statistics.median(r[kind][key] for r in runs) for key in KEYS} for kind in runs[0]}
     ratios = {"misses": _ratio(med["sim"]["misses"], med["bare"]["misses"]),
               "p99": _ratio(med["sim"]["p99_s"], med["bare"]["p99_s"])}
+    if "publisher" in med:   # the floor of a listener's view: the same loop through rclpy and DDS
+        ratios |= {"misses_vs_publisher": _ratio(med["sim"]["misses"], med["publisher"]["misses"]),
+                   "p99_vs_publisher": _ratio(med["sim"]["p99_s"], med["publisher"]["p99_s"])}
     return {"rate_hz": rate_hz, "duration_s": duration_s, "runs": runs, "median": med, "ratios": ratios,
             "pair_p99_ratios": [_ratio(r["sim"]["p99_s"], r["bare"]["p99_s"]) for r in runs],
             "goal_met": med["sim"]["misses"] <= GOAL_RATIO * med["bare"]["misses"]
@@ -323,9 +338,13 @@ def print_summary(s: dict) -> None:
     pairs = ", ".join(f"{r:.2f}" for r in s["pair_p99_ratios"])
     print(f"ratios simulator / bare loop: misses {s['ratios']['misses']:.2f}, p99 {s['ratios']['p99']:.2f} "
           f"(per run: {pairs}); goal <= {GOAL_RATIO:g}: {'MET' if s['goal_met'] else 'NOT MET'}")
+    if "p99_vs_publisher" in s["ratios"]:
+        print(f"ratios simulator / bare loop + publish: misses {s['ratios']['misses_vs_publisher']:.2f}, "
+              f"p99 {s['ratios']['p99_vs_publisher']:.2f}")
     for i, r in enumerate(s["runs"], 1):
         sim, own = r["sim"], r["sim"].get("bag_timing") or {}
-        line = f"  run {i}: listener got {sim['samples']}/{sim['expected']} states, bag {sim['bag_states']}"
+        line = (f"  run {i}: listener got {sim['samples']}/{sim['expected']} states, bag {sim['bag_states']} "
+                "(with the initial state)")
         if sim["status"] and sim["status"]["command_timeouts"]:
             line += f", fail-safe engaged {sim['status']['command_timeouts']}x"
         if own.get("mode") == "realtime":
@@ -344,6 +363,9 @@ def main() -> int:
                     help="run length above 1 kHz [s] (capped at --duration-s); default 20")
     ap.add_argument("--rates", default="1000,2000,5000", help="control rates [Hz], comma-separated")
     ap.add_argument("--repeats", type=int, default=3, help="runs per rate, the medians are judged; default 3")
+    ap.add_argument("--priority", type=int, default=0,
+                    help="SCHED_FIFO priority of the simulator's stepping thread, the bare loops and the listener "
+                         "(0: normal priority)")
     ap.add_argument("--with-publisher", action="store_true",
                     help="also run the bare loop publishing each tick to the listener (what rclpy and DDS add)")
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="results file (default: %(default)s)")
@@ -355,6 +377,11 @@ def main() -> int:
     ap.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.bare_loop or args.bare_publisher or args.listener:    # a child process of this bench
+        if args.priority:    # before rclpy.init: the DDS threads it starts inherit it
+            from suspension_sim.stepping import apply_os_scheduling
+
+            for warning in apply_os_scheduling(args.priority, ()):
+                print(f"{Path(__file__).name}: {warning}", file=sys.stderr)
         if args.bare_loop:
             result = bare_loop(args.period_s, args.samples)
         elif args.bare_publisher:
@@ -367,6 +394,7 @@ def main() -> int:
         check_positive("duration_s", args.duration_s, "s")
         check_positive("fast_duration_s", args.fast_duration_s, "s")
         check_int("repeats", args.repeats, 1)
+        check_int("priority", args.priority, 0, 99)
         rates = [check_positive("rates", float(r), "Hz") for r in args.rates.split(",")]
     except (ParameterError, ValueError) as exc:
         ap.error(str(exc))
@@ -382,10 +410,10 @@ def main() -> int:
         runs = []
         for i in range(args.repeats):
             with tempfile.TemporaryDirectory(prefix="bench_realtime_") as tmp:
-                run = {"bare": measure_bare(period_s, duration_s, Path(tmp), env)}
+                run = {"bare": measure_bare(period_s, duration_s, args.priority, Path(tmp), env)}
                 if args.with_publisher:
-                    run["publisher"] = measure_publisher(period_s, duration_s, Path(tmp), env)
-                run["sim"] = measure_sim(period_s, duration_s, Path(tmp), env)
+                    run["publisher"] = measure_publisher(period_s, duration_s, args.priority, Path(tmp), env)
+                run["sim"] = measure_sim(period_s, duration_s, args.priority, Path(tmp), env)
             runs.append(run)
             print(f"  {rate_hz:g} Hz run {i + 1}: " + "; ".join(
                 f"{kind} p99 {r['p99_s'] * 1e6:.0f} us, {r['misses']} misses" for kind, r in run.items()), flush=True)
@@ -398,6 +426,7 @@ def main() -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"started_utc": started.isoformat(timespec="seconds"), "strategy": STRATEGY,
                                      "scenario": SCENARIO, "spin_s": SPIN_S, "cpus": os.cpu_count(),
+                                     "priority": args.priority, "load_average": os.getloadavg(),
                                      "rates": summaries}, indent=1))
     print(f"results: {args.json}")
     return 0
