@@ -95,6 +95,7 @@ class Simulation:
         self._values = self._out.view()
         self._values.flags.writeable = False
         self._block_start = -self.ROAD_BLOCK_STEPS     # no block yet
+        self._next_block: tuple[int, np.ndarray, np.ndarray] | None = None   # (first, rows, stamps)
         self._evaluate(lo)
 
     def advance(self, command_a: float) -> None:
@@ -106,6 +107,19 @@ class Simulation:
         i = self._block_index(self._k)
         self.clamp_count += self._step_kernel(self._y, command_value(command_a), i, self._out)
         self._k += 1
+
+    def prefetch_road(self) -> None:
+        """Compute the road block after the current one ahead of time (if not done yet).
+
+        For realtime runs, from another thread than the stepping one: the step that reaches
+        the block takes it instead of computing it on the clock (0.2-2.5 ms every
+        ROAD_BLOCK_STEPS steps, up to ten 5 kHz periods). It is the very block that step
+        would compute, so nothing of the run changes.
+        """
+        first = self._block_start + self.ROAD_BLOCK_STEPS
+        ahead = self._next_block
+        if first < self._n_steps and (ahead is None or ahead[0] != first):
+            self._next_block = (first, *self._road_block(first))
 
     def sample(self) -> StateSample:
         """The current sample as a :class:`StateSample` (a copy)."""
@@ -185,12 +199,19 @@ class Simulation:
         if 0 <= i < n:
             return i
         first = k - k % n
-        t = road_time_grid(first, n, self._dt, self._n_sub)
-        x = self.speed.distance_m(t)
-        self._rows = self.road.height_m(x)
-        self._stamps = sample_stamps(first, t, x, self.speed)
+        ahead = self._next_block
+        if ahead is not None and ahead[0] == first:
+            _, self._rows, self._stamps = ahead
+        else:
+            self._rows, self._stamps = self._road_block(first)
         self._block_start = first
         return k - first
+
+    def _road_block(self, first: int) -> tuple[np.ndarray, np.ndarray]:
+        """Road heights and sample stamps of the block of periods from ``first``."""
+        t = road_time_grid(first, self.ROAD_BLOCK_STEPS, self._dt, self._n_sub)
+        x = self.speed.distance_m(t)
+        return self.road.height_m(x), sample_stamps(first, t, x, self.speed)
 
     def _evaluate(self, command_a: float) -> None:
         i = self._block_index(self._k)    # (re)computes the block the arguments read

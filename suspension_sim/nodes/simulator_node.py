@@ -604,7 +604,8 @@ class SimulatorNode(Node):
     def _watch_stepping(self) -> None:
         """Executor thread: start the stepping once the first command is overdue.
 
-        And end the run once the stepping thread has ended it.
+        While it runs, compute the next road block ahead; end the run once the stepping
+        thread has ended it.
         """
         stepper = self._stepper
         if not self._looping("realtime"):
@@ -614,6 +615,7 @@ class SimulatorNode(Node):
                 self._start_stepping()
             return
         if stepper.alive:
+            self._sim.prefetch_road()     # the next road block, off the stepping thread's clock
             return
         self._stepper = None
         if stepper.error is not None:
