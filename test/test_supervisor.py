@@ -43,9 +43,9 @@ class Ages:
         self.ages_s.append(age_s)
 
 
-def supervisor(clock, events, mode="lockstep", **kwargs):
+def supervisor(clock, events, mode="lockstep", ages=None):
     sup = Supervisor(clock, command_timeout_s=TIMEOUT_S, failsafe_wait_s=WAIT_S, failsafe_current_a=FAILSAFE_A,
-                     on_failsafe=lambda active, why: events.append((active, why)), stats=Ages(), **kwargs)
+                     on_failsafe=lambda active, why: events.append((active, why)), stats=ages)
     sup.start_run(mode, RANGE_A)
     return sup
 
@@ -85,7 +85,8 @@ def test_the_lock_moves_only_when_released(clock, events):
 
 @pytest.mark.parametrize("mode", ["realtime", "free"])
 def test_realtime_and_free_hold_the_newest_command_and_never_lock(clock, events, mode):
-    sup = supervisor(clock, events, mode)
+    ages = Ages()
+    sup = supervisor(clock, events, mode, ages)
     sup.state_published(5)
     assert sup.check(cmd(3, 1.0), "A") is Verdict.ACCEPTED
     assert sup.check(cmd(5, 2.0), "B") is Verdict.ACCEPTED        # another publisher: no lock here
@@ -93,7 +94,7 @@ def test_realtime_and_free_hold_the_newest_command_and_never_lock(clock, events,
     assert sup.check(cmd(6, 0.5), "A") is Verdict.SEQ             # answers a state not published yet
     assert sup.held_current(7, DT_S) == 2.0
     assert sup.held_current(8, DT_S) == 2.0
-    assert sup._stats.ages_s == pytest.approx([2 * DT_S, 3 * DT_S])
+    assert ages.ages_s == pytest.approx([2 * DT_S, 3 * DT_S])
     c = sup.counters
     assert (c.accepted, c.rejected_seq, c.rejected_foreign) == (2, 1, 0)
 
@@ -211,3 +212,16 @@ def test_switching_into_lockstep_steps_with_a_command_that_already_answered_the_
     sup.state_published(4)
     assert sup.set_mode("realtime") is None
     assert sup.set_mode("lockstep") is None, "no command answers state 4 yet"
+
+
+def test_into_lockstep_the_pending_state_waits_from_the_switch(clock, events):
+    """Realtime steps do not time lockstep's wait: after a switch the state waits from then."""
+    sup = supervisor(clock, events, "realtime")
+    sup.check(cmd(0), "A")
+    clock.now_s += 10 * TIMEOUT_S
+    sup.state_published(9000)
+    sup.check(cmd(9000), "A")
+    sup.state_published(9001)
+    assert sup.set_mode("lockstep") is None
+    period = sup.arm_watchdog()
+    assert tick(sup, clock, clock.now_s + TIMEOUT_S - period / 8, period / 8) is None
