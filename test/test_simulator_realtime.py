@@ -209,6 +209,28 @@ def test_lateness_statistics_agree_with_a_listeners_receive_times(graph):
     assert 0.0 < final.command_age_p99_s <= final.command_age_max_s
 
 
+def test_a_failing_step_stops_the_realtime_run_loudly_with_fault(graph):
+    """An exception on the stepping thread is neither swallowed nor a hang: FAULT, the reason named."""
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=1.0, mode="realtime", wait_for_subscribers=64))
+    add(ControllerNode(strategy="skyhook"))
+    wait_for_controller(executor, probe)
+    reset(executor, probe)
+    core = sim.simulation
+    advance = core.advance
+
+    def failing_advance(current_a):
+        if core.step_index == 100:
+            raise FloatingPointError("injected")
+        advance(current_a)
+
+    core.advance = failing_advance
+    assert spin_until(executor, lambda: statuses.messages and statuses.messages[-1].state == SimStatus.STATE_FAULT,
+                      HANG_S)
+    final = statuses.messages[-1]
+    assert final.step == 100 and "stepping thread failed at seq 100: FloatingPointError: injected" in final.message
+
+
 # --- multi-rate ---------------------------------------------------------------------------
 @pytest.mark.parametrize("rate_hz", [2000, 5000])
 def test_realtime_at_2_and_5_khz_completes_with_every_state_delivered(graph, rate_hz):
