@@ -98,7 +98,8 @@ NODE_PARAMETERS = [
     ParamSpec("mode", "lockstep",
               "Loop mode: lockstep (deterministic), realtime (wall clock) or free (as fast as possible)",
               choices=MODES),
-    ParamSpec("real_time_factor", 1.0, "Realtime mode: simulated seconds per wall second", min=0.01, max=100.0),
+    ParamSpec("real_time_factor", 1.0, "Realtime mode: simulated seconds per wall second (a change while running "
+              "re-anchors the schedule at the current step)", min=0.01, max=100.0),
     ParamSpec("command_timeout_s", 1.0, "Wall time without a valid command before the fail-safe current is applied",
               min=1e-4, max=60.0, unit="s"),
     ParamSpec("failsafe_wait_s", 0.002, "Lockstep, fail-safe active: wall time each step still waits for a command",
