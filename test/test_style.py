@@ -31,6 +31,16 @@ def test_ruff_finds_nothing():
         pytest.fail(f"ruff check (config: ruff.toml) found:\n{result.stdout}{result.stderr}", pytrace=False)
 
 
+def test_no_docstring_example_is_skipped():
+    # pytest runs the packages' examples (pytest.ini); the skip policy of conftest.py only
+    # sees test/, so a skipped example would pass unnoticed: usage that cannot run is a
+    # literal block (::) instead.
+    skipped = [f"{path.relative_to(ROOT)}:{n}" for package in PACKAGES
+               for path in sorted((ROOT / package).rglob("*.py"))
+               for n, line in enumerate(path.read_text().splitlines(), 1) if "doctest: +SKIP" in line]
+    assert not skipped, f"skipped docstring examples (make them run, or a literal block): {', '.join(skipped)}"
+
+
 def core_modules() -> list[str]:
     """Every module of the packages outside the ROS shell, by its file."""
     names = []
