@@ -1,4 +1,7 @@
-"""The simulator's ROS messages from its core samples (the shared ROS shell is :mod:`suspension_common.ros`)."""
-from .convert import fill_state, fill_timing, set_stamp, stamp
+"""The simulator side of ROS: its messages from core samples, and rosbag2's QoS rule.
 
-__all__ = ["fill_state", "fill_timing", "set_stamp", "stamp"]
+The shell shared with the controllers is :mod:`suspension_common.ros`.
+"""
+
+#: The public submodules (imported on use: importing the package loads none of them).
+__all__ = ["bag_qos", "convert"]
