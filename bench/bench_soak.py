@@ -27,6 +27,7 @@ sys.path.insert(0, str(REPO))
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))  # keep off other sessions
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
+from suspension_common.topics import STATE_TOPIC  # noqa: E402
 from suspension_sim.bag.reader import read_bag  # noqa: E402
 
 BIN = Path(sys.executable).parent       # the venv's node executables
@@ -92,7 +93,7 @@ def main() -> None:
             slope = np.polyfit(t[steady], rss[steady], 1)[0] * 60.0
             print(f"{name:12s} {rss[steady][0]:16.1f} {rss[-1]:14.1f} {slope:17.2f}")
         topics = read_bag(bag) if bag.exists() else {}
-        states = topics.get("/suspension/state", {}).get("seq", [])
+        states = topics.get(STATE_TOPIC, {}).get("seq", [])
         print(f"bag: {len(states)} states recorded; expected {int(round(args.seconds * 1000)) + 1}; "
               f"exit codes {', '.join(f'{n} {p.returncode}' for n, p in procs.items())}")
 
