@@ -43,7 +43,7 @@ def test_metrics_of_a_realtime_bag_report_its_final_timing(tmp_path, capsys):
     bag = write_run(tmp_path / "rt", "realtime")
     timing = read_run_timing(bag)
     assert (timing.mode, timing.step) == ("realtime", N_STATES - 1)
-    assert timing.values == pytest.approx(FINAL)
+    assert timing.values == pytest.approx(FINAL) and isinstance(timing.values["deadline_misses"], int)
     assert metrics_main([str(bag), "--out", str(tmp_path / "report")]) == 0
     out = capsys.readouterr().out
     printed = {line.split()[0]: float(line.split()[1]) for line in out.splitlines()

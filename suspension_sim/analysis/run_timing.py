@@ -45,12 +45,13 @@ class RunTiming:
     step : int
         Steps the run had completed at that status.
     values : dict of str to float
-        One value per key of :data:`TIMING_INFO` for a realtime run; empty otherwise.
+        One value per key of :data:`TIMING_INFO` for a realtime run (``deadline_misses`` an
+        int); empty otherwise.
     """
 
     mode: str
     step: int
-    values: dict[str, float] = field(default_factory=dict)
+    values: dict[str, float | int] = field(default_factory=dict)
 
     def text(self) -> str:
         """One line: what the values cover, or why a run has none."""
@@ -73,7 +74,7 @@ def run_timing(status: Any) -> RunTiming:
     RunTiming
         Its mode and step, and the :data:`TIMING_INFO` values when the mode is realtime.
     """
-    values = {name: float(getattr(status, name)) for name in TIMING_INFO} if status.mode == "realtime" else {}
+    values = {name: getattr(status, name) for name in TIMING_INFO} if status.mode == "realtime" else {}
     return RunTiming(str(status.mode), int(status.step), values)
 
 
