@@ -15,7 +15,7 @@ def tree(folder: str):
     """data_files entries installing ``folder`` under share/<package>/ keeping sub-folders."""
     entries = {}
     for path in sorted((HERE / folder).rglob("*")):
-        if path.is_file():
+        if path.is_file() and "__pycache__" not in path.parts:   # bytecode of a launch file run here
             rel = path.relative_to(HERE)
             entries.setdefault(str(Path("share") / PACKAGE / rel.parent), []).append(str(rel))
     return list(entries.items())

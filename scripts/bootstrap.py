@@ -207,7 +207,7 @@ def share_files(root: Path = ROOT) -> dict[Path, Path]:
     files = {Path("package.xml"): root / "package.xml"}
     for folder in SHARE_TREES:
         for path in sorted((root / folder).rglob("*")):
-            if path.is_file():
+            if path.is_file() and "__pycache__" not in path.parts:   # as setup.py's tree()
                 files[path.relative_to(root)] = path
     return files
 

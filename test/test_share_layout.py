@@ -65,7 +65,8 @@ def test_share_holds_every_data_file_in_real_directories_and_nothing_else(ament_
     linked_dirs = [Path(top) / d for top, dirs, _ in os.walk(share) for d in dirs if (Path(top) / d).is_symlink()]
     assert not linked_dirs, f"directory symlinks hide their files from os.walk: {linked_dirs}"
     expected = {Path("package.xml")} | {p.relative_to(ROOT) for folder in ("config", "launch")
-                                        for p in (ROOT / folder).rglob("*") if p.is_file()}
+                                        for p in (ROOT / folder).rglob("*")
+                                        if p.is_file() and "__pycache__" not in p.parts}
     found = walked_files(share)
     assert set(found) == expected, (f"missing: {sorted(map(str, expected - set(found)))}, "
                                     f"stale: {sorted(map(str, set(found) - expected))}; run scripts/bootstrap.py")
