@@ -387,3 +387,31 @@ def apply_os_scheduling(priority: int, cpus: Iterable[int]) -> list[str]:
             warnings.append(f"CPU affinity {list(cpus)} refused ({type(exc).__name__}: {exc}): "
                             f"running on CPUs {sorted(_process_cpus())}; {_GRANT_CPUS}")
     return warnings
+
+
+def hold_fifo_priority(priority: int) -> Callable[[], None]:
+    """SCHED_FIFO at ``priority`` for the calling thread until the returned undo is called.
+
+    For the thread that feeds a SCHED_FIFO stepping thread (the node's executor, which
+    takes the commands): at normal priority it can be preempted while it holds the GIL,
+    and the stepping thread then waits behind every process on the machine (see the
+    module docstring: priority inversion through the GIL). The undo restores the thread's
+    policy and may be called from any thread. ``priority`` 0, or an OS that refuses (the
+    stepping thread's own request then warns why), leaves the thread as it is.
+    """
+    priority, _ = check_os_scheduling(priority, ())
+    if not priority:
+        return lambda: None
+    tid = threading.get_native_id()     # a Linux thread id: the undo names this thread, not the caller's
+    try:
+        policy, param = os.sched_getscheduler(tid), os.sched_getparam(tid)
+        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, OSError):
+        return lambda: None
+
+    def undo() -> None:
+        try:
+            os.sched_setscheduler(tid, policy, param)
+        except OSError:                 # the thread has ended meanwhile: nothing to restore
+            pass
+    return undo

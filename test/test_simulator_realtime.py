@@ -9,6 +9,7 @@ after it was released, and a run's schedule starts after the test asked for it),
 guarantee of ``time.sleep`` (at least as long as asked), and counts the test makes happen.
 No wall-clock thresholds: time limits only bound a hang.
 """
+import os
 import time
 
 import numpy as np
@@ -262,6 +263,25 @@ def test_scheduling_parameters_are_applied_or_refused_with_a_warning_and_the_run
     assert not refused or "CAP_SYS_NICE" in err
     result = sim.set_parameters([Parameter("realtime_cpu", value=4095)])[0]
     assert not result.successful and "realtime_cpu = [4095]" in result.reason and "\n" not in result.reason
+
+
+def test_the_executor_thread_runs_one_level_below_the_stepping_thread_while_it_steps(graph):
+    """With realtime_priority, the thread spinning the executor is SCHED_FIFO one below while the run steps.
+
+    So it cannot be preempted holding the GIL the stepping thread waits for; at the end of
+    the run it is back at its own policy. Checked where the OS grants SCHED_FIFO.
+    """
+    executor, add, probe, states, statuses = graph
+    before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    sim = add(simulator(duration_s=2.0, mode="realtime", realtime_priority=10))
+    add(ControllerNode(strategy="skyhook"))
+    assert spin_until(executor, lambda: sim.status.step > 10 or sim.run_state == FINISHED, HANG_S)
+    during = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    granted = sim._stepper is not None and not sim._stepper.os_warnings
+    if granted:
+        assert during == (os.SCHED_FIFO, 9)
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
 
 
 # --- start-up: the first answer is not lost -------------------------------------------------

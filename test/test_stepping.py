@@ -19,7 +19,7 @@ import pytest
 
 from suspension_common.params import ParameterError
 from suspension_sim.stepping import (DEFAULT_SPIN_S, MAX_SLEEP_S, SWITCH_INTERVAL_S, Schedule, SteppingThread,
-                                     apply_os_scheduling, check_os_scheduling, gc_paused,
+                                     apply_os_scheduling, check_os_scheduling, gc_paused, hold_fifo_priority,
                                      short_switch_interval)
 from suspension_sim.timing import TimingStats
 
@@ -317,6 +317,34 @@ def test_cpu_affinity_applies_to_the_calling_thread_only():
     warnings, pinned = _in_a_thread(lambda: (apply_os_scheduling(0, [cpu]), os.sched_getaffinity(0)))
     assert warnings == [] and pinned == {cpu}
     assert os.sched_getaffinity(0) == before
+
+
+def test_a_held_fifo_priority_is_the_holding_threads_and_the_undo_restores_it_from_another_thread():
+    """hold_fifo_priority changes only the calling thread; its undo, called elsewhere, restores that thread."""
+    main_before = os.sched_getscheduler(0)
+    held, undo_called, after = threading.Event(), threading.Event(), []
+
+    def holder():
+        before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+        undos.append(hold_fifo_priority(7))
+        held.set()
+        undo_called.wait(HANG_S)
+        after.extend([before, (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)])
+
+    undos = []
+    t = threading.Thread(target=holder)
+    t.start()
+    assert held.wait(HANG_S)
+    tid = t.native_id
+    granted = os.sched_getscheduler(tid) == os.SCHED_FIFO
+    if granted:                  # a privileged process (else the thread stays as it was: checked below)
+        assert os.sched_getparam(tid).sched_priority == 7
+    assert os.sched_getscheduler(0) == main_before                  # not the caller of undo, not this thread
+    undos[0]()                   # from this thread, for the holder
+    undo_called.set()
+    t.join(HANG_S)
+    assert after[1] == after[0]
+    assert hold_fifo_priority(0)() is None                          # 0: nothing held, nothing to undo
 
 
 def test_refusals_are_one_warning_line_each(monkeypatch):

@@ -67,7 +67,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from typing import Any
+from typing import Any, Callable
 
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -90,7 +90,7 @@ from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
 from suspension_sim.simulation import Simulation
 from suspension_sim.plant_factory import make_simulation
-from suspension_sim.stepping import Schedule, SteppingThread, check_os_scheduling
+from suspension_sim.stepping import Schedule, SteppingThread, check_os_scheduling, hold_fifo_priority
 from suspension_sim.supervisor import MODES, Command, Supervisor, Verdict
 from suspension_sim.timing import TimingStats
 
@@ -118,8 +118,9 @@ NODE_PARAMETERS = [
     ParamSpec("shutdown_on_finish", False, "Shut the node down once the scenario has finished (or faulted)"),
     ParamSpec("allow_shared_graph", False, "Start a run although other nodes publish on the state topic (another "
               "simulator, a replay): their states would mix with this run's"),
-    ParamSpec("realtime_priority", 0, "Realtime mode: SCHED_FIFO priority of the stepping thread (0: the normal "
-              "scheduler; needs CAP_SYS_NICE or an rtprio limit, else a warning and normal priority)",
+    ParamSpec("realtime_priority", 0, "Realtime mode: SCHED_FIFO priority of the stepping thread, the executor "
+              "thread one below while it runs (0: the normal scheduler; needs CAP_SYS_NICE or an rtprio limit, else "
+              "a warning and normal priority)",
               min=0, max=99),
     ParamSpec("realtime_cpu", -1, "Realtime mode: the CPU the stepping thread is pinned to (-1: any; a CPU "
               "the process may not use is refused)", min=-1, max=4095),
@@ -149,6 +150,10 @@ OTHER_PUBLISHERS_MESSAGE = f"other publisher(s) on {STATE_TOPIC}"
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
 ABORTED, FAULT = SimStatus.STATE_ABORTED, SimStatus.STATE_FAULT
 _READ_COMMAND = field_reader(DamperCommand, ("seq", "current_a", "controller"))
+
+
+def _priority_unchanged() -> None:
+    """The executor thread's priority when no stepping thread runs: as it was."""
 
 
 class SimulatorNode(Node):
@@ -204,6 +209,7 @@ class SimulatorNode(Node):
         self._status_timer: Timer | None = None
         self._shutdown_timer: Timer | None = None
         self._stepper: SteppingThread | None = None     # realtime: the thread stepping the run
+        self._executor_priority_undo: Callable[[], None] = _priority_unchanged   # while the stepper runs
         self._stepping_end: int = FINISHED                # how the stepping thread ended the run
         self._ready_since: float | None = None
         self._wait_log_at: float = time.monotonic() + WAIT_LOG_PERIOD_S
@@ -359,6 +365,9 @@ class SimulatorNode(Node):
         priority, cpus = self._os_scheduling
         self._stepper = SteppingThread(self._realtime_step, schedule, self._timing, clock=time.monotonic,
                                        priority=priority, cpus=cpus)
+        # the executor takes the commands: one level below the stepping thread, so that it
+        # cannot hold the GIL preempted while the stepping thread waits for it
+        self._executor_priority_undo = hold_fifo_priority(max(1, priority - 1) if priority else 0)
         self._stepper.start()
         for warning in self._stepper.os_warnings:
             self.get_logger().warning(warning)
@@ -368,6 +377,8 @@ class SimulatorNode(Node):
         stepper, self._stepper = self._stepper, None
         if stepper is not None and not stepper.stop(timeout_s=SHUTDOWN_ACK_TIMEOUT_S):
             self.get_logger().error(f"the stepping thread did not stop within {SHUTDOWN_ACK_TIMEOUT_S:g} s")
+        self._executor_priority_undo()
+        self._executor_priority_undo = _priority_unchanged
 
     def _arm_status_timer(self) -> None:
         """Run the periodic status on the wall clock, not per step.
