@@ -319,3 +319,30 @@ def test_schema_text_has_rosbag2_layout():
     assert time_ == "MSG: builtin_interfaces/Time\n" + definition.msg_text("builtin_interfaces/msg/Time")
     with pytest.raises(ParameterError, match="not a type name"):
         definition.type_name("SuspensionState")
+
+
+def test_schema_differences_see_the_wire_layout_only():
+    """What CDR depends on (field types, names, order, in every nested type) differs; comments,
+    blank lines, constants and defaults do not.
+    """
+    name = "suspension_msgs/msg/SimStatus"
+    text = definition.definition_text(name)
+    assert definition.schema_fields(text, name)[name][:2] == (("std_msgs/Header", "header"), ("uint8", "state"))
+
+    def bare(line):  # comments and constants dropped, the section separators kept
+        code = line.split("#", 1)[0].rstrip()
+        return "" if "=" in code and code != "=" * 80 else code
+
+    stripped = "\n".join(map(bare, text.splitlines()))
+    assert "#" not in stripped and "STATE_IDLE" not in stripped and "MSG: std_msgs/Header" in stripped
+    assert definition.schema_differences(text, name) == [] and definition.schema_differences(stripped, name) == []
+    assert definition.schema_differences(text.replace("float64 t_s", "float64 t_s 1.5\nuint8 X_NEW = 3"), name) == []
+    assert definition.schema_differences(text.replace("float64 t_s", "float32 t_s"), name) == [
+        "field types changed (bag -> installed): t_s float32 -> float64"]
+    swapped = text.replace("string plant", "@").replace("string scenario", "string plant")
+    swapped = swapped.replace("@", "string scenario")
+    assert definition.schema_differences(swapped, name) == ["the same fields in another order"]
+    assert definition.schema_differences(text.replace("string frame_id", "uint32 frame_id"), name) == [
+        "in std_msgs/msg/Header: field types changed (bag -> installed): frame_id uint32 -> string"]
+    assert definition.schema_differences(text.replace("uint8 state ", "uint8 state\nbool extra "), name) == [
+        "the bag's has fields extra that the installed one lacks"]

@@ -14,7 +14,6 @@ from typing import Any
 from suspension_common.topics import STATUS_TOPIC
 
 from ..bag.completeness import STATUS_TYPE, is_bag_path
-from ..bag.definition import message_class
 from ..bag.reader import BagSource
 from ..timing import STATUS_FIELDS
 
@@ -96,7 +95,8 @@ def read_run_timing(path: str | Path, topic: str = STATUS_TOPIC) -> RunTiming | 
     Raises
     ------
     BagFormatError
-        If the bag cannot be read.
+        If the bag cannot be read, or recorded the status with another definition of SimStatus than
+        the installed one.
     """
     if not is_bag_path(path):
         return None
@@ -108,4 +108,4 @@ def read_run_timing(path: str | Path, topic: str = STATUS_TOPIC) -> RunTiming | 
         last = msg
     if last is None or source.topics[topic].type != STATUS_TYPE:
         return None
-    return run_timing(deserialize_message(last.data, message_class(STATUS_TYPE)))
+    return run_timing(deserialize_message(last.data, source.installed_class(topic)))

@@ -26,9 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from suspension_common.errors import BagFormatError
-from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.reader import BagSource, RawMessage
 from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
-from suspension_sim.bag.definition import message_class
 
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
@@ -247,20 +246,21 @@ def check_bag(path: str | Path) -> Completeness:
     Raises
     ------
     BagFormatError
-        If a file is not MCAP, lies outside the bag, or has a topic without schema.
+        If a file is not MCAP, lies outside the bag, has a topic without schema, or recorded its
+        status with another definition of SimStatus than the installed one.
     ParameterError
         If the path does not exist or holds no ``.mcap`` file.
     """
     source = BagSource(path)
     verdict = Completeness(str(path))
     trackers: dict[str, SeqTracker] = {}
-    statuses: list[bytes] = []
+    statuses: list[RawMessage] = []
     for msg in source.messages():
         msg_type = source.topics[msg.topic].type
         if msg_type in SEQ_TYPES:
             trackers.setdefault(msg.topic, SeqTracker()).add(header_seq(msg.data))
         elif msg_type == STATUS_TYPE:
-            statuses.append(msg.data)
+            statuses.append(msg)
     if not source.complete:
         verdict.reasons.append("no MCAP footer: the recording was cut short (a crash or a kill); "
                                "suspension_bag_restore indexes what is there, the lost part stays lost")
@@ -268,7 +268,7 @@ def check_bag(path: str | Path) -> Completeness:
         if tracker.gaps:
             verdict.reasons.append(f"{topic}: {describe_gaps(tracker.gaps, tracker.missing)}")
     states = [t for topic, t in trackers.items() if source.topics[topic].type == STATE_TYPE]
-    verdict.reasons.extend(_run_reasons(statuses, states, _recorder_end(source)))
+    verdict.reasons.extend(_run_reasons(source, statuses, states, _recorder_end(source)))
     return verdict
 
 
@@ -279,13 +279,13 @@ def _recorder_end(source) -> str:
     return str((read_metadata(source.path).get("custom_data") or {}).get(END_KEY, ""))
 
 
-def _run_reasons(statuses: list[bytes], states: list[SeqTracker], recorder_end: str) -> list[str]:
+def _run_reasons(source: BagSource, statuses: list[RawMessage], states: list[SeqTracker],
+                 recorder_end: str) -> list[str]:
     if not statuses:
         return []   # no status topic recorded (e.g. an offline run saved as a bag): nothing to compare
     from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
-    cls = message_class(STATUS_TYPE)
-    decoded = [deserialize_message(data, cls) for data in statuses]
+    decoded = [deserialize_message(m.data, source.installed_class(m.topic)) for m in statuses]
     reasons = []
     run_ids = sorted({s.run_id for s in decoded if s.state != 0})
     if len(run_ids) > 1:

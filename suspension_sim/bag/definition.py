@@ -203,3 +203,113 @@ def type_hash(name: str) -> str:
         if entry.get("type_name") == full:
             return entry["hash_string"]
     raise ParameterError(f"message type = {name!r}: its .json has no type hash")
+
+
+def schema_fields(text: str, name: str) -> dict[str, tuple[tuple[str, str], ...]]:
+    """What a ``ros2msg`` schema text puts on the wire: per type, its fields in order.
+
+    Comments, blank lines, constants and default values are left out (they are not
+    serialized); a nested type without package gets its section's package.
+
+    Parameters
+    ----------
+    text : str
+        Schema text as :func:`definition_text` builds it (or rosbag2 stores it).
+    name : str
+        Type name of the root message (the schema's name).
+
+    Returns
+    -------
+    dict of str to tuple of (str, str)
+        ``{'pkg/msg/Type': ((field type, field name), ...)}`` for the root and every ``MSG:`` section.
+
+    Raises
+    ------
+    ParameterError
+        If a section's type name is malformed.
+    """
+    sections: dict[str, list[tuple[str, str]]] = {}
+    current = type_name(name)
+    fields = sections.setdefault(current, [])
+    lines = iter(text.splitlines())
+    for line in lines:
+        if line.strip() == SEPARATOR:
+            header = next(lines, "").strip()
+            current = type_name(header.removeprefix("MSG:").strip())
+            fields = sections.setdefault(current, [])
+            continue
+        parts = line.split("#", 1)[0].split(None, 1)
+        if len(parts) < 2 or re.match(r"\w+\s*=", parts[1]):  # blank, comment or constant
+            continue
+        pkg, typ, suffix = re.match(r"(?:(\w+)/)?(\w+)(.*)", parts[0]).groups()
+        if pkg is None and typ not in _PRIMITIVES:
+            pkg = current.split("/")[0]
+        fields.append((f"{pkg}/{typ}{suffix}" if pkg else parts[0], parts[1].split()[0]))
+    return {key: tuple(value) for key, value in sections.items()}
+
+
+@functools.lru_cache(maxsize=None)
+def installed_fields(name: str) -> dict[str, tuple[tuple[str, str], ...]]:
+    """:func:`schema_fields` of the installed :func:`definition_text` of a type (cached).
+
+    Parameters
+    ----------
+    name : str
+        Type name.
+
+    Returns
+    -------
+    dict of str to tuple of (str, str)
+        Per type, its fields in order.
+
+    Raises
+    ------
+    ParameterError
+        If the ``.msg`` file of the type or of a dependency is not installed.
+    """
+    return schema_fields(definition_text(name), name)
+
+
+def schema_differences(recorded_text: str, name: str) -> list[str]:
+    """How a recorded schema text of a type differs on the wire from the installed definition.
+
+    Parameters
+    ----------
+    recorded_text : str
+        The ``ros2msg`` schema text a bag stores for ``name``.
+    name : str
+        Type name.
+
+    Returns
+    -------
+    list of str
+        One phrase per differing type (fields only in the bag, only installed, of another
+        type, or in another order); empty if both serialize alike.
+
+    Raises
+    ------
+    ParameterError
+        If the installed ``.msg`` files are missing or a section's type name is malformed.
+    """
+    recorded, installed = schema_fields(recorded_text, name), installed_fields(name)
+    out = []
+    # Types in only one text show up as a changed field type of the type that uses them.
+    for full in (key for key in installed if key in recorded):
+        bag, here = recorded[full], installed[full]
+        if bag == here:
+            continue
+        bag_types, here_types = dict((n, t) for t, n in bag), dict((n, t) for t, n in here)
+        where = "" if full == type_name(name) else f"in {full}: "
+        notes = []
+        added = [n for n in here_types if n not in bag_types]
+        removed = [n for n in bag_types if n not in here_types]
+        changed = [f"{n} {bag_types[n]} -> {here_types[n]}" for n in here_types
+                   if n in bag_types and bag_types[n] != here_types[n]]
+        if added:
+            notes.append(f"the installed one has fields {', '.join(added)} that the bag's lacks")
+        if removed:
+            notes.append(f"the bag's has fields {', '.join(removed)} that the installed one lacks")
+        if changed:
+            notes.append(f"field types changed (bag -> installed): {', '.join(changed)}")
+        out.append(where + ("; ".join(notes) or "the same fields in another order"))
+    return out

@@ -22,6 +22,7 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
+from mcap.well_known import SchemaEncoding
 from mcap.writer import MCAP0_MAGIC
 
 from suspension_sim.bag import definition
@@ -46,6 +47,8 @@ class TopicInfo:
         The publishers' QoS as rosbag2's YAML string (``""`` if not recorded).
     type_hash : str
         ``RIHS01_...`` type hash (``""`` if not recorded).
+    schema_encoding : str
+        How :attr:`definition_text` is written (``ros2msg``; rosbag2 may store ``ros2idl``).
     """
 
     name: str
@@ -53,6 +56,7 @@ class TopicInfo:
     definition_text: str
     offered_qos_profiles: str  # YAML, as in the channel metadata
     type_hash: str
+    schema_encoding: str = SchemaEncoding.ROS2
 
 
 @dataclass(frozen=True)
@@ -177,6 +181,7 @@ class BagSource:
             check_mcap_file(file)
         self.path = path
         self.topics: dict[str, TopicInfo] = {}
+        self._classes: dict[str, type] = {}
         # Known before reading: every file ends with its footer; reading can still find a torn chunk.
         self.complete = all(map(ends_with_footer, self.files))
 
@@ -242,12 +247,66 @@ class BagSource:
         if missing:
             raise ParameterError(f"topics = {missing} are not in bag '{self.path}'; it has: {', '.join(self.topics)}")
 
+    def installed_class(self, topic: str) -> type:
+        """The installed message class of a topic, refused if the bag recorded another definition of it.
+
+        Checked once per topic, before any message is decoded or republished with the class: the
+        bag's schema text against the installed one (fields and their order, what goes on the wire);
+        without a ``ros2msg`` schema text, the recorded type hash against the installed one.
+
+        Parameters
+        ----------
+        topic : str
+            A topic in :attr:`topics` (call after reading :meth:`messages`).
+
+        Returns
+        -------
+        type
+            The generated message class.
+
+        Raises
+        ------
+        ParameterError
+            If the topic's type is not installed.
+        BagFormatError
+            If the bag recorded the type with another definition than the installed one.
+        """
+        cls = self._classes.get(topic)
+        if cls is None:
+            info = self.topics[topic]
+            cls = definition.message_class(info.type)
+            differs = self._recorded_differently(info)
+            if differs:
+                raise BagFormatError(
+                    f"bag '{self.path}': topic {topic} was recorded with another definition of {info.type} than "
+                    f"the installed one ({differs}); read it with the version of the suite that recorded it")
+            self._classes[topic] = cls
+        return cls
+
+    @staticmethod
+    def _recorded_differently(info: TopicInfo) -> str:
+        """How the bag's definition of the topic's type differs from the installed one ('' if alike or unknown)."""
+        if info.definition_text.strip() and info.schema_encoding == SchemaEncoding.ROS2:
+            try:
+                differences = definition.schema_differences(info.definition_text, info.type)
+                return f"schema differs: {'; '.join(differences)}" if differences else ""
+            except ParameterError:
+                pass  # no installed .msg files to compare with: go by the type hash
+        if not info.type_hash:
+            return ""  # neither a schema text nor a type hash recorded: nothing to go by
+        try:
+            installed = definition.type_hash(info.type)
+        except ParameterError:
+            return ""  # no installed .json to compare with
+        return f"type hash {info.type_hash}, installed {installed}" if installed != info.type_hash else ""
+
     def _add_topic(self, channel: Channel, schema: Schema | None) -> None:
         if schema is None:
             raise BagFormatError(f"bag '{self.path}': topic {channel.topic} has no schema; not a ROS 2 bag")
         self.topics.setdefault(channel.topic, TopicInfo(
             channel.topic, schema.name, schema.data.decode(),
-            channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", "")))
+            channel.metadata.get("offered_qos_profiles", ""), channel.metadata.get("topic_type_hash", ""),
+            schema.encoding))
 
 
 def _inside(bag_dir: Path, relative) -> str:
@@ -327,7 +386,8 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str,
     ParameterError
         If a wanted topic is missing or its type is not installed, or the path holds no bag.
     BagFormatError
-        If a file is not MCAP or a topic has no schema.
+        If a file is not MCAP, a topic has no schema, or a topic read was recorded with another
+        definition of its type than the installed one.
     """
     from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
@@ -342,7 +402,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str,
         if topics is not None and topic not in topics:
             continue
         try:
-            cls = definition.message_class(info.type)
+            cls = source.installed_class(topic)
         except ParameterError:
             if topics is not None:
                 raise

@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.reader import BagSource
 from suspension_common.params import ParameterError, check_nonnegative
 
@@ -112,7 +111,8 @@ def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | N
     ParameterError
         If a named topic is missing, or a type has not exactly one topic and none is named.
     BagFormatError
-        If the bag cannot be read.
+        If the bag cannot be read, or recorded the state or command topic with another definition
+        of its type than the installed one.
     """
     from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
@@ -120,7 +120,7 @@ def load_run(bag_path, *, state_topic: str | None = None, command_topic: str | N
     raw = list(source.messages())
     state_topic = _topic_of_type(source, STATE_TYPE, state_topic)
     command_topic = _topic_of_type(source, COMMAND_TYPE, command_topic)
-    state_cls, command_cls = message_class(STATE_TYPE), message_class(COMMAND_TYPE)
+    state_cls, command_cls = source.installed_class(state_topic), source.installed_class(command_topic)
     states = sorted((deserialize_message(m.data, state_cls) for m in raw if m.topic == state_topic),
                     key=lambda s: s.seq)
     commands = {}

@@ -19,7 +19,6 @@ import threading
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from suspension_sim.bag.definition import message_class
 from suspension_sim.bag.playback import load_messages, schedule
 from suspension_common.errors import SuspensionError
 from suspension_common.params import ParameterError, ParamSpec
@@ -64,7 +63,8 @@ class ReplayNode(Node):
     ParameterError
         If ``bag`` is empty, a parameter is refused, or a wanted topic is not in the bag.
     BagFormatError
-        If the bag cannot be read.
+        If the bag cannot be read, or recorded a topic to play with another definition of its type
+        than the installed one (subscribers would misread the bytes).
     """
 
     def __init__(self, **kwargs):
@@ -75,7 +75,7 @@ class ReplayNode(Node):
         topics = None if list(cfg["topics"]) in ([], ["-"]) else list(cfg["topics"])
         source, self._messages = load_messages(cfg["bag"], topics)
         self._topic_publishers = {
-            name: self.create_publisher(message_class(info.type), name,
+            name: self.create_publisher(source.installed_class(name), name,
                                         adapted_qos(info.offered_qos_profiles, REPLAY_DEPTH))
             for name, info in source.topics.items() if topics is None or name in topics
         }

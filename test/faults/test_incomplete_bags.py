@@ -1,26 +1,37 @@
 """Fault class: recordings that would lie. Every analysis tool refuses a bag that is not a
 complete record of a finished run (exit 2, with the reason) unless --allow-incomplete, and
 then marks its rows and figures; restore and replay refuse what is not MCAP and touch
-nothing but the bag they were given.
+nothing but the bag they were given. A bag recorded with another definition of a message
+type than the installed one is refused, with the difference, by every reader of that topic
+before it decodes (or republishes) a message.
 
 Bags are built here with BagWriter from an offline run (states, the commands answering
 them, RUNNING and end status), so each fault is exactly one known defect.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import yaml
+from rclpy.parameter import Parameter
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
+
+from ros_fixtures import ros_context
 
 from suspension_ctrl.registry import controller_from_preset
 from suspension_sim import demo
 from suspension_sim.analysis import cli
-from suspension_sim.bag import completeness, restore
+from suspension_sim.analysis.run_timing import read_run_timing
+from suspension_sim.bag import completeness, definition, restore
+from suspension_sim.bag.rerun import load_run
 from suspension_sim.nodes import rerun_node
+from suspension_sim.nodes.replay_node import ReplayNode
 from suspension_sim.bag.completeness import SeqTracker, check_bag, require_complete
 from suspension_sim.bag.playback import load_messages
-from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.writer import BagWriter
 from suspension_common.errors import BagFormatError, ParameterError
 from suspension_sim.plant.kernel import OUT_FIELDS
@@ -32,6 +43,32 @@ from suspension_sim.scenario import load_scenario
 from suspension_sim.stress import report as stress_report
 
 DT_S = 1e-3
+STATUS_TYPE = "suspension_msgs/msg/SimStatus"
+#: SimStatus as the suite defined it before its timing fields (git 8ef56d8), comments and constants left out.
+OLD_SIM_STATUS = """\
+std_msgs/Header header
+uint8 state
+string scenario
+string plant
+string mode
+string controller
+uint32 run_id
+uint64 step
+float64 t_s
+float64 duration_s
+uint32 commands_accepted
+uint32 commands_rejected_invalid
+uint32 commands_rejected_seq
+uint32 commands_rejected_foreign
+uint32 command_timeouts
+bool failsafe_active
+uint32 current_clamps
+uint32 deadline_misses
+float64 command_age_max_s
+float64 real_time_factor
+uint32 other_state_publishers
+string message
+"""
 
 
 @pytest.fixture(scope="module")
@@ -44,18 +81,36 @@ def run():
     return rows, str(traj["plant"][0])
 
 
-def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISHED, end_run_id=0, close=True):
+def old_layout_encoder(schema_text):
+    """SimStatus -> CDR bytes laid out as ``schema_text`` defines SimStatus (the fields it has), by rosbags."""
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(schema_text, STATUS_TYPE))
+    types = store.types
+
+    def encode(msg):
+        stamp = types["builtin_interfaces/msg/Time"](sec=msg.header.stamp.sec, nanosec=msg.header.stamp.nanosec)
+        fields = {f.name: getattr(msg, f.name) for f in dataclasses.fields(types[STATUS_TYPE])
+                  if f.name != "header" and not f.name.startswith("__")}  # __msgtype__ is rosbags' own
+        header = types["std_msgs/msg/Header"](stamp=stamp, frame_id=msg.header.frame_id)
+        return bytes(store.serialize_cdr(types[STATUS_TYPE](header=header, **fields), STATUS_TYPE))
+    return encode
+
+
+def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISHED, end_run_id=0, close=True,
+              status_text=None):
     """Bag of ``run``: every state and its command, except seqs in ``skip`` and after ``last_state``;
-    status RUNNING then ``end`` with step = the run's real step count.
+    status RUNNING then ``end`` with step = the run's real step count, recorded with the schema text
+    ``status_text`` and serialized for it when given.
     """
     rows, plant = run
     steps = len(rows) - 1
     bag = BagWriter(path)
     bag.add_topic(STATE_TOPIC, SuspensionState, CONTROL_QOS)
     bag.add_topic(COMMAND_TOPIC, DamperCommand, CONTROL_QOS)
-    bag.add_topic(STATUS_TOPIC, SimStatus, STATUS_QOS)
+    bag.add_topic(STATUS_TOPIC, SimStatus, STATUS_QOS, definition_text=status_text)
+    status = (lambda msg: msg) if status_text is None else old_layout_encoder(status_text)
     t_ns = 1_700_000_000_000_000_000
-    bag.write(STATUS_TOPIC, SimStatus(state=SimStatus.STATE_RUNNING, run_id=0), t_ns)
+    bag.write(STATUS_TOPIC, status(SimStatus(state=SimStatus.STATE_RUNNING, run_id=0)), t_ns)
     controller = controller_from_preset("passive", DT_S)
     for k, row in enumerate(rows):
         if k in skip or (last_state is not None and k > last_state):
@@ -65,8 +120,8 @@ def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISH
         bag.write(STATE_TOPIC, state, t_ns + k * 1_000_000)
         bag.write(COMMAND_TOPIC, DamperCommand(seq=k, current_a=float(controller(state)), controller="passive"),
                   t_ns + k * 1_000_000 + 1000)
-    bag.write(STATUS_TOPIC, SimStatus(state=end, run_id=end_run_id, step=steps, message="SIGTERM"
-                                      if end == SimStatus.STATE_ABORTED else ""), t_ns + len(rows) * 1_000_000)
+    bag.write(STATUS_TOPIC, status(SimStatus(state=end, run_id=end_run_id, step=steps, message="SIGTERM"
+                                             if end == SimStatus.STATE_ABORTED else "")), t_ns + len(rows) * 1_000_000)
     if close:
         bag.close()
     else:
@@ -174,3 +229,40 @@ def test_restore_and_replay_refuse_non_mcap_files_and_touch_nothing_else(tmp_pat
     (evil / "metadata.yaml").write_text(yaml.safe_dump(meta))
     with pytest.raises(BagFormatError, match="only names inside the bag directory"):
         BagSource(evil)
+
+
+def test_a_bag_recorded_with_an_older_sim_status_is_refused_by_its_readers_before_decoding(tmp_path, run, capsys):
+    schema = definition.definition_text(STATUS_TYPE).replace(definition.msg_text(STATUS_TYPE), OLD_SIM_STATUS)
+    old = write_bag(tmp_path / "old", run, status_text=schema)
+    refusal = (f"bag '{old}': topic {STATUS_TOPIC} was recorded with another definition of {STATUS_TYPE} than the "
+               "installed one (schema differs: the installed one has fields commands_previous_run, lateness_p50_s, "
+               "lateness_p99_s, lateness_max_s, command_age_p99_s that the bag's lacks); read it with the version "
+               "of the suite that recorded it")
+    for read in (read_bag, check_bag, read_run_timing):
+        with pytest.raises(BagFormatError) as refused:
+            read(old)
+        assert str(refused.value) == refusal, read
+    for tool in (lambda: cli.metrics_main([str(old)]), lambda: rerun_node.main([str(old), "passive"])):
+        assert tool() == 2
+        assert capsys.readouterr().err.endswith(f": error: {refusal}\n")  # one line, no traceback
+    with ros_context() as ctx:  # replay would hand subscribers bytes they misread
+        with pytest.raises(BagFormatError, match="another definition of suspension_msgs/msg/SimStatus"):
+            ReplayNode(context=ctx, parameter_overrides=[Parameter("bag", value=str(old)),
+                                                         Parameter("topics", value=[STATUS_TOPIC])])
+    # Only the topics read are checked: this bag's states and commands read as recorded.
+    assert read_bag(old, [STATE_TOPIC])[STATE_TOPIC]["seq"].tolist() == list(range(len(run[0])))
+    assert sorted(load_run(old).commands_a) == list(range(len(run[0])))
+
+
+def test_without_a_schema_text_the_recorded_type_hash_decides(tmp_path):
+    def bag_with(path, type_hash):
+        with BagWriter(path) as bag:
+            bag.add_topic(STATUS_TOPIC, SimStatus, STATUS_QOS, type_hash=type_hash, definition_text="")
+            bag.write(STATUS_TOPIC, SimStatus(step=7), 1)
+        return path
+
+    assert read_bag(bag_with(tmp_path / "same", definition.type_hash(STATUS_TYPE)))[STATUS_TOPIC]["step"] == [7]
+    other = "RIHS01_" + "0" * 64
+    with pytest.raises(BagFormatError, match=f"{STATUS_TYPE} than the installed one \\(type hash {other}, "
+                                             "installed RIHS01_"):
+        read_bag(bag_with(tmp_path / "other", other))
