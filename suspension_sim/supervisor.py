@@ -82,6 +82,24 @@ class Rejections:
     last_seq: tuple[Command, int] | None = None   # (command, newest state seq then)
     foreign: dict[Hashable, int] | None = None
 
+    def invalid_report(self, current_range_a: tuple[float, float], plant: str) -> str | None:
+        """The line reporting the invalid currents (None: there were none)."""
+        if not self.invalid or self.last_invalid is None:
+            return None
+        c, (lo, hi) = self.last_invalid, current_range_a
+        why = ("is not a finite current" if not math.isfinite(c.current_a)
+               else f"outside the damper's {lo:g}-{hi:g} A of plant '{plant}'")
+        return (f"rejected {self.invalid} command(s) with an invalid current, the last from controller "
+                f"'{c.controller}' at seq {c.seq}: {c.current_a!r} A {why}")
+
+    def seq_report(self) -> str | None:
+        """The line reporting the wrong seqs (None: there were none)."""
+        if not self.seq or self.last_seq is None:
+            return None
+        c, k = self.last_seq
+        return (f"rejected {self.seq} command(s) with a wrong seq, the last from controller '{c.controller}': "
+                f"seq {c.seq} while the newest state is seq {k}")
+
 
 @dataclass
 class Counters:
@@ -98,6 +116,13 @@ class Counters:
     def rejected(self) -> int:
         """Commands rejected as faults (answers to the previous run are not)."""
         return self.rejected_invalid + self.rejected_seq + self.rejected_foreign
+
+    def summary(self) -> str:
+        """The counts as a run summary names them, each with what it counts."""
+        return (f"{self.command_timeouts} fail-safe engagements (command_timeout_s without a valid command), "
+                f"{self.rejected} commands rejected ({self.rejected_invalid} invalid current, {self.rejected_seq} "
+                f"wrong seq, {self.rejected_foreign} foreign), {self.previous_run} late answers to the previous run "
+                "ignored")
 
 
 class Supervisor:

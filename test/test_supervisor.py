@@ -72,6 +72,18 @@ def test_each_command_is_counted_in_exactly_one_counter_in_order_foreign_range_s
     assert (report.invalid, report.seq, report.foreign) == (4, 2, {"B": 1})
     assert report.last_invalid == cmd(1, -1e-9) and report.last_seq == (cmd(2), 1)
     assert sup.take_rejections().foreign == {}, "a report covers only what came since the last"
+    assert report.invalid_report(RANGE_A, "sedan_mr") == (
+        "rejected 4 command(s) with an invalid current, the last from controller 'c' at seq 1: -1e-09 A outside "
+        "the damper's 0-2.5 A of plant 'sedan_mr'")
+    assert report.seq_report() == ("rejected 2 command(s) with a wrong seq, the last from controller 'c': seq 2 "
+                                   "while the newest state is seq 1")
+    assert c.summary() == ("0 fail-safe engagements (command_timeout_s without a valid command), 7 commands "
+                           "rejected (4 invalid current, 2 wrong seq, 1 foreign), 0 late answers to the previous "
+                           "run ignored")
+    sup.check(cmd(1, math.nan), "A")
+    later = sup.take_rejections()
+    assert later.invalid_report(RANGE_A, "sedan_mr").endswith("at seq 1: nan A is not a finite current")
+    assert later.seq_report() is None and sup.take_rejections().invalid_report(RANGE_A, "sedan_mr") is None
 
 
 def test_the_lock_moves_only_when_released(clock, events):

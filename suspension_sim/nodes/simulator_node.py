@@ -2,65 +2,26 @@
 
 It owns one core :class:`~suspension_sim.simulation.Simulation` (the very object the
 offline runner steps) and a :class:`~suspension_sim.supervisor.Supervisor` (command
-validation and the fail-safe watchdog, pure Python on an injected clock), and only wires
-them to topics, parameters, timers and, in realtime mode, a stepping thread: publish
-state k, take the DamperCommand answering it, ``advance``, repeat.
+validation, the fail-safe watchdog, the held command: pure Python on an injected clock),
+and only wires them to topics, parameters, timers and, in realtime mode, a
+:class:`~suspension_sim.stepping.SteppingThread`: publish state k, take the DamperCommand
+answering it, ``advance``, repeat.
 
-Modes (parameter ``mode``; it may change while running, in any direction):
-
-* ``lockstep``: state k+1 is computed only when the command answering state k arrives,
-  so results are deterministic and bit-identical to the offline runner. If no valid
-  command comes within ``command_timeout_s`` (wall time) the fail-safe current is applied
-  for that step (time in which the simulator process itself was not scheduled does not
-  count, so a loaded machine does not trip it); while the fail-safe is active each step
-  waits only ``failsafe_wait_s`` for a command, so a run with a dead controller still
-  completes, and a controller that answers again takes over at once.
-* ``realtime``: a :class:`~suspension_sim.stepping.SteppingThread` releases the steps on
-  absolute wall-clock deadlines at ``real_time_factor`` (sleep, then spin the last
-  150 us; no drift); a late step runs at once, none is skipped, and each step's lateness
-  goes into the run's :class:`~suspension_sim.timing.TimingStats` (p50/p99/max lateness,
-  deadline misses, command age in every status). The latest command is held (zero-order
-  hold). The run's clock starts at its first command (the answer to state 0), so the
-  first period is under control; with none after ``command_timeout_s``, the fail-safe
-  engages and the clock starts anyway. Changing ``real_time_factor`` re-anchors the
-  schedule at the current step: no freeze, no burst. ``realtime_priority`` (SCHED_FIFO)
-  and ``realtime_cpu`` (affinity) apply to the stepping thread; what the OS refuses is
-  logged as a warning and the run goes on at normal priority.
-* ``free``: as fast as possible, holding the latest command, never waiting; commands are
-  read between batches of ``free_batch_steps``.
+Modes (``mode``, changeable while running): ``lockstep`` steps when the answer to the
+newest state arrives (bit-identical to the offline runner); ``realtime`` releases steps on
+absolute wall-clock deadlines at ``real_time_factor``, holding the latest command, its
+clock started by the first command; ``free`` steps as fast as possible between command
+reads.
 
 Threads (realtime): the stepping thread only steps, publishes the state (and /clock,
-stress) and asks the supervisor for the held current (which may engage the fail-safe and
-publish a status); the executor thread takes the commands (the supervisor hands the
-latest over under its lock), publishes the periodic status, and does every change of the
-run: reset, mode change, the end of the run (it sees the stepping thread end), shutdown.
-Each such change first stops and joins the stepping thread. Status messages go out from
-either thread, one at a time (a lock). Lockstep and free mode run on the executor.
+stress) and asks the supervisor for the held current; the executor thread takes the
+commands, publishes the periodic status and does every change of the run (reset, mode
+change, the end of the run, shutdown), each after stopping and joining the stepping
+thread. Statuses go out from either thread under one lock.
 
-The fail-safe engages only when ``command_timeout_s`` passes without a valid command,
-counted from the start of the run or the last valid command; realtime and free steps
-before the first command apply the fail-safe current without counting. A release clears
-the engagement's ``message``. Answers to the run before a reset (a seq ahead of this run's
-newest state that the previous run published) are counted in ``commands_previous_run``,
-not as rejected commands; the run summary names each counter.
-
-Integrity on a shared graph: in lockstep the run locks onto the publisher (DataWriter GID)
-of the first accepted command; commands from any other publisher are rejected and counted
-(``commands_rejected_foreign``), so a second node on the command topic cannot take over
-the damper, whatever seq and controller name it sends. The lock moves to another
-publisher only once the locked one has left the graph (a restarted controller). Other
-publishers on the state topic (a second simulator, a replay) are counted in
-``other_state_publishers`` and warned about; a simulator does not start a run on such a
-graph unless ``allow_shared_graph`` is set. Graph queries run on a slow wall-clock timer
-(GRAPH_CHECK_PERIOD_S), which also logs the rejected commands with their reasons; the
-step itself only compares the publisher GID of each command.
-
-Runs end loudly: FINISHED at the end of the scenario, FAULT (and the run stops) when the
-plant state goes non-finite or the stepping thread fails, ABORTED when the node is shut
-down (SIGINT/SIGTERM) before the end; each is the latched status, with the reason in
-``message``. Scenario parameters are checked by building the plant, road and files they
-name (which also compiles their kernels, before any run's clock); a reset that cannot
-build its scenario answers ``success=false`` with the reason and the previous scenario stays.
+The behaviour on a shared graph (the publisher lock, a second simulator), the fail-safe,
+the realtime timing and how runs end (FINISHED, FAULT, ABORTED) are described in
+docs/ros_graph.md.
 """
 from __future__ import annotations
 
@@ -89,7 +50,7 @@ from suspension_common.ros.spin import run_node
 from suspension_sim.plant.kernel import OUT_FIELDS
 from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
 from suspension_sim.simulation import Simulation
-from suspension_sim.plant_factory import make_simulation
+from suspension_sim.plant_factory import build_simulation, make_simulation
 from suspension_sim.stepping import Schedule, SteppingThread, check_os_scheduling, hold_fifo_priority
 from suspension_sim.supervisor import MODES, Command, Supervisor, Verdict
 from suspension_sim.timing import TimingStats
@@ -398,12 +359,10 @@ class SimulatorNode(Node):
                 self.destroy_timer(timer)
         self._loop_timer = self._status_timer = None
         self._report_rejections()
-        s, c = self._status, self._supervisor.counters
+        s = self._status
         s.message = message or s.message
         summary = (f"{self._sim.step_index} steps, {self._sim.t_s:g} s simulated, RTF {self._rtf():.2f}, "
-                   f"{c.command_timeouts} fail-safe engagements (command_timeout_s without a valid command), "
-                   f"{c.rejected} commands rejected ({c.rejected_invalid} invalid current, {c.rejected_seq} wrong seq, "
-                   f"{c.rejected_foreign} foreign), {c.previous_run} late answers to the previous run ignored")
+                   f"{self._supervisor.counters.summary()}")
         if state == FINISHED:
             self.get_logger().info(f"run {s.run_id} finished: {summary}")
         else:
@@ -525,18 +484,13 @@ class SimulatorNode(Node):
     def _report_rejections(self) -> None:
         """Log what was rejected since the last report, with the reasons (rate-limited by the caller)."""
         r, s, log = self._supervisor.take_rejections(), self._status, self.get_logger()
-        if r.invalid and r.last_invalid is not None:
-            c = r.last_invalid
-            lo, hi = self._current_range_a
-            why = ("is not a finite current" if not math.isfinite(c.current_a)
-                   else f"outside the damper's {lo:g}-{hi:g} A of plant '{self._plant_name}'")
-            s.message = (f"rejected {r.invalid} command(s) with an invalid current, the last from controller "
-                         f"'{c.controller}' at seq {c.seq}: {c.current_a!r} A {why}")
-            log.warning(s.message)
-        if r.seq and r.last_seq is not None:
-            c, k = r.last_seq
-            log.warning(f"rejected {r.seq} command(s) with a wrong seq, the last from controller '{c.controller}': "
-                        f"seq {c.seq} while the newest state is seq {k}")
+        invalid = r.invalid_report(self._current_range_a, self._plant_name)
+        if invalid is not None:
+            s.message = invalid
+            log.warning(invalid)
+        wrong_seq = r.seq_report()
+        if wrong_seq is not None:
+            log.warning(wrong_seq)
         if r.foreign:
             locked = describe_publisher(self, COMMAND_TOPIC, self._supervisor.locked_publisher or b"")
             for gid, n in r.foreign.items():
@@ -716,22 +670,6 @@ class SimulatorNode(Node):
     def status(self) -> SimStatus:
         """The status as last published (tests read its counters)."""
         return self._status
-
-
-def build_simulation(scenario_values: dict[str, Any]) -> Simulation:
-    """Build the simulation the scenario parameters describe (plant preset, road, the files they name).
-
-    Whatever fails (a preset file that does not parse, a missing road file, ...) is a
-    ParameterError with the one-line reason: nothing a parameter names may crash the node.
-    """
-    try:
-        return make_simulation(Scenario.from_params(scenario_values))
-    except ParameterError:
-        raise
-    except Exception as exc:   # noqa: BLE001 (the reason goes back to the caller)
-        raise ParameterError(f"scenario (plant '{scenario_values.get('plant')}', road "
-                             f"'{scenario_values.get('road.type')}') cannot be built: "
-                             f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
 
 
 def main(args=None) -> int:
