@@ -48,9 +48,9 @@ from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, RESET_SERVICE, 
 from suspension_common.ros.parameters import declare_specs, descriptor, validating_callback
 from suspension_common.ros.spin import run_node
 from suspension_sim.plant.kernel import OUT_FIELDS
-from suspension_sim.scenario import SCENARIO_PARAMETERS, Scenario, load_scenario
+from suspension_sim.scenario import SCENARIO_PARAMETERS, load_scenario
 from suspension_sim.simulation import Simulation
-from suspension_sim.plant_factory import build_simulation, make_simulation
+from suspension_sim.plant_factory import build_simulation
 from suspension_sim.stepping import Schedule, SteppingThread, check_os_scheduling, hold_fifo_priority
 from suspension_sim.supervisor import MODES, Command, Supervisor, Verdict
 from suspension_sim.timing import TimingStats
@@ -121,7 +121,21 @@ class SimulatorNode(Node):
     """The plant in the loop (see the module docstring).
 
     Wires a :class:`Simulation` and a :class:`Supervisor` to the topics, the reset service,
-    the parameters and the timers.
+    the parameters and the timers. Its ROS parameters are ``scenario`` (read-only), the
+    scenario parameters (:data:`~suspension_sim.scenario.SCENARIO_PARAMETERS`, applied at
+    the next reset) and :data:`NODE_PARAMETERS` (applied at once); an invalid value is
+    refused and the old value stays.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``, ``context``).
+
+    Raises
+    ------
+    ParameterError
+        If the scenario a parameter names cannot be built, or a scheduling parameter is
+        not allowed on this OS, at start-up.
     """
 
     def __init__(self, **kwargs):
@@ -139,7 +153,7 @@ class SimulatorNode(Node):
         self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
 
         self._os_scheduling: tuple[int, tuple[int, ...]] = self._check_os_scheduling(self._cfg)
-        self._sim: Simulation = make_simulation(Scenario.from_params(self._scenario_values))
+        self._sim: Simulation = build_simulation(self._scenario_values)
         self._timing: TimingStats = TimingStats(self._sim.scenario.control_period_s)
         self._supervisor: Supervisor = Supervisor(
             time.monotonic, command_timeout_s=self._cfg["command_timeout_s"],
