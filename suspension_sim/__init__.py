@@ -1,1 +1,4 @@
 """Plant, roads, FE, bags and analysis of the semi-active suspension suite (no rclpy in the core)."""
+
+__all__ = ["analysis", "bag", "demo", "fe", "fe_simulation", "nodes", "plant", "plant_factory", "road", "ros",
+           "runner", "scenario", "simulation", "stepping", "stress", "study", "supervisor", "timing"]

@@ -4,6 +4,8 @@ The rules (pycodestyle, pyflakes, pydocstyle with the numpy convention) and thei
 ignores, each with its reason, are in ruff.toml. Beside them, the house rule that only the
 ROS shell imports rclpy is checked here too.
 """
+import importlib
+import pkgutil
 import subprocess
 import sys
 from pathlib import Path
@@ -78,3 +80,12 @@ def test_core_modules_import_without_rclpy():
     assert result.returncode == 0, result.stderr
     assert result.stdout == "", (f"core modules that import the ROS shell (only {', '.join(SHELL)} may):\n"
                                  f"{result.stdout}")
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_each_top_level_package_lists_every_module_it_holds(package):
+    # __all__ of a top-level package names its modules and subpackages: a new one left out
+    # would be missing from `from package import *` and from the layout's one place.
+    pkg = importlib.import_module(package)
+    held = sorted(m.name for m in pkgutil.iter_modules(pkg.__path__))
+    assert sorted(pkg.__all__) == held
