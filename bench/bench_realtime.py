@@ -50,9 +50,11 @@ sys.path.insert(0, str(REPO))
 
 from suspension_common.params import ParameterError, check_int, check_positive  # noqa: E402
 from suspension_common.topics import STATE_TOPIC, STATUS_TOPIC  # noqa: E402
+from suspension_sim.stepping import DEFAULT_SPIN_S  # noqa: E402
+
+from _timing import hybrid_release_times  # noqa: E402  (bench/, beside this script)
 
 BIN = Path(sys.executable).parent          # the venv's node executables
-SPIN_S = 150e-6                            # the bare loop's spin before each deadline
 GOAL_RATIO = 2.0
 STRATEGY = "skyhook"
 SCENARIO = "mr_test2_iso_d"
@@ -84,26 +86,15 @@ def bare_loop(period_s: float, n: int, tick=None) -> dict:
 
     ``tick(k)``, if given, runs at each release.
     """
-    released = np.zeros(n)
-    clock, sleep = time.perf_counter, time.sleep
     gc.disable()                       # as the stepping thread: nothing here allocates
     try:
-        start_s = clock() + 0.05
-        for k in range(n):
-            due_s = start_s + k * period_s
-            rest_s = due_s - SPIN_S - clock()
-            if rest_s > 0.0:
-                sleep(rest_s)
-            while clock() < due_s:
-                pass
-            released[k] = clock()
-            if tick is not None:
-                tick(k)
+        _, released = hybrid_release_times(period_s, n, DEFAULT_SPIN_S, 0.05, tick)
     finally:
         gc.enable()
     return lateness_stats(released, np.arange(n) * period_s, period_s)
 
 
+# --- the bare loop + publish (a process of its own) ------------------------------------------
 def bare_publisher(period_s: float, n: int, timeout_s: float) -> dict:
     """The bare loop publishing a state (seq k + 1 at t_s = (k + 1) * period) at each tick, then a FINISHED status.
 
@@ -425,7 +416,7 @@ def main() -> int:
           f"{time.monotonic() - t0:.0f} s)")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"started_utc": started.isoformat(timespec="seconds"), "strategy": STRATEGY,
-                                     "scenario": SCENARIO, "spin_s": SPIN_S, "cpus": os.cpu_count(),
+                                     "scenario": SCENARIO, "spin_s": DEFAULT_SPIN_S, "cpus": os.cpu_count(),
                                      "priority": args.priority, "load_average": os.getloadavg(),
                                      "rates": summaries}, indent=1))
     print(f"results: {args.json}")

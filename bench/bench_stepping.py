@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_stepping.py [--seconds 10] [--rates 1000 2000 5000] [--priority 0] [--cpus 1]
 
 For each rate, a bare loop on absolute deadlines (sleep until spin_s before each deadline,
-spin the rest, written inline: the limit of this machine) and the SteppingThread of
+spin the rest: bench/_timing.hybrid_release_times, the limit of this machine) and the SteppingThread of
 suspension_sim/stepping.py run in this process, each on a thread of its own, both with
 the cyclic GC paused, the short switch interval and the same OS scheduling
 (apply_os_scheduling: ``--priority`` SCHED_FIFO, ``--cpus``, the least timer slack).
@@ -28,13 +28,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # run from a c
 from suspension_sim.stepping import (DEFAULT_SPIN_S, Schedule, SteppingThread, apply_os_scheduling,  # noqa: E402
                                      gc_paused, short_switch_interval)
 
+from _timing import best_of, hybrid_release_times  # noqa: E402  (bench/, beside this script)
+
 START_DELAY_S = 0.01   # first deadline after the start: the thread is up by then
 OVERHEAD_STEPS = 100_000
 CHUNK_S = 1.0          # the loops take turns in runs this long, so load swings hit both
 
 
 class Lateness:
-    """Every lateness of a run, kept whole for exact percentiles (both loops record here)."""
+    """Every lateness of a SteppingThread run, kept whole for exact percentiles."""
 
     def __init__(self, n: int):
         self.values = np.zeros(n)
@@ -46,28 +48,19 @@ class Lateness:
         self.n += 1
 
 
-def bare_loop(period_s: float, n: int, rec: Lateness, priority: int, cpus: list[int]) -> None:
-    """The hybrid wait of SteppingThread written out, with nothing around it."""
-    apply_os_scheduling(priority, cpus)
-    clock = time.perf_counter
-    anchor_s = clock() + START_DELAY_S
-    for k in range(n):
-        due = anchor_s + k * period_s
-        now = clock()
-        if due - now > DEFAULT_SPIN_S:
-            time.sleep(due - now - DEFAULT_SPIN_S)
-        while (now := clock()) < due:
-            pass
-        rec.record_step(now - due)
-
-
 def run_bare(period_s: float, n: int, priority: int, cpus: list[int]) -> np.ndarray:
-    """Lateness of ``n`` steps of the bare loop on a thread of its own."""
-    rec = Lateness(n)
-    t = threading.Thread(target=bare_loop, args=(period_s, n, rec, priority, cpus), name="bare-loop")
+    """Lateness of ``n`` steps of the bare loop (the thread's hybrid wait, nothing around it) on a thread of its own."""
+    out = []
+
+    def loop() -> None:
+        apply_os_scheduling(priority, cpus)
+        start_s, released = hybrid_release_times(period_s, n, DEFAULT_SPIN_S, START_DELAY_S)
+        out.append(released - (start_s + np.arange(n) * period_s))
+
+    t = threading.Thread(target=loop, name="bare-loop")
     t.start()
     t.join()
-    return rec.values[:rec.n]
+    return out[0]
 
 
 def run_thread(period_s: float, n: int, priority: int, cpus: list[int]) -> np.ndarray:
@@ -110,12 +103,7 @@ def ratio(a: float, b: float) -> str:
 
 def cost_per_step_s(run, priority: int, cpus: list[int]) -> float:
     """Wall time per step when every step is overdue: what the loop itself costs (best of 3)."""
-    times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        run(1e-9, OVERHEAD_STEPS, priority, cpus)
-        times.append((time.perf_counter() - t0) / OVERHEAD_STEPS)
-    return min(times)
+    return best_of(3, lambda: run(1e-9, OVERHEAD_STEPS, priority, cpus)) / OVERHEAD_STEPS
 
 
 def main() -> None:
