@@ -16,7 +16,8 @@ recorder:
       - /suspension/stress=suspension_msgs/msg/ComponentStress   # FE plant only; no channel otherwise
       - /clock=rosgraph_msgs/msg/Clock
     # Close the bag when the run ends: FINISHED, ABORTED or FAULT status, or the simulator
-    # gone from the graph. A new run (run_id) always closes the bag: one bag, one run.
+    # gone from the graph. One bag, one run: a reset before the end closes the bag and the
+    # recording goes on in <output>_run<run_id> beside it (a reset storm keeps its last run).
     stop_on_finished: true
     # Time after the end status to still record the commands answering the last states
     # (a command arrives within one control period; 0.5 s is generous on a loaded PC).

@@ -24,7 +24,7 @@ from suspension_msgs.msg import ComponentStress, DamperCommand, SimStatus, Suspe
 
 from ros_fixtures import make_executor, ros_context, spin_until
 from suspension_sim.bag import restore
-from suspension_sim.bag.completeness import TIMING_KEY
+from suspension_sim.bag.completeness import SIMULATOR_KEY, TIMING_KEY, check_bag
 from suspension_sim.bag.metadata import read_metadata
 from suspension_sim.bag.reader import BagSource, read_bag
 from suspension_sim.bag.rerun import rerun
@@ -284,27 +284,38 @@ def test_sigterm_and_sigint_finalise_the_bag(tmp_path, sig):
     assert "closed" in log
 
 
+def record_the_loop(ctx, out, duration_s):
+    """Recorder, skyhook controller node and simulator (lockstep, ``duration_s``) in one executor:
+    returns (recorder, executor).
+    """
+    from suspension_ctrl.nodes import controller_node
+    from suspension_sim.nodes import simulator_node
+
+    rec = recorder_node.RecorderNode(context=ctx, parameter_overrides=[Parameter("output", value=str(out))])
+    controller = controller_node.ControllerNode("skyhook", context=ctx)
+    sim = simulator_node.SimulatorNode(context=ctx, parameter_overrides=[
+        Parameter("duration_s", value=duration_s), Parameter("wait_for_subscribers", value=2)])
+    return rec, make_executor(ctx, rec, controller, sim)
+
+
 def test_records_a_lockstep_run_of_the_suite_and_rerun_reproduces_it(tmp_path):
     """Simulator + controller node + recorder: the bag closes on FINISHED, nothing is lost,
     and re-running the states through the same (deterministic) law gives the same commands.
     """
-    from suspension_ctrl.nodes import controller_node
     from suspension_ctrl.registry import controller_from_preset
-    from suspension_sim.nodes import simulator_node
 
     out = tmp_path / "lockstep"
     with ros_context() as ctx:
-        rec = recorder_node.RecorderNode(context=ctx, parameter_overrides=[Parameter("output", value=str(out))])
-        controller = controller_node.ControllerNode("skyhook", context=ctx)
-        sim = simulator_node.SimulatorNode(context=ctx, parameter_overrides=[
-            Parameter("duration_s", value=0.3), Parameter("wait_for_subscribers", value=2)])
-        executor = make_executor(ctx, rec, controller, sim)
+        rec, executor = record_the_loop(ctx, out, 0.3)
         assert spin_until(executor, lambda: rec.writer is None, 60.0)  # closed by FINISHED
     data = read_bag(out)
     seq = data[STATE_TOPIC]["seq"]
     np.testing.assert_array_equal(seq, np.arange(len(seq)))
     np.testing.assert_array_equal(data[COMMAND_TOPIC]["seq"], seq)  # every state's answer is in
     assert len(seq) == 301 and data[STATUS_TOPIC]["state"][-1] == SimStatus.STATE_FINISHED
+    verdict = check_bag(out)  # the simulator's counts agree with the recorder's, its end is the locked one's
+    assert verdict.complete and verdict.loop.unanswered == 0 and verdict.loop.states == 301, verdict.text()
+    assert json.loads(read_metadata(out)["custom_data"][SIMULATOR_KEY])["node"] == "/simulator"
     report = rerun(out, controller_from_preset("skyhook", 1e-3))
     assert report.reproduced and report.compared == len(seq) and report.max_abs_diff_a == 0.0, report.text()
 

@@ -30,7 +30,7 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 
 # --- metrics ----------------------------------------------------------------------------
 def _metrics(args: argparse.Namespace) -> int:
-    rows, incomplete, timings = [], [], []
+    rows, incomplete, timings, loops = [], [], [], []
     for source in args.inputs:
         verdict = require_complete(source, args.allow_incomplete)
         if not verdict.complete:
@@ -41,8 +41,11 @@ def _metrics(args: argparse.Namespace) -> int:
         rows.append((verdict.mark(Path(source).name), plant,
                      compute_metrics(state, **metric_references(load_plant_preset(plant)), t_start_s=args.t_start)))
         timings.append(read_run_timing(source))
-    for (name, plant, m), timing in zip(rows, timings):
+        loops.append(verdict.loop)
+    for (name, plant, m), timing, loop in zip(rows, timings, loops):
         print(f"{name} ({plant})")
+        if loop is not None:
+            print(f"  {loop.text()}")
         for key, (unit, meaning) in METRIC_INFO.items():
             print(f"  {key:22s} {m[key]:12.5g} {unit:6s} {meaning}")
         if timing is not None:
@@ -54,6 +57,10 @@ def _metrics(args: argparse.Namespace) -> int:
         rep = Report("Ride and handling metrics")
         for text in incomplete:
             rep.paragraph(f"**Warning: {text}.** Its metrics describe only what was recorded.")
+        for (name, _, _), loop in zip(rows, loops):
+            if loop is not None and loop.unanswered:
+                rep.paragraph(f"**{name}**: {loop.text()} (not a recording loss: the controller skipped "
+                              "them and the plant kept its previous command).")
         rep.heading("Metrics")
         rep.table(["run", "plant", *METRIC_INFO],
                   [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows])

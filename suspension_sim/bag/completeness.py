@@ -1,18 +1,32 @@
 """Is a bag a complete record of a finished run? One verdict, with its reasons, for every tool.
 
-A bag is complete when
+Two questions, kept apart:
+
+*Recording completeness* (every message published was recorded; a bag that fails it is
+refused). A bag is complete when
 
 * every MCAP file ends with its footer (the recorder closed it; a crash leaves none),
-* the state and command topics have no gap in ``seq``: the simulator numbers its states
-  0, 1, 2, ... and each command echoes the state it answers, so a missing number is a
-  message that never reached the bag (a recorder stalled by the OS, a lossy QoS, a
-  recorder started late),
-* its last status (when it recorded the status topic) says FINISHED, all status messages
-  belong to one run, and the bag holds every state of that run: ``step + 1`` of them
-  (seq 0 is the initial state, then one per completed step).
+* the state topic has no gap in ``seq``: the simulator numbers its states 0, 1, 2, ..., so a
+  missing number is a state that never reached the bag (a recorder stalled by the OS, a lossy
+  QoS, a recorder started late),
+* the bag holds at least the commands the simulator says it received (its last status's
+  accepted + rejected-invalid + rejected-seq counts); without a status, a gap in the command
+  ``seq`` cannot be told from an unanswered state and is refused too,
+* its last status says FINISHED, all status messages belong to one run, and the bag holds
+  exactly the states of that run: ``step + 1`` of them (seq 0 is the initial state, then one
+  per completed step),
+* where the recorder locked onto a simulator (:data:`SIMULATOR_KEY`), the bag's last status is
+  the end status the recorder took from that simulator (:data:`END_STATUS_KEY`).
+
+*Loop completeness* (every state answered by a command): a realtime controller may skip
+states it could not keep up with. That is a property of the run, not a loss of the recording:
+the bag stays analysable and :class:`LoopCompleteness` gives the unanswered count and the
+longest gap, which every tool prints.
 
 The recorder tracks the same gaps while it records (:class:`SeqTracker`) and writes them
-into ``custom_data`` of metadata.yaml (keys :data:`GAPS_KEY`, :data:`END_KEY`, ...).
+into ``custom_data`` of metadata.yaml (keys :data:`GAPS_KEY`, :data:`END_KEY`, ...). A reset
+makes it go on in a new bag beside the last (:data:`NEXT_BAG_KEY`): :func:`recording_bags`
+lists a recording's bags, and the refusal of a bag a reset cut names the last of them.
 Analysis tools call :func:`require_complete`: an incomplete bag is refused with the
 reasons (:class:`IncompleteBagError`, exit 2) unless the user allows it, and then every
 figure and table names the run as incomplete (:meth:`Completeness.mark`).
@@ -23,6 +37,8 @@ import argparse
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from suspension_common.errors import BagFormatError
 from suspension_sim.bag.reader import COMMAND_TYPE, STATE_TYPE, STATUS_TYPE, BagSource, RawMessage, header_seq
@@ -39,6 +55,10 @@ MISSING_KEY = "suspension.seq_missing"    # JSON {topic: number of missing seqs}
 RUN_ID_KEY = "suspension.run_id"
 END_KEY = "suspension.run_end"            # why the recorder closed the bag
 TIMING_KEY = "suspension.timing"          # JSON: a realtime run's step and timing, from its last status
+SIMULATOR_KEY = "suspension.simulator"    # JSON: the simulator the recorder locked onto (node, status/state GIDs)
+END_STATUS_KEY = "suspension.end_status"  # JSON: run_id, state, step of the locked simulator's last status
+FOREIGN_KEY = "suspension.foreign"        # JSON {topic: {publisher: count}}: messages of other publishers, not recorded
+NEXT_BAG_KEY = "suspension.next_bag"      # the bag beside this one that the next run (after a reset) went into
 MAX_LISTED_GAPS = 100                     # per topic, in custom_data and in reasons
 
 _STATUS_NAMES = {0: "IDLE", 1: "RUNNING", 2: "FINISHED", 3: "ABORTED", 4: "FAULT"}
@@ -114,7 +134,9 @@ def describe_gaps(gaps: list[tuple[int, int]], missing: int) -> str:
 
 
 def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: str,
-                timing: dict[str, float] | None = None) -> dict[str, str]:
+                timing: dict[str, float] | None = None, *, simulator: dict[str, str] | None = None,
+                end_status: dict[str, int] | None = None,
+                foreign: dict[str, dict[str, int]] | None = None, next_bag: str | None = None) -> dict[str, str]:
     """The recorder's custom_data entries for metadata.yaml (all values strings).
 
     Parameters
@@ -128,21 +150,135 @@ def custom_data(trackers: dict[str, SeqTracker], run_id: int | None, run_end: st
     timing : dict of str to float, optional
         The final timing of a realtime run (``step`` and the values of
         :func:`suspension_sim.analysis.run_timing.run_timing`); None for other runs.
+    simulator : dict of str to str, optional
+        The simulator the recorder locked onto: ``node``, ``status_gid``, ``state_gid``.
+    end_status : dict of str to int, optional
+        ``run_id``, ``state``, ``step`` of the last status taken from that simulator.
+    foreign : dict of str to dict of str to int, optional
+        Messages not recorded because another publisher sent them, by topic and publisher.
+    next_bag : str, optional
+        Directory name (beside this bag) of the bag the next run went into.
 
     Returns
     -------
     dict of str to str
         :data:`GAPS_KEY` and :data:`MISSING_KEY` (JSON by topic, at most :data:`MAX_LISTED_GAPS`
-        gaps each), :data:`END_KEY`, with a run id :data:`RUN_ID_KEY`, with a timing :data:`TIMING_KEY` (JSON).
+        gaps each), :data:`END_KEY`, with a run id :data:`RUN_ID_KEY`, with a timing :data:`TIMING_KEY`,
+        and the JSON of :data:`SIMULATOR_KEY`, :data:`END_STATUS_KEY`, :data:`FOREIGN_KEY`, and
+        :data:`NEXT_BAG_KEY`, when given.
     """
     data = {GAPS_KEY: json.dumps({t: [list(g) for g in s.gaps[:MAX_LISTED_GAPS]] for t, s in trackers.items()}),
             MISSING_KEY: json.dumps({t: s.missing for t, s in trackers.items()}),
             END_KEY: run_end}
     if run_id is not None:
         data[RUN_ID_KEY] = str(run_id)
-    if timing is not None:
-        data[TIMING_KEY] = json.dumps(timing)
+    for key, value in ((TIMING_KEY, timing), (SIMULATOR_KEY, simulator), (END_STATUS_KEY, end_status),
+                       (FOREIGN_KEY, foreign)):
+        if value:
+            data[key] = json.dumps(value)
+    if next_bag:
+        data[NEXT_BAG_KEY] = next_bag
     return data
+
+
+def recording_bags(path: str | Path) -> list[Path]:
+    """The bags of one recording from ``path`` on: each run after a reset went into the next bag beside it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A bag directory (a bare file or a directory without metadata.yaml has no successor).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``path``, then each bag its metadata.yaml names as the next one that exists, in order.
+    """
+    bags = [Path(path)]
+    while (bags[-1] / METADATA_FILE).is_file():
+        try:
+            following = (read_metadata(bags[-1]).get("custom_data") or {}).get(NEXT_BAG_KEY)
+        except BagFormatError:
+            break
+        nxt = bags[-1].with_name(str(following)) if following else None
+        if nxt is None or not nxt.is_dir() or nxt in bags:
+            break
+        bags.append(nxt)
+    return bags
+
+
+@dataclass(frozen=True)
+class LoopCompleteness:
+    """How many recorded states the controller answered (a property of the run, not of the recording).
+
+    Parameters
+    ----------
+    states : int
+        States recorded.
+    unanswered : int
+        Of them, how many have no command with their ``seq``.
+    longest_gap_steps : int
+        Most consecutive unanswered states (the plant ran on an older command meanwhile).
+    control_period_s : float or None
+        Simulated time per step, from the last status (None: unknown).
+    """
+
+    states: int
+    unanswered: int
+    longest_gap_steps: int
+    control_period_s: float | None = None
+
+    @property
+    def longest_gap_s(self) -> float | None:
+        """The longest gap in simulated seconds (None if the control period is unknown)."""
+        return None if self.control_period_s is None else self.longest_gap_steps * self.control_period_s
+
+    def text(self) -> str:
+        """``"every state answered"`` or ``"12 of 100 states unanswered, longest gap 3 steps (0.003 s)"``.
+
+        Examples
+        --------
+        >>> LoopCompleteness(10001, 3261, 4, 1e-3).text()
+        'loop: 3261 of 10001 states unanswered by a command, longest gap 4 steps (0.004 s)'
+        """
+        if not self.unanswered:
+            return f"loop: every one of the {self.states} states answered by a command"
+        seconds = "" if self.longest_gap_s is None else f" ({self.longest_gap_s:.6g} s)"
+        return (f"loop: {self.unanswered} of {self.states} states unanswered by a command, longest gap "
+                f"{self.longest_gap_steps} step{'s' if self.longest_gap_steps != 1 else ''}{seconds}")
+
+
+def loop_completeness(state_seqs, command_seqs, control_period_s: float | None = None) -> LoopCompleteness:
+    """Which recorded states no command answered, and the longest run of them.
+
+    Parameters
+    ----------
+    state_seqs, command_seqs : array_like of int
+        ``seq`` of every recorded state and command (repeats and strays allowed).
+    control_period_s : float, optional
+        Simulated time per step.
+
+    Returns
+    -------
+    LoopCompleteness
+        The counts.
+
+    Examples
+    --------
+    States 0-9, commands for all but 3, 4 and 7:
+
+    >>> loop = loop_completeness(range(10), [0, 1, 2, 5, 6, 8, 9])
+    >>> loop.unanswered, loop.longest_gap_steps
+    (3, 2)
+    """
+    states = np.unique(np.asarray(state_seqs, dtype=np.int64))
+    missed = states[~np.isin(states, np.asarray(command_seqs, dtype=np.int64))]
+    longest = 0
+    if missed.size:
+        breaks = np.flatnonzero(np.diff(missed) != 1)           # ends of runs of consecutive seqs
+        bounds = np.concatenate(([-1], breaks, [missed.size - 1]))
+        longest = int(np.diff(bounds).max())
+    return LoopCompleteness(int(states.size), int(missed.size), longest, control_period_s)
 
 
 @dataclass
@@ -155,10 +291,13 @@ class Completeness:
         The bag, as given.
     reasons : list of str, optional
         One line per reason it is incomplete; empty: complete.
+    loop : LoopCompleteness, optional
+        How many states the controller answered (None: the bag has no states or no commands).
     """
 
     path: str
     reasons: list[str] = field(default_factory=list)
+    loop: LoopCompleteness | None = None
 
     @property
     def complete(self) -> bool:
@@ -166,10 +305,11 @@ class Completeness:
         return not self.reasons
 
     def text(self) -> str:
-        """The verdict in one line: ``bag <path> is complete`` or ``... is incomplete: <reasons>``."""
+        """The verdict in one line: ``bag <path> is complete`` or ``... is incomplete: <reasons>``, then the loop."""
+        loop = f"; {self.loop.text()}" if self.loop is not None and self.loop.unanswered else ""
         if self.complete:
-            return f"bag {self.path} is complete"
-        return f"bag {self.path} is incomplete: " + "; ".join(self.reasons)
+            return f"bag {self.path} is complete{loop}"
+        return f"bag {self.path} is incomplete: " + "; ".join(self.reasons) + loop
 
     def mark(self, label: str) -> str:
         """``label`` as it must appear on every figure and table of this run.
@@ -231,38 +371,81 @@ def check_bag(path: str | Path) -> Completeness:
     source = BagSource(path)
     verdict = Completeness(str(path))
     trackers: dict[str, SeqTracker] = {}
+    seqs: dict[str, list[int]] = {}
     statuses: list[RawMessage] = []
     for msg in source.messages():
         msg_type = source.topics[msg.topic].type
         if msg_type in SEQ_TYPES:
-            trackers.setdefault(msg.topic, SeqTracker()).add(header_seq(msg.data))
+            seq = header_seq(msg.data)
+            trackers.setdefault(msg.topic, SeqTracker()).add(seq)
+            seqs.setdefault(msg_type, []).append(seq)
         elif msg_type == STATUS_TYPE:
             statuses.append(msg)
     if not source.complete:
         verdict.reasons.append("no MCAP footer: the recording was cut short (a crash or a kill); "
                                "suspension_bag_restore indexes what is there, the lost part stays lost")
+    decoded = _decode(source, statuses)
+    last = decoded[-1] if decoded else None
     for topic, tracker in trackers.items():
-        if tracker.gaps:
+        # a command gap is an unanswered state (loop completeness) once the status counts say none was lost
+        if tracker.gaps and (source.topics[topic].type == STATE_TYPE or last is None):
             verdict.reasons.append(f"{topic}: {describe_gaps(tracker.gaps, tracker.missing)}")
     states = [t for topic, t in trackers.items() if source.topics[topic].type == STATE_TYPE]
-    verdict.reasons.extend(_run_reasons(source, statuses, states, _recorder_end(source)))
+    custom = _recorder_custom_data(source)
+    verdict.reasons.extend(_run_reasons(decoded, states, str(custom.get(END_KEY, ""))))
+    if last is not None:
+        verdict.reasons.extend(_recording_reasons(last, len(seqs.get(COMMAND_TYPE, ())), custom))
+    if STATE_TYPE in seqs and COMMAND_TYPE in seqs:
+        period = last.t_s / last.step if last is not None and last.step > 0 else None
+        verdict.loop = loop_completeness(seqs[STATE_TYPE], seqs[COMMAND_TYPE], period)
     return verdict
 
 
-def _recorder_end(source) -> str:
-    """Why the recorder closed the bag, from its metadata.yaml ('' if it did not say)."""
+def _recorder_custom_data(source) -> dict:
+    """The recorder's custom_data from metadata.yaml ({} for a bare file or a bag without it)."""
     if not (source.path.is_dir() and (source.path / METADATA_FILE).is_file()):
-        return ""
-    return str((read_metadata(source.path).get("custom_data") or {}).get(END_KEY, ""))
+        return {}
+    return read_metadata(source.path).get("custom_data") or {}
 
 
-def _run_reasons(source: BagSource, statuses: list[RawMessage], states: list[SeqTracker],
-                 recorder_end: str) -> list[str]:
+def _decode(source: BagSource, statuses: list[RawMessage]) -> list:
+    """The recorded SimStatus messages, decoded."""
     if not statuses:
-        return []   # no status topic recorded (e.g. an offline run saved as a bag): nothing to compare
+        return []
     from rclpy.serialization import deserialize_message  # on use: bag/, analysis/ import without rclpy
 
-    decoded = [deserialize_message(m.data, source.installed_class(m.topic)) for m in statuses]
+    return [deserialize_message(m.data, source.installed_class(m.topic)) for m in statuses]
+
+
+def _recording_reasons(last, commands: int, custom: dict) -> list[str]:
+    """The recorder's counts against the simulator's: commands it received, the locked simulator's end."""
+    reasons = []
+    received = last.commands_accepted + last.commands_rejected_invalid + last.commands_rejected_seq
+    if commands < received:
+        reasons.append(f"the simulator received {received} commands of this run but the bag holds {commands}: "
+                       f"{received - commands} lost by the recording")
+    if SIMULATOR_KEY in custom:
+        try:
+            simulator = json.loads(custom[SIMULATOR_KEY])
+            taken = json.loads(custom.get(END_STATUS_KEY) or "null")
+        except json.JSONDecodeError:
+            return reasons + [f"metadata.yaml's {SIMULATOR_KEY} or {END_STATUS_KEY} is not JSON"]
+        recorded = {"run_id": last.run_id, "state": last.state, "step": last.step}
+        if taken != recorded:
+            reasons.append(f"the bag's last status ({_status_text(recorded)}) is not the last one the recorder took "
+                           f"from simulator {simulator.get('node', '?')} "
+                           f"({_status_text(taken) if taken else 'none'})")
+    return reasons
+
+
+def _status_text(status: dict) -> str:
+    return (f"run {status.get('run_id')} {_STATUS_NAMES.get(status.get('state'), status.get('state'))} "
+            f"at step {status.get('step')}")
+
+
+def _run_reasons(decoded: list, states: list[SeqTracker], recorder_end: str) -> list[str]:
+    if not decoded:
+        return []   # no status topic recorded (e.g. an offline run saved as a bag): nothing to compare
     reasons = []
     run_ids = sorted({s.run_id for s in decoded if s.state != 0})
     if len(run_ids) > 1:
@@ -279,6 +462,10 @@ def _run_reasons(source: BagSource, statuses: list[RawMessage], states: list[Seq
         if recorded < expected:
             reasons.append(f"the FINISHED status reports {last.step} steps ({expected} states) but the bag's "
                            f"states end at seq {recorded - 1}: {expected - recorded} missing at the end")
+        elif recorded > expected or states[0].repeated:
+            reasons.append(f"the FINISHED status reports {last.step} steps ({expected} states) but the bag holds "
+                           f"states up to seq {recorded - 1} ({states[0].repeated} repeated): states of another "
+                           "run or publisher")
     return reasons
 
 
@@ -310,7 +497,10 @@ def require_complete(path: str | Path, allow_incomplete: bool = False) -> Comple
         return Completeness(str(path))
     verdict = check_bag(path)
     if not verdict.complete and not allow_incomplete:
-        raise IncompleteBagError(f"{verdict.text()}; to analyse it anyway give {ALLOW_OPTION}")
+        later = recording_bags(path)[1:]
+        went_on = (f"; the recording went on in {len(later)} more bag{'s' if len(later) > 1 else ''}, the last "
+                   f"{later[-1]}") if later else ""
+        raise IncompleteBagError(f"{verdict.text()}{went_on}; to analyse it anyway give {ALLOW_OPTION}")
     return verdict
 
 

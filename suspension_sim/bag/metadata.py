@@ -153,8 +153,12 @@ def write_metadata(bag_dir: str | Path, summary: BagSummary) -> Path:
     tmp = path.with_suffix(".yaml.tmp")
     text = yaml.safe_dump({"rosbag2_bagfile_information": summary.as_dict()},
                           default_flow_style=False, sort_keys=False)
-    tmp.write_text(text)
-    tmp.replace(path)
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no partial file behind
+        raise
     return path
 
 

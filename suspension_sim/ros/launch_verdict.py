@@ -17,7 +17,7 @@ from pathlib import Path
 
 from suspension_common.errors import SuspensionError
 from suspension_common.params import load_params_file
-from suspension_sim.bag.completeness import check_bag
+from suspension_sim.bag.completeness import check_bag, recording_bags
 
 #: Processes whose failure fails the run (a controller stopped at the launch's shutdown is not one).
 WATCHED = ("simulator", "recorder", "controller")
@@ -85,7 +85,8 @@ def exit_failure(process: str, returncode: int | None, bag: Path | None = None, 
     returncode : int or None
         Its exit status (negative: killed by that signal).
     bag : pathlib.Path, optional
-        The recorder's bag, checked when the recorder exits (:func:`suspension_sim.bag.completeness.check_bag`).
+        The recorder's bag, checked when the recorder exits (:func:`suspension_sim.bag.completeness.check_bag`);
+        after a reset the run went on in the next bag of the recording, so the last one is judged.
     shutting_down : bool, optional
         The launch is already shutting down: the status of a process it stopped itself
         (SIGINT, then SIGTERM and SIGKILL if it lingers) says nothing about the run; the bag still counts.
@@ -103,6 +104,7 @@ def exit_failure(process: str, returncode: int | None, bag: Path | None = None, 
         return f"the {process} exited with status {returncode}{name}"
     if process != "recorder" or bag is None:
         return None
+    bag = recording_bags(bag)[-1]
     try:
         verdict = check_bag(bag)
     except SuspensionError as exc:

@@ -97,10 +97,12 @@ def old_layout_encoder(schema_text):
 
 
 def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISHED, end_run_id=0, close=True,
-              status_text=None):
+              status_text=None, unanswered=(), lost_commands=(), end_step=None):
     """Bag of ``run``: every state and its command, except seqs in ``skip`` and after ``last_state``;
-    status RUNNING then ``end`` with step = the run's real step count, recorded with the schema text
-    ``status_text`` and serialized for it when given.
+    status RUNNING then ``end`` with step = the run's real step count and the commands the simulator
+    received (all but ``unanswered``: states the controller skipped; ``lost_commands`` were received
+    but not recorded), recorded with the schema text ``status_text`` and serialized for it when given;
+    ``end_step`` overrides the end status's step.
     """
     rows, plant = run
     steps = len(rows) - 1
@@ -112,15 +114,23 @@ def write_bag(path, run, *, skip=(), last_state=None, end=SimStatus.STATE_FINISH
     t_ns = 1_700_000_000_000_000_000
     bag.write(STATUS_TOPIC, status(SimStatus(state=SimStatus.STATE_RUNNING, run_id=0)), t_ns)
     controller = controller_from_preset("passive", DT_S)
+    received = 0
     for k, row in enumerate(rows):
         if k in skip or (last_state is not None and k > last_state):
             continue
         state = SuspensionState()
         fill_state(state, row, plant)
         bag.write(STATE_TOPIC, state, t_ns + k * 1_000_000)
-        bag.write(COMMAND_TOPIC, DamperCommand(seq=k, current_a=float(controller(state)), controller="passive"),
-                  t_ns + k * 1_000_000 + 1000)
-    bag.write(STATUS_TOPIC, status(SimStatus(state=end, run_id=end_run_id, step=steps, message="SIGTERM"
+        current_a = float(controller(state))
+        if k in unanswered:
+            continue
+        received += 1
+        if k not in lost_commands:
+            bag.write(COMMAND_TOPIC, DamperCommand(seq=k, current_a=current_a, controller="passive"),
+                      t_ns + k * 1_000_000 + 1000)
+    steps = steps if end_step is None else end_step
+    bag.write(STATUS_TOPIC, status(SimStatus(state=end, run_id=end_run_id, step=steps, t_s=steps * DT_S,
+                                             commands_accepted=received, message="SIGTERM"
                                              if end == SimStatus.STATE_ABORTED else "")), t_ns + len(rows) * 1_000_000)
     if close:
         bag.close()
@@ -148,12 +158,16 @@ def test_a_complete_bag_passes_and_each_defect_is_named(tmp_path, run):
         "aborted": (dict(end=SimStatus.STATE_ABORTED), f"the run did not finish: last status ABORTED at step "
                                                        f"{steps}: SIGTERM"),
         "mixed": (dict(end_run_id=1), "the bag mixes runs 0, 1"),
+        "extra": (dict(end_step=steps - 3), f"the FINISHED status reports {steps - 3} steps ({steps - 2} states) but "
+                                            f"the bag holds states up to seq {steps} (0 repeated)"),
         "cut": (dict(close=False), "no MCAP footer"),
     }
     for name, (kwargs, reason) in cases.items():
         verdict = check_bag(write_bag(tmp_path / name, run, **kwargs))
         assert not verdict.complete and any(reason in r for r in verdict.reasons), (name, verdict.reasons)
-    assert f"{COMMAND_TOPIC}: 3 missing" in check_bag(tmp_path / "gap").text()  # commands too
+    lost = check_bag(write_bag(tmp_path / "lost", run, lost_commands={10, 11, 12}))
+    assert lost.reasons == [f"the simulator received {steps + 1} commands of this run but the bag holds {steps - 2}: "
+                            "3 lost by the recording"]
     with pytest.raises(completeness.IncompleteBagError, match="10-12.*--allow-incomplete"):
         require_complete(tmp_path / "gap")
     assert require_complete(tmp_path / "gap", allow_incomplete=True).mark("feb") == "feb [INCOMPLETE RUN]"

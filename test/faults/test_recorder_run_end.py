@@ -90,29 +90,37 @@ def test_simulator_leaving_the_graph_closes_the_bag_after_the_timeout(tmp_path):
     assert len(read_bag(out)[STATE_TOPIC]["seq"]) == 30 and BagSource(out).complete
 
 
-def test_a_new_run_id_never_enters_the_closed_bag(tmp_path):
+def test_a_new_run_id_never_enters_the_closed_bag_and_goes_on_in_the_next(tmp_path):
     def run(sim, spin, rec):
         sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, run_id=0, scenario="first"))
         steps(sim, spin, range(20))
         sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, run_id=1, scenario="second"))
-        for i in range(5):  # the new run's first states, right behind its status
-            sim.step(i)
+        spin(lambda: len(rec.bags) == 2, HANG_S)
+        steps(sim, spin, range(5))  # the new run's first states, right behind its status
+        sim.status.publish(SimStatus(state=SimStatus.STATE_FINISHED, run_id=1, step=4, scenario="second"))
 
     out, custom, rec = record(tmp_path, run)
     data = read_bag(out)
     assert [str(s) for s in data[STATUS_TOPIC]["scenario"]] == ["first"]
     assert list(data[STATE_TOPIC]["seq"]) == list(range(20))
-    assert custom[END_KEY] == "run 1 started; this bag holds run 0 only"
+    second = out.with_name("run_run1")
+    assert custom[END_KEY] == f"run 1 started; it is recorded in bag {second}" and rec.bags == [out, second]
+    nxt = read_bag(second)
+    assert [str(s) for s in nxt[STATUS_TOPIC]["scenario"]] == ["second", "second"]
+    assert list(nxt[STATE_TOPIC]["seq"]) == list(range(5)) and check_bag(second).complete
 
 
-def test_state_seq_starting_over_closes_the_bag(tmp_path):
-    """A reset seen on the state topic before its status: the new run's seq 0 is not written."""
+def test_state_seq_starting_over_starts_the_next_bag(tmp_path):
+    """A reset seen on the state topic before its status: the new run's seq 0 goes into the next bag."""
     def run(sim, spin, rec):
         sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, run_id=0))
         steps(sim, spin, range(15))
-        sim.step(0)  # the recorder closes the bag (and shuts the context down) on this one
-        sim.step(1)
+        steps(sim, spin, range(3))  # the reset's states overtake its status
+        sim.status.publish(SimStatus(state=SimStatus.STATE_RUNNING, run_id=1))
+        sim.status.publish(SimStatus(state=SimStatus.STATE_FINISHED, run_id=1, step=2))
 
     out, custom, rec = record(tmp_path, run)
     assert list(read_bag(out)[STATE_TOPIC]["seq"]) == list(range(15))
-    assert custom[END_KEY].startswith("/suspension/state seq started over at 0 after 14")
+    second = out.with_name("run_run1")
+    assert custom[END_KEY] == f"{STATE_TOPIC} seq started over at 0 after 14: a new run; it is recorded in bag {second}"
+    assert list(read_bag(second)[STATE_TOPIC]["seq"]) == list(range(3)) and check_bag(second).complete
