@@ -112,8 +112,9 @@ def test_passive_dampers_say_so_and_mr_does_not():
     ({"type": "linear", "rebound_n_s_per_m": 100.0}, ["compression_n_s_per_m", "rebound_n_s_per_m"]),
     ({"type": "linear", "damping_n_s_per_m": 1.0, "rebound_n_s_per_m": 2.0}, ["both given"]),
     ({"type": "linear", "rebound_n_s_per_m": -1.0, "compression_n_s_per_m": 1.0},
-     ["damper.rebound_n_s_per_m", "-1.0", ">= 0"]),
-    ({**VALVED, "rebound": {**VALVED["rebound"], "knee_mps": 0.0}}, ["damper.rebound.knee_mps", "0.0", "> 0"]),
+     ["damper.rebound_n_s_per_m", "-1.0", "[0.0, 1000000.0]"]),
+    ({**VALVED, "rebound": {**VALVED["rebound"], "knee_mps": 0.0}}, ["damper.rebound.knee_mps", "0.0",
+                                                                      "[0.001, 10.0]"]),
     ({**VALVED, "compression": {"bleed_n_s_per_m": 1.0, "knee_mps": 0.1}}, ["high_speed_n_s_per_m", "missing"]),
     ({**VALVED, "compression": 5.0}, ["damper.compression", "mapping"]),
 ])

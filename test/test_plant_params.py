@@ -130,9 +130,9 @@ def _preset_dict(name="sedan_mr"):
 
 
 @pytest.mark.parametrize("path, value, words", [
-    (("sprung_mass_kg",), 0.0, ["sprung_mass_kg", "0.0", "> 0"]),
-    (("unsprung_mass_kg",), -3.0, ["unsprung_mass_kg", "-3.0", "> 0"]),
-    (("spring", "rate_n_per_m"), -1.0, ["spring.rate_n_per_m", "-1.0", ">= 0"]),
+    (("sprung_mass_kg",), 0.0, ["sprung_mass_kg", "0.0", "[1.0, 100000.0]"]),
+    (("unsprung_mass_kg",), -3.0, ["unsprung_mass_kg", "-3.0", "[0.1, 10000.0]"]),
+    (("spring", "rate_n_per_m"), -1.0, ["spring.rate_n_per_m", "-1.0", "[100.0, 10000000.0]"]),
     (("tire", "rate_n_per_m"), float("nan"), ["tire.rate_n_per_m", "nan", "finite"]),
     (("damper", "type"), "hydraulic", ["damper.type", "hydraulic", "linear, valved, mr"]),
     (("damper", "current_max_a"), -1.0, ["damper.current_max_a", "-1.0"]),
@@ -141,7 +141,7 @@ def _preset_dict(name="sedan_mr"):
     (("end_stops", "stroke_m"), 0.0, ["end_stops.stroke_ext_m", "0.0"]),
     (("end_stops", "type"), "hydraulic", ["end_stops.type", "hydraulic", "linear, elastomer"]),
     (("end_stops", "damping_n_s_per_m"), 500.0, ["end_stops.damping_n_s_per_m", "500.0", "type linear"]),
-    (("tire", "damping_n_s_per_m"), -1.0, ["tire.damping_n_s_per_m", "-1.0", ">= 0"]),
+    (("tire", "damping_n_s_per_m"), -1.0, ["tire.damping_n_s_per_m", "-1.0", "[0.0, 10000.0]"]),
 ])
 def test_bad_preset_values_are_rejected_with_name_value_and_rule(path, value, words):
     d = _preset_dict()

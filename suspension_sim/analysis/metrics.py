@@ -17,6 +17,7 @@ from suspension_common.params import ParameterError, check_nonnegative, check_po
 from suspension_common.topics import STATE_TOPIC
 from . import iso2631
 from .iso2631 import sample_rate_of
+from ..nonfinite import NonFiniteStateError, first_nonfinite_row
 from ..runner import Trajectory
 from ..bag.reader import read_bag
 
@@ -84,7 +85,19 @@ def _fields(state: Mapping[str, np.ndarray], t_start_s: float) -> dict[str, np.n
     if np.count_nonzero(keep) < 3:
         raise ParameterError(f"t_start_s = {t_start_s} leaves {np.count_nonzero(keep)} samples; "
                              "at least 3 are required")
-    return {name: a[keep] for name, a in arrays.items()}
+    window = {name: a[keep] for name, a in arrays.items()}
+    row = first_nonfinite_row(np.column_stack([a.astype(float) for a in window.values()]))
+    if row is not None:   # the metrics of a run that blew up would be NaN or wrong (a false lift-off time)
+        index = int(np.flatnonzero(keep)[row])
+        bad = [name for name, a in window.items() if not math.isfinite(float(a[row]))]
+        step = int(state["seq"][index]) if "seq" in state else index
+        raise NonFiniteStateError("analysed state", step, float(arrays["t_s"][index]), bad, _NONFINITE_HINT)
+    return window
+
+
+#: What to do with a run that went non-finite: its metrics mean nothing.
+_NONFINITE_HINT = ("its metrics would be NaN or wrong; fix the run (its FAULT status or the offline runner's error "
+                   "names the parameters to suspect)")
 
 
 def switching_rate(t_s: np.ndarray, command: np.ndarray, tol: float = 1e-9) -> float:
@@ -194,7 +207,9 @@ def compute_metrics(state: Mapping[str, np.ndarray], *, static_load_n: float, st
     ------
     ParameterError
         If a required field is missing or differs in shape from ``t_s``, fewer than 3 samples
-        remain after ``t_start_s``, ``t_s`` is not uniform, or a reference is not positive.
+        remain after ``t_start_s``, ``t_s`` is not uniform, or a reference is not positive;
+        :class:`~suspension_sim.nonfinite.NonFiniteStateError` (one) if a field it reads is
+        NaN or inf in the analysed window, naming the first such sample.
     """
     static_load_n = check_positive("static_load_n", static_load_n, "N")
     stroke_m = check_positive("stroke_m", stroke_m, "m")

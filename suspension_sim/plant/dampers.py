@@ -19,11 +19,35 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from suspension_common.params import (ParameterError, check_choice, check_finite, check_nonnegative, check_positive,
-                                      require)
+from suspension_common.params import (ParameterError, ParamSpec, check_choice, check_finite, check_nonnegative,
+                                      check_range, require)
 from . import kernel
 
 MR_TERMS = ("fc", "c0", "c1", "k0", "k1")
+# Physical ranges, checked when a damper is built (see springs.py: a value outside is no vehicle's).
+KNEE = ParamSpec("knee_mps", 0.13, "blow-off knee of a valved damper. 1 mm/s to 10 m/s: dampers are specified "
+                 "on a dyno at 0.05-1.5 m/s", min=1e-3, max=10.0, unit="m/s")
+#: Every viscous slope (MR c0, linear rebound/compression, valved bleed and high-speed).
+DAMPING = ParamSpec("damping_n_s_per_m", 1500.0, "a damper's force-velocity slope. 1e6 N s/m: ten times the "
+                    "stiffest vehicle damper's (heavy truck ~1e5 N s/m; the sedan's MR c0 6.4e3)", min=0.0, max=1e6,
+                    unit="N s/m")
+#: The MR tanh model's terms (SPEC sec. 2; the sedan's values in brackets).
+MR_TERM_SPECS = {
+    "fc": ParamSpec("fc", 1355.3, "yield force per ampere [1355]. 1e5 N/A: 250 kN at 2.5 A, beyond any vehicle "
+                    "MR damper", min=0.0, max=1e5, unit="N/A"),
+    "c0": DAMPING,
+    "c1": ParamSpec("c1", 5.92, "tanh velocity slope [5.9, 53]. 1e4 s/m: saturated within 0.1 mm/s", min=0.0,
+                    max=1e4, unit="s/m"),
+    "k0": ParamSpec("k0", 0.01, "stiffness term [-5171]. +-1e7 N/m: the coil-spring bound", min=-1e7, max=1e7,
+                    unit="N/m"),
+    "k1": ParamSpec("k1", 10.56, "tanh displacement slope [10.6, 24]. +-1e4 1/m: saturated within 0.1 mm",
+                    min=-1e4, max=1e4, unit="1/m"),
+}
+
+
+def check_term(name: str, value: Any, spec: ParamSpec) -> float:
+    """``value`` of the damper term ``name`` within ``spec``'s physical range."""
+    return check_range(name, value, spec.min, spec.max, spec.unit)
 #: Keys of one side of a valved damper (``damper.rebound`` / ``damper.compression``).
 VALVED_TERMS = ("bleed_n_s_per_m", "knee_mps", "high_speed_n_s_per_m")
 #: Current range of a preset that does not give one (the MR damper of SPEC sec. 2).
@@ -76,7 +100,7 @@ class MRSide:
     @classmethod
     def from_params(cls, d: Mapping[str, Any], where: str) -> "MRSide":
         """The side given by a mapping with the MR_TERMS keys (``where`` names it in errors)."""
-        return cls(*(check_finite(f"{where}.{t}", require(d, t, where)) for t in MR_TERMS))
+        return cls(*(check_term(f"{where}.{t}", require(d, t, where), MR_TERM_SPECS[t]) for t in MR_TERMS))
 
     def kernel_terms(self) -> tuple[float, ...]:
         """The side's terms in the kernel's slot order (:data:`kernel.DAMPER_TERMS`), no knee term."""
@@ -88,9 +112,13 @@ def _viscous_terms(c_n_s_per_m: float) -> tuple[float, ...]:
     return (c_n_s_per_m, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+#: Highest damper current: MR damper coils take 1-5 A.
+MAX_CURRENT_A = 100.0
+
+
 def _check_current_range(lo: float, hi: float) -> None:
-    check_nonnegative("damper.current_min_a", lo, "A")
-    if not check_finite("damper.current_max_a", hi) > lo:
+    check_range("damper.current_min_a", lo, 0.0, MAX_CURRENT_A, "A")
+    if not check_range("damper.current_max_a", hi, 0.0, MAX_CURRENT_A, "A") > lo:
         raise ParameterError(f"damper.current_max_a = {hi!r} A is not allowed; "
                              f"it must be > damper.current_min_a = {lo!r} A")
 
@@ -152,7 +180,7 @@ class LinearDamper(_Damper):
                  current_min_a: float = DEFAULT_CURRENT_RANGE_A[0], current_max_a: float = DEFAULT_CURRENT_RANGE_A[1]):
         comp = rebound_n_s_per_m if compression_n_s_per_m is None else compression_n_s_per_m
         for name, value in (("rebound_n_s_per_m", rebound_n_s_per_m), ("compression_n_s_per_m", comp)):
-            object.__setattr__(self, name, check_nonnegative(f"damper.{name}", value, "N s/m"))
+            object.__setattr__(self, name, check_term(f"damper.{name}", value, DAMPING))
         object.__setattr__(self, "current_min_a", float(current_min_a))
         object.__setattr__(self, "current_max_a", float(current_max_a))
         self.__post_init__()
@@ -188,10 +216,9 @@ class ValvedSide:
         if not isinstance(d, Mapping):
             raise ParameterError(f"{where} = {d!r} is not allowed; a mapping with keys {', '.join(VALVED_TERMS)}"
                                  " is required")
-        return cls(check_nonnegative(f"{where}.bleed_n_s_per_m", require(d, "bleed_n_s_per_m", where), "N s/m"),
-                   check_positive(f"{where}.knee_mps", require(d, "knee_mps", where), "m/s"),
-                   check_nonnegative(f"{where}.high_speed_n_s_per_m", require(d, "high_speed_n_s_per_m", where),
-                                     "N s/m"))
+        return cls(check_term(f"{where}.bleed_n_s_per_m", require(d, "bleed_n_s_per_m", where), DAMPING),
+                   check_term(f"{where}.knee_mps", require(d, "knee_mps", where), KNEE),
+                   check_term(f"{where}.high_speed_n_s_per_m", require(d, "high_speed_n_s_per_m", where), DAMPING))
 
     def kernel_terms(self) -> tuple[float, ...]:
         """c0 = high-speed slope, dc = bleed - high-speed slope, v_knee (kernel.DAMPER_TERMS order)."""

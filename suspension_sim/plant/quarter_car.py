@@ -12,7 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from suspension_common.params import ParameterError, check_finite, check_positive, require
+from suspension_common.params import ParameterError, ParamSpec, check_finite, check_positive, require
 from . import kernel
 from .dampers import Damper, LinearDamper, damper_from_params
 from .springs import ConstantRateSpring, EndStops, TableSpring, spring_from_params
@@ -20,6 +20,14 @@ from .strut import StrutGeometry
 from .tire import Tire
 
 STANDARD_GRAVITY_MPS2 = 9.80665
+
+# Physical ranges of the masses, checked when a plant is built (see springs.py).
+SPRUNG_MASS = ParamSpec(
+    "sprung_mass_kg", 415.0, "body mass on the corner. 1 kg: a bench-rig mass; 1e5 kg: beyond a 400 t "
+    "mining truck's corner (~7e4 kg)", min=1.0, max=1e5, unit="kg")
+UNSPRUNG_MASS = ParamSpec(
+    "unsprung_mass_kg", 80.0, "wheel, carrier and arm share. 0.1 kg: a bench-rig mass; 1e4 kg: beyond a mining "
+    "truck's wheel end (~5e3 kg)", min=0.1, max=1e4, unit="kg")
 
 
 @dataclass(frozen=True)
@@ -41,8 +49,8 @@ class QuarterCarParams:
     gravity_mps2: float = STANDARD_GRAVITY_MPS2
 
     def __post_init__(self):
-        check_positive("sprung_mass_kg", self.sprung_mass_kg, "kg")
-        check_positive("unsprung_mass_kg", self.unsprung_mass_kg, "kg")
+        SPRUNG_MASS.validate(self.sprung_mass_kg)
+        UNSPRUNG_MASS.validate(self.unsprung_mass_kg)
         check_positive("gravity_mps2", self.gravity_mps2, "m/s^2")
 
     @classmethod

@@ -11,9 +11,36 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from suspension_common.params import (ParameterError, check_choice, check_finite, check_nonnegative, check_positive,
-                                      require)
+from suspension_common.params import ParameterError, ParamSpec, check_choice, check_finite, require
 from . import kernel
+
+# Physical ranges of the spring and end-stop values, checked when a plant is built: a value
+# outside them is no road vehicle's (typically a typo or a scale gone wrong, e.g. 1e308,
+# which the integrator turns into NaN). Bounds are wide on purpose and say where they come from.
+SPRING_RATE = ParamSpec(
+    "spring.rate_n_per_m", 43200.0, "coil rate at the strut. 1e2 N/m: below any vehicle spring (soft passenger "
+    "cars ~1.5e4 N/m at the wheel); 1e7 N/m: the stiffest truck spring (~1e6 N/m at the wheel) seen through a "
+    "motion ratio of 0.5 (x4), with margin", min=1e2, max=1e7, unit="N/m")
+TABLE_COMPRESSION = ParamSpec(
+    "spring.table_compression_m", 0.0, "table compression from equilibrium; +-1 m: beyond any road vehicle's "
+    "suspension travel (long-travel off-road ~0.5 m)", min=-1.0, max=1.0, unit="m")
+TABLE_FORCE = ParamSpec(
+    "spring.table_force_n", 0.0, "table force change; +-1e6 N: 100 t, beyond the load on a mining truck's corner",
+    min=-1e6, max=1e6, unit="N")
+#: The rebound (ext) and jounce (comp) strokes, in EndStops' field order.
+STOP_STROKES = tuple(ParamSpec(
+    f"end_stops.stroke_{side}_m", 0.04, f"travel to the {what} stop (contact gap). 0.1 mm: a stop in contact at "
+    "rest; 1 m: beyond any road vehicle's suspension travel", min=1e-4, max=1.0, unit="m")
+    for side, what in (("ext", "rebound"), ("comp", "jounce")))
+STOP_RATE = ParamSpec(
+    "end_stops.rate_n_per_m", 1e6, "initial rate of a stop. 1e8 N/m: a steel hard stop, the stiffest contact "
+    "(rubber and PU stops 1e4-1e7 N/m)", min=0.0, max=1e8, unit="N/m")
+STOP_PROGRESSIVE = ParamSpec(
+    "end_stops.progressive_n_per_m3", 0.0, "progressive term of an elastomer stop. 1e12 N/m^3: 1e6 N at 10 mm into "
+    "the stop (PU bumpers ~1e8-1e9 N/m^3)", min=0.0, max=1e12, unit="N/m^3")
+STOP_DAMPING = ParamSpec(
+    "end_stops.damping_n_s_per_m", 0.0, "damping of an elastomer stop while loaded. 1e5 N s/m: ten times a "
+    "firm damper's (shipped elastomer 500 N s/m)", min=0.0, max=1e5, unit="N s/m")
 
 
 @dataclass(frozen=True)
@@ -23,7 +50,7 @@ class ConstantRateSpring:
     rate_n_per_m: float
 
     def __post_init__(self):
-        check_nonnegative("spring.rate_n_per_m", self.rate_n_per_m, "N/m")
+        SPRING_RATE.validate(self.rate_n_per_m)
 
     def kernel_table(self) -> tuple[None, None]:
         """No table: :func:`kernel.spring_tension_n` uses the rate."""
@@ -51,8 +78,8 @@ class TableSpring:
     force_n_table: tuple[float, ...]
 
     def __post_init__(self):
-        x = np.array([check_finite("spring.table_compression_m", v) for v in self.compression_m])
-        f = np.array([check_finite("spring.table_force_n", v) for v in self.force_n_table])
+        x = np.array([TABLE_COMPRESSION.validate(v) for v in self.compression_m])
+        f = np.array([TABLE_FORCE.validate(v) for v in self.force_n_table])
         if x.size < 2 or x.size != f.size:
             raise ParameterError(
                 f"spring.table_compression_m has {x.size} and spring.table_force_n {f.size} entries; "
@@ -106,12 +133,12 @@ class EndStops:
     damping_n_s_per_m: float = 0.0
 
     def __post_init__(self):
-        check_positive("end_stops.stroke_ext_m", self.stroke_ext_m, "m")
-        check_positive("end_stops.stroke_comp_m", self.stroke_comp_m, "m")
-        check_nonnegative("end_stops.rate_n_per_m", self.rate_n_per_m, "N/m")
+        for spec, stroke in zip(STOP_STROKES, (self.stroke_ext_m, self.stroke_comp_m)):
+            spec.validate(stroke)
+        STOP_RATE.validate(self.rate_n_per_m)
         check_choice("end_stops.type", self.kind, END_STOP_TYPES)
-        for key in _ELASTOMER_KEYS:
-            value = check_nonnegative(f"end_stops.{key}", getattr(self, key))
+        for key, spec in zip(_ELASTOMER_KEYS, (STOP_PROGRESSIVE, STOP_DAMPING)):
+            value = spec.validate(getattr(self, key))
             if self.kind == "linear" and value != 0.0:
                 raise ParameterError(f"end_stops.{key} = {value!r} is not allowed with end_stops.type linear; "
                                      "it must be 0 (or use type: elastomer)")
@@ -143,3 +170,4 @@ class EndStops:
         p = np.zeros(kernel.N_PARAMS)
         self.pack(p)
         return -kernel.end_stop_tension_n(float(z_def_m), float(v_def_mps), p)
+

@@ -6,8 +6,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from suspension_common.params import check_finite, check_nonnegative, check_positive, require
+from suspension_common.params import ParamSpec, check_finite, require
 from . import kernel
+
+# Physical ranges, checked when a plant is built (see springs.py: a value outside is no vehicle's).
+TIRE_RATE = ParamSpec(
+    "tire.rate_n_per_m", 225000.0, "radial tire rate. 1e4 N/m: a soft low-pressure bicycle tire (~5e4 N/m); "
+    "1e7 N/m: a solid industrial tire (~5e6 N/m); passenger cars 1.5e5-3e5, trucks ~1e6", min=1e4, max=1e7,
+    unit="N/m")
+TIRE_DAMPING = ParamSpec(
+    "tire.damping_n_s_per_m", 0.0, "radial tire damping. 1e4 N s/m: thirty times a radial passenger tire's "
+    "(100-300 N s/m)", min=0.0, max=1e4, unit="N s/m")
 
 
 @dataclass(frozen=True)
@@ -24,8 +33,8 @@ class Tire:
     damping_n_s_per_m: float = 0.0
 
     def __post_init__(self):
-        check_positive("tire.rate_n_per_m", self.rate_n_per_m, "N/m")
-        check_nonnegative("tire.damping_n_s_per_m", self.damping_n_s_per_m, "N s/m")
+        TIRE_RATE.validate(self.rate_n_per_m)
+        TIRE_DAMPING.validate(self.damping_n_s_per_m)
 
     @classmethod
     def from_params(cls, d: Mapping[str, Any]) -> "Tire":

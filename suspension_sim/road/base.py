@@ -7,6 +7,10 @@ import numpy as np
 
 from suspension_common.params import ParameterError
 
+#: Longest distance a road parameter may span [m]: the farthest a scenario drives (its speed_mps
+#: at most 100 m/s for its duration_s at most 1e5 s).
+MAX_DISTANCE_M = 1e7
+
 
 class Road:
     """Road height z_r [m] as a function of distance travelled x [m]."""

@@ -8,10 +8,10 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from suspension_common.params import ParameterError, ParamSpec, check_choice, check_positive, validate_all
-from .base import FlatRoad, Road, RoadSequence
+from .base import MAX_DISTANCE_M, FlatRoad, Road, RoadSequence
 from .bumps import HalfSineBump, SineBump, StepBump, standard_bump
 from .harmonic import SWEEP_LAWS, Harmonic, SineSweep, SteppedSine
-from .iso8608 import CLASS_GD_N0_M3, SYNTHESIS_BAND_CPM, ISO8608Road
+from .iso8608 import CLASS_GD_N0_M3, FADE_IN, GRID_STEP, N_MAX, N_MIN, ISO8608Road
 from .measured import MeasuredProfile
 
 ROAD_TYPES = ("flat", "half_sine", "standard_bump", "step", "sine_bump", "harmonic", "sweep",
@@ -20,29 +20,31 @@ ROAD_TYPES = ("flat", "half_sine", "standard_bump", "step", "sine_bump", "harmon
 #: Every road parameter (names without the ``road.`` prefix); ``type`` picks which apply.
 ROAD_PARAMETERS = [
     ParamSpec("type", "flat", "road kind", choices=ROAD_TYPES),
-    ParamSpec("start_m", 0.0, "distance where the road feature starts", min=0.0, unit="m"),
+    ParamSpec("start_m", 0.0, "distance where the road feature starts", min=0.0, max=MAX_DISTANCE_M, unit="m"),
     ParamSpec("height_m", 0.05, "bump peak height (half_sine, step, sine_bump)", min=-1.0, max=1.0, unit="m"),
     ParamSpec("length_m", 3.5, "bump chord / plateau length", min=1e-3, max=1e4, unit="m"),
     ParamSpec("count", 1, "number of bumps in a row", min=1, max=10000),
-    ParamSpec("gap_m", 0.0, "flat distance between consecutive bumps", min=0.0, unit="m"),
+    ParamSpec("gap_m", 0.0, "flat distance between consecutive bumps", min=0.0, max=MAX_DISTANCE_M, unit="m"),
     ParamSpec("standard_bump", "sweeper_a", "named bump of config/roads/standard_bumps.yaml"),
     ParamSpec("amplitude_m", 0.01, "sine amplitude (harmonic, sweep, stepped_sine)", min=0.0, max=1.0, unit="m"),
-    ParamSpec("wavelength_m", 10.0, "harmonic road wavelength; used when frequency_hz is 0", min=1e-3, unit="m"),
+    ParamSpec("wavelength_m", 10.0, "harmonic road wavelength; used when frequency_hz is 0", min=1e-3,
+              max=MAX_DISTANCE_M, unit="m"),
     ParamSpec("frequency_hz", 0.0, "harmonic excitation frequency at the speed (0: use wavelength_m)",
               min=0.0, max=1000.0, unit="Hz"),
     ParamSpec("f_start_hz", 0.1, "sweep start frequency", min=1e-3, max=1000.0, unit="Hz"),
     ParamSpec("f_end_hz", 20.0, "sweep end frequency", min=1e-3, max=1000.0, unit="Hz"),
-    ParamSpec("sweep_duration_s", 60.0, "sweep duration at the speed", min=1e-3, unit="s"),
+    ParamSpec("sweep_duration_s", 60.0, "sweep duration at the speed (at most the longest scenario duration_s)",
+              min=1e-3, max=1e5, unit="s"),
     ParamSpec("sweep_law", "linear", "frequency law of the sweep", choices=SWEEP_LAWS),
     ParamSpec("frequencies_hz", [0.5, 1.0, 1.5, 2.0, 4.0, 8.0, 10.0, 12.0, 16.0, 20.0],
               "stepped-sine frequencies, in order", unit="Hz"),
     ParamSpec("cycles_per_step", 20, "whole cycles dwelt at each stepped-sine frequency", min=1),
     ParamSpec("iso_class", "C", "ISO 8608 roughness class", choices=tuple(CLASS_GD_N0_M3)),
-    ParamSpec("n_min_cpm", SYNTHESIS_BAND_CPM[0], "lowest synthesised spatial frequency", min=1e-4, unit="cycles/m"),
-    ParamSpec("n_max_cpm", SYNTHESIS_BAND_CPM[1], "highest synthesised spatial frequency", min=1e-3, unit="cycles/m"),
+    N_MIN,
+    N_MAX,
     ParamSpec("n_components", 1000, "number of cosines in the ISO sum", min=1, max=100000),
-    ParamSpec("fade_in_m", 5.0, "cosine fade-in of the ISO road (avoids a start step)", min=0.0, unit="m"),
-    ParamSpec("grid_step_m", 0.01, "ISO road evaluation grid (linear interpolation between)", min=1e-4, unit="m"),
+    FADE_IN,
+    GRID_STEP,
     ParamSpec("csv_path", "", "CSV of distance_m,height_m rows (csv)"),
     ParamSpec("segments", [""], "sequence: one 'key=value;key=value' spec per segment, each with "
               "segment_length_m (inf for the last allowed)"),

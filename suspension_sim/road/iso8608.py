@@ -19,15 +19,29 @@ import threading
 import numpy as np
 from numba import njit
 
-from suspension_common.params import (ParameterError, check_choice, check_finite, check_int, check_nonnegative,
-                                      check_positive)
-from .base import Road
+from suspension_common.params import ParameterError, ParamSpec, check_choice, check_finite, check_int, check_range
+from .base import MAX_DISTANCE_M, Road
 
 REFERENCE_SPATIAL_FREQUENCY_CPM = 0.1
 #: Default synthesis band [cycles/m] (SPEC sec. 4: about 0.011-2.83 cycles/m).
 SYNTHESIS_BAND_CPM = (0.011, 2.83)
 #: Geometric-mean Gd(n0) per class [m^3] (SPEC sec. 4; the class limits are twice these).
 CLASS_GD_N0_M3 = {c: 16e-6 * 4 ** i for i, c in enumerate("ABCDEFGH")}
+
+#: Highest spatial frequency a synthesis may reach [cycles/m]: wavelengths under 1 cm are texture,
+#: which a tire's 0.1-0.2 m contact patch averages out (ISO 8608 classifies 0.011-2.83 cycles/m).
+MAX_SPATIAL_FREQUENCY_CPM = 100.0
+#: The synthesis parameters' ranges (``road.`` + name in scenarios); the factory declares these very specs.
+N_MIN = ParamSpec("n_min_cpm", SYNTHESIS_BAND_CPM[0], "lowest synthesised spatial frequency (below n_max_cpm)",
+                  min=1e-4, max=MAX_SPATIAL_FREQUENCY_CPM, unit="cycles/m")
+N_MAX = ParamSpec("n_max_cpm", SYNTHESIS_BAND_CPM[1], "highest synthesised spatial frequency; at most "
+                  f"{MAX_SPATIAL_FREQUENCY_CPM:g} cycles/m: shorter wavelengths are texture the tire's contact patch "
+                  "averages out", min=1e-3, max=MAX_SPATIAL_FREQUENCY_CPM, unit="cycles/m")
+GRID_STEP = ParamSpec("grid_step_m", 0.01, "ISO road evaluation grid (linear interpolation between); at most half "
+                      "the shortest synthesised wavelength, 1 / (2 n_max_cpm), or the grid aliases it", min=1e-4,
+                      max=0.5 / N_MAX.min, unit="m")
+FADE_IN = ParamSpec("fade_in_m", 5.0, "cosine fade-in of the ISO road (avoids a start step)", min=0.0,
+                    max=MAX_DISTANCE_M, unit="m")
 
 _CHUNK_NODES = 512
 _CACHE_CHUNKS = 256
@@ -69,14 +83,17 @@ class ISO8608Road(Road):
                  grid_step_m: float = 0.01):
         self.iso_class = check_choice("road.iso_class", iso_class, CLASS_GD_N0_M3)
         self.seed = check_int("seed", seed, 0)
-        self.n_min = check_positive("road.n_min_cpm", n_min_cpm, "cycles/m")
-        self.n_max = check_positive("road.n_max_cpm", n_max_cpm, "cycles/m")
+        self.n_min, self.n_max, self.fade_in, self.grid_step = (
+            check_range(f"road.{spec.name}", value, spec.min, spec.max, spec.unit)
+            for spec, value in ((N_MIN, n_min_cpm), (N_MAX, n_max_cpm), (FADE_IN, fade_in_m), (GRID_STEP, grid_step_m)))
         if self.n_max <= self.n_min:
             raise ParameterError(f"road.n_max_cpm = {n_max_cpm!r} is not allowed; "
                                  f"it must be > road.n_min_cpm = {n_min_cpm!r}")
+        if self.grid_step > 0.5 / self.n_max:
+            raise ParameterError(f"road.grid_step_m = {grid_step_m!r} m is not allowed with road.n_max_cpm = "
+                                 f"{n_max_cpm!r}; it must be <= 1 / (2 n_max_cpm) = {0.5 / self.n_max:.6g} m, "
+                                 "or the grid aliases the shortest synthesised wavelength")
         self.start = check_finite("road.start_m", start_m)
-        self.fade_in = check_nonnegative("road.fade_in_m", fade_in_m, "m")
-        self.grid_step = check_positive("road.grid_step_m", grid_step_m, "m")
         n = check_int("road.n_components", n_components, 1)
         dn = (self.n_max - self.n_min) / n
         self.n_cpm = self.n_min + (np.arange(n) + 0.5) * dn
