@@ -10,7 +10,11 @@ the fail-safe engages and is released. It never steps the plant or touches ROS.
 Checks, in order, each command counted in exactly one counter:
 
 1. lockstep: from the publisher (an opaque key, the DataWriter GID) this run locked onto
-   (``rejected_foreign``); the first accepted command's publisher is locked onto;
+   (``rejected_foreign``); the first accepted command's publisher is locked onto. While the
+   fail-safe is active (the locked publisher silent for ``command_timeout_s``), a publisher
+   that was not already rejected while the lock was answering (a restarted controller, not
+   a rival that was there all along) is checked as below, and its first accepted command
+   moves the lock to it;
 2. a finite current inside the damper's range (``rejected_invalid``);
 3. ``seq`` answers the newest state: in lockstep ``seq == k``; in realtime and free mode
    ``seq <= k`` (the latest command is held). A seq ahead of the newest state that the run
@@ -22,9 +26,13 @@ Fail-safe: the fail-safe engages (``command_timeouts`` + 1) only when ``command_
 passes without a valid command, counted from the start of the run (the state published
 first) or from the last valid command; it is released by the next valid command. Lockstep
 waits that long for each step's command (``failsafe_wait_s`` while the fail-safe is
-active) and does not count time in which its own process was not scheduled (a watchdog
-tick more than two periods late). Realtime and free mode apply the fail-safe current to
-steps before the first command without counting a timeout.
+active). Time runs only while the simulator itself runs: a gap between two of its own
+checks (lockstep: watchdog ticks; realtime and free: steps) longer than allowed (two
+watchdog periods; two wall periods of a step, at least a quarter of ``command_timeout_s``)
+is time its process was not scheduled or was stopped (SIGSTOP, a debugger, a loaded
+machine): not the controller's fault, so the timeout runs afresh from the resume, as from
+the start of a run (``stalled_s`` adds the excess up). Realtime and free mode apply the
+fail-safe current to steps before the first command without counting a timeout.
 
 Threads: a realtime run checks commands in the executor thread and asks for the held
 current in the stepping thread; one lock makes each of those calls atomic, so a command
@@ -149,6 +157,11 @@ class Supervisor:
         self.failsafe_reason: str = ""
         self.controller: str = ""
         self.locked_publisher: Hashable | None = None
+        self._rivals: set = set()             # publishers rejected while the lock was answering
+        #: Realtime: the wall time between two steps (control period / real_time_factor); 0 otherwise.
+        self.step_period_s: float = 0.0
+        #: Wall time of this run in which the simulator was not running (not counted against the controller).
+        self.stalled_s: float = 0.0
         self._lockstep: bool = True
         self._range_a: tuple[float, float] = (0.0, 0.0)
         self._previous_last_seq: int = -1
@@ -161,7 +174,7 @@ class Supervisor:
         # lockstep watchdog
         self._waiting_since_s: float = 0.0    # wall time the pending state went out
         self._tick_period_s: float = 0.0
-        self._last_tick_s: float = 0.0
+        self._checked_at_s: float = 0.0       # wall time of the last watchdog tick or step
 
     # --- run control --------------------------------------------------------------------
     def start_run(self, mode: str, current_range_a: tuple[float, float], first_seq: int = 0) -> None:
@@ -177,10 +190,12 @@ class Supervisor:
             self.counters = Counters()
             self.failsafe_active, self.failsafe_reason, self.controller = False, "", ""
             self.locked_publisher = None
+            self._rivals = set()
+            self.stalled_s = 0.0
             self._rejections = Rejections(foreign={})
             self._range_warned = False
             self._held = None
-            self._valid_at_s = self._waiting_since_s = self._clock()
+            self._valid_at_s = self._waiting_since_s = self._checked_at_s = self._clock()
 
     def set_mode(self, mode: str) -> float | None:
         """Change the mode while running.
@@ -191,16 +206,18 @@ class Supervisor:
         """
         with self._lock:
             self._lockstep = mode == "lockstep"
-            self._waiting_since_s = self._clock()     # the pending state waits from the switch
+            self._waiting_since_s = self._checked_at_s = self._clock()   # the pending state waits from the switch
             held = self._held
             if self._lockstep and held is not None and held[1] == self._last_seq:
                 return held[0]
             return None
 
-    @property
     def awaiting_first_command(self) -> bool:
-        """No command yet this run, and command_timeout_s has not passed since its start."""
-        return self._held is None and self._clock() - self._valid_at_s <= self.command_timeout_s
+        """No command yet this run, and command_timeout_s has not passed since its start (a check: see the module)."""
+        with self._lock:
+            now = self._clock()
+            self._discount_stall(now, self._step_gap_s())
+            return self._held is None and now - self._valid_at_s <= self.command_timeout_s
 
     # --- commands (executor thread) -----------------------------------------------------
     def check(self, command: Command, publisher: Hashable) -> Verdict:
@@ -221,10 +238,15 @@ class Supervisor:
 
     def _check(self, c: Command, publisher: Hashable) -> Verdict:
         counters, r = self.counters, self._rejections
+        taking_over = False
         if self._lockstep and self.locked_publisher is not None and publisher != self.locked_publisher:
-            counters.rejected_foreign += 1
-            r.foreign[publisher] = r.foreign.get(publisher, 0) + 1
-            return Verdict.FOREIGN
+            taking_over = self.failsafe_active and publisher not in self._rivals
+            if not taking_over:
+                if not self.failsafe_active:
+                    self._rivals.add(publisher)
+                counters.rejected_foreign += 1
+                r.foreign[publisher] = r.foreign.get(publisher, 0) + 1
+                return Verdict.FOREIGN
         lo, hi = self._range_a
         if not lo <= c.current_a <= hi:           # also false for NaN, and the range is finite
             counters.rejected_invalid += 1
@@ -242,7 +264,7 @@ class Supervisor:
             return Verdict.SEQ
         held = self._held
         if self._lockstep:
-            if self.locked_publisher is None:
+            if self.locked_publisher is None or taking_over:
                 self.locked_publisher = publisher
         elif held is not None and c.seq < held[1]:
             return Verdict.SUPERSEDED
@@ -288,7 +310,9 @@ class Supervisor:
         command_timeout_s passed without one.
         """
         with self._lock:
-            if self._clock() - self._valid_at_s > self.command_timeout_s:
+            now = self._clock()
+            self._discount_stall(now, self._step_gap_s())
+            if now - self._valid_at_s > self.command_timeout_s:
                 why = self._engage(f"no command for {self.command_timeout_s:g} s")
             else:
                 why, held = None, self._held
@@ -327,17 +351,29 @@ class Supervisor:
         """
         wait = self.failsafe_wait_s if self.failsafe_active else self.command_timeout_s
         self._tick_period_s = max(1e-4, wait / 4)
-        self._last_tick_s = self._clock()
+        self._checked_at_s = self._clock()
         return self._tick_period_s
 
     def watchdog_expired(self) -> bool:
         """One watchdog tick: True when the pending state waited its limit for a command."""
         now = self._clock()
-        starved_s = now - self._last_tick_s - 2.0 * self._tick_period_s
-        self._last_tick_s = now
-        if starved_s > 0.0:
-            # This process itself was not scheduled (a loaded machine): that time is not the
-            # controller's fault, so it does not count towards the command timeout.
-            self._waiting_since_s += starved_s
+        self._discount_stall(now, 2.0 * self._tick_period_s)
         limit = self.failsafe_wait_s if self.failsafe_active else self.command_timeout_s
         return now - self._waiting_since_s >= limit
+
+    def _step_gap_s(self) -> float:
+        """Realtime and free: the longest gap between two checks of a running simulator."""
+        return max(2.0 * self.step_period_s, self.command_timeout_s / 4)
+
+    def _discount_stall(self, now: float, allowed_gap_s: float) -> None:
+        """A check ``now`` more than ``allowed_gap_s`` after the last one: this process was not running.
+
+        Not the controller's fault (SIGSTOP, a debugger, a loaded machine): as at the start
+        of a run, the timeouts run afresh from now, so the controller has the whole
+        ``command_timeout_s`` (``failsafe_wait_s``) to answer the resumed simulator, whose
+        answers DDS may deliver only a moment later after a long stop.
+        """
+        last, self._checked_at_s = self._checked_at_s, now
+        if now - last > allowed_gap_s:
+            self.stalled_s += now - last - allowed_gap_s
+            self._valid_at_s = self._waiting_since_s = now

@@ -10,14 +10,15 @@ from hypothesis import given, settings, strategies as st
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from suspension_msgs.msg import DamperCommand, SuspensionState
+from rclpy.duration import Duration
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, signal_fields
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import STRATEGIES, make_controller
 from suspension_common.params import ParameterError
-from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
-from suspension_common.ros.qos import CONTROL_QOS
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS
 
 pytestmark = pytest.mark.ros
 TIMEOUT_S = 5.0
@@ -278,6 +279,42 @@ def test_seq_restart_restarts_estimators(rig, started):
     assert cmd.estimated_frequency_hz == pytest.approx(10.0, rel=0.01)
     rig.seq = 0
     assert math.isnan(rig.step(a_s_mps2=0.0).estimated_frequency_hz)
+
+
+def test_the_newest_state_is_answered_and_the_skipped_ones_are_counted_per_run(rig, started, monkeypatch):
+    """States 1..9 reach the controller while it is busy (not spinning): only 9 is answered.
+
+    Each of 1..8 was replaced by a newer state before it was read (an answer to it would be
+    stale: realtime holds the newest command). The run's end, in a status from the node
+    that publishes the states, logs what the test made happen: 2 states answered, 8
+    skipped, 8 in the longest run of skipped states.
+    """
+    node = started("skyhook")
+    infos = []
+    monkeypatch.setattr(node.get_logger(), "info", lambda msg, *a, **kw: infos.append(msg))
+    status_pub = rig.driver.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
+    try:
+        assert rig.step(**sinusoid_fields(0)).seq == 0
+        for k in range(1, 10):
+            rig.publisher.publish(SuspensionState(seq=k, t_s=k * 0.001, **sinusoid_fields(k)))
+        assert rig.publisher.wait_for_all_acked(Duration(seconds=TIMEOUT_S)), "the states never reached the reader"
+        rig._spin_until(lambda: len(rig.commands) == 2)
+        spin_for(rig, 0.3)                               # no answer to an older state comes after
+        assert [c.seq for c in rig.commands] == [0, 9]
+        rig._spin_until(lambda: status_pub.get_subscription_count() and node.count_publishers(STATUS_TOPIC))
+        status_pub.publish(SimStatus(state=SimStatus.STATE_FINISHED, run_id=3))
+        rig._spin_until(lambda: any("ended (FINISHED)" in m for m in infos))
+        (line,) = [m for m in infos if "ended (FINISHED)" in m]
+        assert line.startswith("run 3 of /ctrl_test_driver ended (FINISHED): answered 2 states, skipped 8 ")
+        assert line.endswith("longest run of skipped states 8)")
+    finally:
+        rig.driver.destroy_publisher(status_pub)
+
+
+def spin_for(rig, duration_s):
+    deadline = time.monotonic() + duration_s
+    while time.monotonic() < deadline:
+        rig.executor.spin_once(timeout_sec=0.05)
 
 
 def test_invalid_preset_fails_at_start(rig):

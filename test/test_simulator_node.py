@@ -125,28 +125,33 @@ def test_runtime_strategy_swap_through_parameter_service(graph):
 
 
 def test_hung_controller_engages_failsafe_within_timeout_and_recovers(graph):
-    """The controller's own executor stops (a hung ECU); once it is gone from the graph (its
-    executor shut down: the process killed), a new controller takes over. While the hung
-    one is still on the graph, the run stays locked onto it (test/faults/test_shared_graph.py).
+    """The controller's own executor stops (a hung ECU): the fail-safe engages (when: exactly,
+    on a fake clock, in test_supervisor.py); a controller started after that (a restart) takes over at its
+    first valid command, the fail-safe is released and the run ends on its commands. While
+    the hung one is still answering, a second controller stays rejected
+    (test/faults/test_shared_graph.py); a real SIGKILL and restart: test/faults/test_process_stops.py.
+
+    Deterministic on a loaded machine: each fail-safe step waits failsafe_wait_s, so the
+    run cannot end (2700 steps x 20 ms) before the new controller is on the graph, and the
+    test waits on states and statuses, never on the wall clock.
     """
     executor, add, probe, states, statuses = graph
-    timeout_s = 0.5   # generous: the two executors take turns on a loaded machine
-    sim = add(simulator(duration_s=3.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.0))
+    timeout_s = 0.5
+    sim = add(simulator(duration_s=3.0, command_timeout_s=timeout_s, failsafe_current_a=2.0, failsafe_wait_s=0.02))
     controller_executor = EventsExecutor()
     controller = ControllerNode(strategy="passive")   # passive default: 0 A, never the fail-safe 2 A
     controller_executor.add_node(controller)
-    both = [executor, controller_executor]
-    assert spin_until(both, lambda: len(states.messages) > 200, 30)
-    hung_at = time.monotonic()
-    assert spin_until(executor, lambda: any(s.failsafe_active for s in statuses.messages), 5)
-    assert time.monotonic() - hung_at < timeout_s + 1.0
-    seq_engaged = sim.simulation.step_index
-    assert spin_until(executor, lambda: sim.simulation.step_index > seq_engaged + 100, 30)
-    controller_executor.remove_node(controller)
-    controller.destroy_node()
-    controller_executor.shutdown()    # releases the node's handles: its publisher leaves the graph
-    add(ControllerNode(strategy="passive", node_name="controller_restarted"))
-    assert spin_until(executor, lambda: sim.run_state == FINISHED, 60)
+    try:
+        assert spin_until([executor, controller_executor], lambda: len(states.messages) > 200, 30)
+        assert spin_until(executor, lambda: any(s.failsafe_active for s in statuses.messages), 30)
+        seq_engaged = sim.simulation.step_index
+        assert spin_until(executor, lambda: sim.simulation.step_index > seq_engaged + 10, 30)
+        add(ControllerNode(strategy="passive", node_name="controller_restarted"))
+        assert spin_until(executor, lambda: sim.run_state == FINISHED, 120)
+    finally:
+        controller_executor.remove_node(controller)
+        controller.destroy_node()
+        controller_executor.shutdown()
     final = final_status(executor, statuses)
     assert final.command_timeouts == 1 and not final.failsafe_active
     applied = states.column("command_a")
@@ -198,11 +203,12 @@ def run_and_time(executor, sim, statuses, start):
 
 
 def test_realtime_keeps_its_factor_free_runs_faster_and_both_hold_commands(graph):
-    """Realtime at RTF 4 achieves it within a factor 2 either way, by its own status and by
-    the test's wall clock; free mode (a reset of the same simulator) makes more steps per
-    wall second than that. Both hold the latest command (zero-order hold): every applied
-    current is one the controller sent, some steps apply an older one, none waits long
-    enough for the fail-safe, whose current (0.77 A) the controller never sends.
+    """Realtime at RTF 4 never runs ahead of it, and falls behind it only with the missed
+    deadlines in its own status (bounds that hold on a loaded machine: issue 33 item 4);
+    free mode (a reset of the same simulator) makes more steps per wall second than that.
+    Both hold the latest command (zero-order hold): every applied current is one the
+    controller sent, some steps apply an older one, none waits long enough for the
+    fail-safe (no timeout), whose current (0.77 A) the controller never sends.
     """
     executor, add, probe, states, statuses = graph
     rtf, duration_s, failsafe_a = 4.0, 2.0, 0.77
@@ -233,10 +239,15 @@ def test_realtime_keeps_its_factor_free_runs_faster_and_both_hold_commands(graph
         assert final.mode == mode and final.step == 2000 and final.t_s == pytest.approx(duration_s)
         assert final.command_timeouts == 0 and final.commands_accepted > 0
         assert failsafe_a not in run_applied and set(run_applied) <= run_sent, f"{mode}: applied a current never sent"
-        assert 0.0 < final.command_age_max_s < 1.0, f"{mode}: commands not held (age {final.command_age_max_s} s)"
+        assert final.command_age_max_s > 0.0, f"{mode}: commands not held"   # (how old: the load's, not checked)
     (realtime, realtime_wall_s), (free, free_wall_s) = runs
-    for achieved, source in ((realtime.real_time_factor, "status"), (duration_s / realtime_wall_s, "wall clock")):
-        assert rtf / 2 < achieved < rtf * 2, f"realtime at RTF {rtf} achieved {achieved:.2f} ({source})"
+    # Never ahead of its schedule (no step is released before its deadline, the first one a period
+    # after the first command); behind it only as far as its own timing statistics say, whatever the
+    # load: a shortfall in the factor is the lateness of the steps, never a silently slower clock.
+    achieved = realtime.real_time_factor
+    assert achieved <= rtf, f"realtime at RTF {rtf} ran ahead of its schedule: {achieved:.3f}"
+    assert achieved >= rtf / 2 or (realtime.deadline_misses > 0 and realtime.lateness_max_s > 0.0), \
+        f"realtime at RTF {rtf} achieved {achieved:.2f} with no deadline missed"
     assert free.real_time_factor > realtime.real_time_factor
     assert free_wall_s < realtime_wall_s, "free mode no faster than realtime"
 

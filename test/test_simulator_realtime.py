@@ -115,10 +115,11 @@ def test_real_time_factor_changed_mid_run_both_ways_keeps_time_continuous_and_th
     wall clock caught up: 3 s without a state, so the 1 s command timeout would engage the
     fail-safe) and burst after the second (the rest of the run at once on one command
     most of a second old). Re-anchored,
-    every state comes once, in order, on the simulated time grid, the fail-safe never
-    engages and no applied command is older than a fraction of that burst. The slow rate
-    takes effect: no step is released before its deadline, so state 1100 cannot arrive
-    before the change plus (1100 - the next step then) slow periods.
+    every state comes once, in order, on the simulated time grid and the fail-safe never
+    engages. Both rates take effect: no step is released before its deadline, so state
+    1100 cannot arrive before the change plus (1100 - the next step then) slow periods,
+    nor the last state before the second change plus its fast periods (a burst would
+    release it at once). Lower bounds only: a loaded machine makes steps late, never early.
     """
     executor, add, probe, states, statuses = graph
     dt_s, n = 0.001, 2000
@@ -128,21 +129,22 @@ def test_real_time_factor_changed_mid_run_both_ways_keeps_time_continuous_and_th
     probe.create_subscription(SuspensionState, STATE_TOPIC,
                               lambda m: received.setdefault(m.seq, time.monotonic()), HISTORY_QOS)
     changes = []
-    for at_state, rtf in ((1000, 0.25), (1100, 2.0)):
-        assert spin_until(executor, lambda: len(states.messages) > at_state, HANG_S)
+    for at_state, rtf in ((1000, 0.25), (1100, 2.0)):   # on the simulator's steps (a probe lags under load)
+        assert spin_until(executor, lambda: sim.simulation.step_index >= at_state, HANG_S, step_s=0.001)
         changed_at = time.monotonic()
         assert sim.set_parameters([Parameter("real_time_factor", value=rtf)])[0].successful
         changes.append((changed_at, sim.simulation.step_index + 1))   # at most the next step then
     assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
-    (slow_at, slow_from), _ = changes
-    assert spin_until(executor, lambda: 1100 in received, 5)
+    (slow_at, slow_from), (fast_at, fast_from) = changes
+    assert spin_until(executor, lambda: 1100 in received and n in received, 5)
     assert received[1100] >= slow_at + (1100 - slow_from) * dt_s / 0.25, "RTF 0.25 did not take effect"
+    assert received[n] >= fast_at + (n - fast_from) * dt_s / 2.0, "the steps after RTF 2 burst"
     final = final_status(executor, statuses)
     assert spin_until(executor, lambda: len(states.messages) == n + 1, 5)
     assert_every_state_once_in_order(states, n, dt_s)
     assert final.step == n and final.command_timeouts == 0
     assert not any(s.failsafe_active for s in statuses.messages) and final.commands_accepted > 0
-    assert 0.0 < final.command_age_max_s < 0.5, f"a command {final.command_age_max_s} s old was applied"
+    assert final.command_age_max_s > 0.0, "commands not held"
 
 
 def test_mode_changes_while_running_realtime_lockstep_free_and_back(graph):

@@ -86,13 +86,34 @@ def test_each_command_is_counted_in_exactly_one_counter_in_order_foreign_range_s
     assert later.seq_report() is None and sup.take_rejections().invalid_report(RANGE_A, "sedan_mr") is None
 
 
-def test_the_lock_moves_only_when_released(clock, events):
+def test_the_lock_moves_only_when_released_or_to_a_newcomer_once_the_locked_one_is_silent(clock, events):
+    """Released (the locked publisher left the graph): the next valid command's publisher.
+
+    Silent for command_timeout_s (fail-safe active): a publisher first heard after that (a
+    restarted controller) takes over with its first valid command; one that was rejected
+    while the lock was answering (a rival) never does, nor the old one when it wakes up.
+    """
     sup = supervisor(clock, events)
     sup.check(cmd(0), "A")
     sup.state_published(1)
     assert sup.check(cmd(1), "B") is Verdict.FOREIGN
     sup.release_lock()
     assert sup.check(cmd(1), "B") is Verdict.ACCEPTED and sup.locked_publisher == "B"
+    sup.state_published(2)
+    assert sup.check(cmd(2), "R") is Verdict.FOREIGN          # R is a rival from now on
+    assert sup.check(cmd(2), "B") is Verdict.ACCEPTED
+    sup.state_published(3)
+    period = sup.arm_watchdog()
+    assert tick(sup, clock, clock.now_s + 2 * TIMEOUT_S, period / 8) is not None
+    sup.engage("B silent")
+    assert sup.check(cmd(3), "R") is Verdict.FOREIGN, "a rival took over"
+    assert sup.check(cmd(3, math.nan), "C") is Verdict.INVALID and sup.locked_publisher == "B"
+    assert sup.check(cmd(3), "C") is Verdict.ACCEPTED and sup.locked_publisher == "C"
+    assert not sup.failsafe_active and events[-1] == (False, "commands resumed at seq 3: fail-safe released")
+    sup.state_published(4)
+    assert sup.check(cmd(4), "B") is Verdict.FOREIGN and sup.check(cmd(4), "C") is Verdict.ACCEPTED
+    c = sup.counters
+    assert (c.accepted, c.rejected_foreign, c.rejected_invalid, c.command_timeouts) == (5, 4, 1, 1)
 
 
 @pytest.mark.parametrize("mode", ["realtime", "free"])
@@ -140,6 +161,13 @@ def test_out_of_range_warning_once_per_run_and_never_for_non_finite(clock, event
 
 
 # --- fail-safe ---------------------------------------------------------------------------------
+def running(sup, clock, duration_s):
+    """The simulator runs ``duration_s``, checking every TIMEOUT_S / 8 (its steps, or its wait for a command)."""
+    for _ in range(round(duration_s / (TIMEOUT_S / 8))):
+        clock.now_s += TIMEOUT_S / 8
+        sup.awaiting_first_command()
+
+
 def tick(sup, clock, until_s, period_s):
     """Watchdog ticks every ``period_s`` until ``until_s``: the first tick that expired, or None."""
     while clock.now_s < until_s - 1e-12:
@@ -178,9 +206,36 @@ def test_lockstep_does_not_count_time_the_process_was_not_scheduled(clock, event
 
 
 @pytest.mark.parametrize("mode", ["realtime", "free"])
+def test_time_the_process_was_stopped_does_not_count_against_the_controller(clock, events, mode):
+    """Realtime/free: steps every STEP_S, the process stopped 20 s (SIGSTOP), the steps go on.
+
+    The held command applies at once after the stop (no fail-safe), and the timeout runs
+    afresh from the resume, as from a run's start: a controller that stays silent engages
+    the fail-safe at the first step more than command_timeout_s after the resume.
+    """
+    step_s = 2.0 ** -10
+    sup = supervisor(clock, events, mode)
+    sup.step_period_s = step_s if mode == "realtime" else 0.0
+    sup.check(cmd(0, 1.5), "A")
+    for k in range(1, 101):
+        clock.now_s += step_s
+        assert sup.held_current(k, DT_S) == 1.5
+    clock.now_s += 20.0                     # stopped: not running
+    assert sup.held_current(101, DT_S) == 1.5, "a false fail-safe right after the stop"
+    resumed_s, k = clock.now_s, 102
+    while sup.held_current(k, DT_S) != FAILSAFE_A:
+        clock.now_s += step_s
+        k += 1
+        assert k < 10_000, "the fail-safe never engaged"
+    assert TIMEOUT_S < clock.now_s - resumed_s <= TIMEOUT_S + step_s
+    assert sup.counters.command_timeouts == 1 and events == [(True, f"no command for {TIMEOUT_S:g} s")]
+    assert sup.stalled_s == 20.0 - TIMEOUT_S / 4       # the gap beyond the allowed quarter of the timeout
+
+
+@pytest.mark.parametrize("mode", ["realtime", "free"])
 def test_held_current_before_the_first_command_is_the_failsafe_without_a_timeout(clock, events, mode):
     sup = supervisor(clock, events, mode)
-    clock.now_s += TIMEOUT_S                 # exactly the timeout: not yet past it
+    running(sup, clock, TIMEOUT_S)           # exactly the timeout: not yet past it
     assert sup.held_current(0, DT_S) == FAILSAFE_A
     assert sup.counters.command_timeouts == 0 and not sup.failsafe_active and events == []
     clock.now_s += 1e-6
@@ -206,7 +261,7 @@ def test_the_timeout_runs_from_the_run_start_not_from_an_earlier_run(clock, even
 def test_a_held_command_keeps_the_failsafe_off_until_it_is_command_timeout_s_old(clock, events):
     sup = supervisor(clock, events, "realtime")
     sup.check(cmd(0, 2.0), "A")
-    clock.now_s += TIMEOUT_S
+    running(sup, clock, TIMEOUT_S)
     assert sup.held_current(1000, DT_S) == 2.0
     clock.now_s += 1e-6
     assert sup.held_current(1001, DT_S) == FAILSAFE_A and sup.failsafe_active

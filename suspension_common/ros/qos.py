@@ -7,7 +7,9 @@ act on fresh states, never on a replayed history; a small depth bounds latency w
 consumer falls behind in free/realtime mode. Publishers of states and commands, and
 readers that must see every sample (recorder, tests, the simulator's command reader: a
 burst of bad commands from a foreign node must not push the valid one out of its queue,
-which would be a false fail-safe), use HISTORY_QOS instead: the same
+which would be a false fail-safe; the controller's state reader, which drains its queue
+and answers only the newest state of the simulator it follows: a depth-1 reader let a
+replay's states push the live one out), use HISTORY_QOS instead: the same
 policies with a deep history, because a reliable writer only re-sends what is still in
 its history; a recorder that lags for a moment while the simulator free-runs then
 catches up instead of losing samples. The status topic is TRANSIENT_LOCAL with

@@ -13,6 +13,16 @@ The law's filters are designed for a fixed sample time, taken from the parameter
 ``control_period_s`` (not from consecutive ``t_s``, which would make the filter design
 depend on message timing); a warning is logged once if the states arrive at another period.
 A state whose seq does not increase (simulator reset) restarts the law's estimators.
+
+One state source: the node follows the publisher (DDS GID) of the first state it receives
+and answers only its states; the states of any other publisher (a replay of an old bag, a
+second simulator) are counted and reported once per GRAPH_CHECK_PERIOD_S, one line per
+publisher, and never restart the estimators. When the followed publisher has left the
+graph, the next state's publisher is followed (a new run). It answers the newest state:
+each state's callback drains the queue (a deep one, so that a foreign stream cannot push
+the live state out) and answers only the newest state of the followed publisher; the
+states a newer one overtook (realtime on a loaded machine) are skipped, counted, and logged
+per run (at the followed simulator's end status, at a new run and at shutdown).
 """
 from __future__ import annotations
 
@@ -21,12 +31,13 @@ import time
 
 from rclpy.node import Node
 from rclpy.timer import Timer
-from suspension_msgs.msg import DamperCommand, SuspensionState
+from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_common.params import ParamSpec
 from suspension_common.ros.fields import field_reader, field_writer
-from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC
-from suspension_common.ros.qos import CONTROL_QOS, HISTORY_QOS
+from suspension_common.ros.graph import describe_publisher, gid_bytes, publisher_nodes, with_message_info
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros.qos import HISTORY_QOS, STATUS_QOS
 from suspension_common.ros.parameters import declare_specs, validating_callback
 from suspension_common.ros.spin import run_node
 
@@ -35,8 +46,12 @@ from ..registry import NODE_SPECS, check_params, controller_specs, make_controll
 
 #: Relative deviation of the observed state period from control_period_s that is warned about.
 PERIOD_TOLERANCE = 0.01
-#: Wall time between counts of the state topic's publishers (a graph query: never per state).
+#: Wall time between graph checks of the state topic (a graph query: never per state) and
+#: reports of ignored states: the rate limit of those lines.
 GRAPH_CHECK_PERIOD_S = 2.0
+#: SimStatus states that end a run (the skip count of the run is logged then).
+_RUN_ENDS = {SimStatus.STATE_FINISHED: "FINISHED", SimStatus.STATE_ABORTED: "ABORTED",
+             SimStatus.STATE_FAULT: "FAULT"}
 #: A run's first answer waits until this controller's command writer has matched the
 #: command reader of every node that publishes states (a writer drops what it publishes
 #: before it matched a reader: the simulator's first command was lost); checked this
@@ -110,7 +125,14 @@ class ControllerNode(Node):
         self._matched = False                          # the command path of this run is matched
         self._match_timer: Timer | None = None         # polls while an answer is held
         self._held_since = 0.0
-        self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, self._on_state, CONTROL_QOS)
+        self._source: bytes | None = None             # GID of the state publisher followed
+        self._source_on_graph = False                  # seen on the graph since followed
+        self._new_source = False                       # followed since the last answer, after another
+        self._ignored: dict[bytes, int] = {}           # states of other publishers since the last report
+        self._answered = self._skipped = self._longest_skip = 0   # this run's states of the source
+        self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC,
+                                                      with_message_info(self._on_state), HISTORY_QOS)
+        self.create_subscription(SimStatus, STATUS_TOPIC, with_message_info(self._on_status), STATUS_QOS)
         self._state_publishers = 1
         self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_state_publishers)
         self.get_logger().info(f"controller '{self._controller.strategy}' at {self._dt_s} s control period")
@@ -139,12 +161,53 @@ class ControllerNode(Node):
             self.get_logger().info(f"parameters changed: {', '.join(f'{k}={v}' for k, v in changed.items())}")
 
     def _check_state_publishers(self) -> None:
-        """Warn when the states come from more than one publisher (a second simulator, a replay)."""
-        n = self.count_publishers(STATE_TOPIC)
+        """Slow timer: the followed publisher still on the graph, other publishers, ignored states."""
+        publishers = publisher_nodes(self, STATE_TOPIC)
+        log, source = self.get_logger(), self._source
+        if source is not None and source in publishers:
+            self._source_on_graph = True
+        elif source is not None and self._source_on_graph:   # (discovery may list it after its first state)
+            log.warning(f"the state publisher this controller followed ({describe_publisher(self, STATE_TOPIC, source)}"
+                        ") has left the graph: it follows the next publisher whose state arrives")
+            self._source = None
+        n = len(publishers)
         if n > 1 and n != self._state_publishers:
-            self.get_logger().warning(f"{n} publishers on {STATE_TOPIC} (a second simulator or a replay?): this "
-                                      "controller answers the states of all of them, mixed")
+            followed = describe_publisher(self, STATE_TOPIC, self._source) if self._source else "the first to publish"
+            log.warning(f"{n} publishers on {STATE_TOPIC} (a second simulator or a replay?): this controller "
+                        f"answers only {followed}")
         self._state_publishers = n
+        ignored, self._ignored = self._ignored, {}
+        for gid, count in ignored.items():
+            log.warning(f"ignored {count} state(s) from {describe_publisher(self, STATE_TOPIC, gid)}: this controller "
+                        f"follows {describe_publisher(self, STATE_TOPIC, self._source) if self._source else 'none'}")
+
+    def _follow(self, gid: bytes) -> None:
+        """Follow the states of publisher ``gid`` from now on (a new run)."""
+        self._source, self._source_on_graph = gid, False
+        self._new_source = self._last_seq >= 0      # (at the very first state the law is fresh)
+        self.get_logger().info(f"following the states of {describe_publisher(self, STATE_TOPIC, gid)}")
+
+    def _report_answers(self, end: str) -> None:
+        """Log how many states of the run were answered and skipped, once (nothing before the first state)."""
+        if self._answered:
+            self.get_logger().info(
+                f"{end}: answered {self._answered} states, skipped {self._skipped} (a newer state had arrived "
+                f"before they were read; longest run of skipped states {self._longest_skip})")
+        self._answered = self._skipped = self._longest_skip = 0
+
+    def _on_status(self, status: SimStatus, message_info: dict) -> None:
+        """A run end of the simulator whose states this controller follows: log the run's answered states."""
+        end = _RUN_ENDS.get(status.state)
+        if end is None or not self._answered or self._source is None:
+            return
+        # graph queries, at a run's end only: is this status from the node publishing the followed states?
+        node = publisher_nodes(self, STATUS_TOPIC).get(gid_bytes(message_info["publisher_gid"]))
+        if node is not None and node == publisher_nodes(self, STATE_TOPIC).get(self._source):
+            self._report_answers(f"run {status.run_id} of {node} ended ({end})")
+
+    def on_shutdown(self, reason: str = "shutdown") -> None:
+        """Log the current run's answered and skipped states (run_node calls this at exit)."""
+        self._report_answers(f"at {reason}")
 
     def _command_path_matched(self) -> bool:
         """Tell whether each node publishing states has a command reader this writer matched.
@@ -170,19 +233,52 @@ class ControllerNode(Node):
         self._dt_s = dt_s
         self._period_tolerance_s = PERIOD_TOLERANCE * dt_s
 
-    def _on_state(self, state: SuspensionState) -> None:
+    def _take_state(self) -> tuple[SuspensionState, dict] | None:
+        """The next queued state and its message info (None: the queue is empty; about 3 us)."""
+        return self._subscription.handle.take_message(SuspensionState, False)
+
+    def _from_source(self, state: SuspensionState, message_info: dict) -> SuspensionState | None:
+        """``state`` if the followed publisher sent it (the first to publish is followed), else None (counted)."""
+        gid = gid_bytes(message_info["publisher_gid"])
+        if gid == self._source:
+            return state
+        if self._source is not None:
+            self._ignored[gid] = self._ignored.get(gid, 0) + 1
+            return None
+        self._follow(gid)
+        return state
+
+    def _on_state(self, state: SuspensionState, message_info: dict) -> None:
+        """Answer the newest queued state of the followed publisher (the older ones are skipped)."""
+        newest = self._from_source(state, message_info)
+        for queued in iter(self._take_state, None):
+            newer = self._from_source(*queued)
+            if newer is not None:
+                newest = newer
+        if newest is not None:
+            self._answer(newest)
+
+    def _answer(self, state: SuspensionState) -> None:
         seq, t_s, header = _READ_HEAD(state)
         controller = self._controller
-        if seq <= self._last_seq:
-            self.get_logger().info(f"state seq went back to {seq}: new run, estimators restarted")
+        new_source, self._new_source = self._new_source, False
+        if new_source or seq <= self._last_seq:
+            self._report_answers("the previous run")
+            self.get_logger().info(f"new run (state seq {seq}{' of a new publisher' if new_source else ' went back'}"
+                                   "): estimators restarted")
             controller = self._controller = self._build(self._values)
             self._matched = False      # maybe another simulator: its reader may be new
-        elif (seq == self._last_seq + 1 and not self._period_warned
+        elif seq > self._last_seq + 1 >= 1:    # a newer state replaced these before they were read
+            gap = seq - self._last_seq - 1
+            self._skipped += gap
+            self._longest_skip = max(self._longest_skip, gap)
+        elif (not self._period_warned
               and abs(t_s - self._last_t_s - self._dt_s) > self._period_tolerance_s):
             self._period_warned = True
             self.get_logger().warning(f"states arrive every {t_s - self._last_t_s} s but control_period_s = "
                                       f"{self._dt_s} s; set control_period_s to the simulator's control period")
         self._last_seq, self._last_t_s = seq, t_s
+        self._answered += 1
         # Measurements.from_state's fields, read in one call (the message type is known here)
         m = Measurements(self._dt_s, *_READ_SIGNALS[controller.true_motion](state))
         out = controller.step(m)

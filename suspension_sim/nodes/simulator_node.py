@@ -231,8 +231,10 @@ class SimulatorNode(Node):
             self._arm_loop()
             if answered is not None:       # into lockstep: the newest state's answer came already
                 self._step(answered)
-        elif "real_time_factor" in values and self._stepper is not None:
-            self._stepper.reanchor(cfg["real_time_factor"])
+        elif "real_time_factor" in values:
+            self._set_step_period()
+            if self._stepper is not None:
+                self._stepper.reanchor(cfg["real_time_factor"])
         if "status_period_s" in values:
             self._arm_status_timer()
 
@@ -325,15 +327,22 @@ class SimulatorNode(Node):
         run), free mode's batches.
         """
         mode = self._cfg["mode"]
+        self._set_step_period()
         if mode == "lockstep":
             period, tick = self._supervisor.arm_watchdog(), self._lockstep_watchdog
         elif mode == "realtime":
-            if not self._supervisor.awaiting_first_command:
+            if not self._supervisor.awaiting_first_command():
                 self._start_stepping()      # else at the first command (_on_command) or its timeout
             period, tick = STEPPING_WATCH_PERIOD_S, self._watch_stepping
         else:
             period, tick = 0.0, self._free_tick
         self._loop_timer = self._replace_timer(self._loop_timer, period, tick)
+
+    def _set_step_period(self) -> None:
+        """Tell the supervisor the wall time between two realtime steps: a longer gap is a stalled process."""
+        realtime = self._cfg["mode"] == "realtime"
+        self._supervisor.step_period_s = (self._sim.scenario.control_period_s / self._cfg["real_time_factor"]
+                                          if realtime else 0.0)
 
     def _start_stepping(self) -> None:
         """Realtime: the next step is due one period (at real_time_factor) from now.
@@ -468,8 +477,8 @@ class SimulatorNode(Node):
         locked = sup.locked_publisher
         verdict = sup.check(command, gid)
         if verdict is Verdict.ACCEPTED and self._cfg["mode"] == "lockstep":
-            if locked is None:
-                self._log_lock(gid, command.controller)
+            if locked != gid:
+                self._log_lock(gid, command.controller, locked)
             self._step(command.current_a)
         elif verdict is Verdict.ACCEPTED and self._stepper is None and self._cfg["mode"] == "realtime":
             self._start_stepping()          # the run's first command: its clock starts
@@ -486,10 +495,15 @@ class SimulatorNode(Node):
                 self._relock_checked_at = now
                 self._release_lock_if_gone()
 
-    def _log_lock(self, gid: bytes, controller: str) -> None:
+    def _log_lock(self, gid: bytes, controller: str, previous: bytes | None) -> None:
         log = self.get_logger()
-        log.info(f"run {self._status.run_id} locked onto controller '{controller}', "
-                 f"{describe_publisher(self, COMMAND_TOPIC, gid)}")
+        new = f"controller '{controller}', {describe_publisher(self, COMMAND_TOPIC, gid)}"
+        if previous is not None:
+            old = describe_publisher(self, COMMAND_TOPIC, previous)
+            log.warning(f"run {self._status.run_id}: {new} took over from {old}, silent for command_timeout_s "
+                        f"({self._cfg['command_timeout_s']:g} s)")
+            return
+        log.info(f"run {self._status.run_id} locked onto {new}")
         publishers = publisher_nodes(self, COMMAND_TOPIC)
         if len(publishers) > 1:
             nodes = ", ".join(sorted(publishers.values()))
@@ -566,8 +580,18 @@ class SimulatorNode(Node):
         """
         return self._run_state == RUNNING and self._cfg["mode"] == mode
 
+    def _log_stall(self, stalled_before_s: float, then: str = "") -> None:
+        """Log the stall the supervisor has just found (any thread)."""
+        self.get_logger().warning(
+            f"the simulator was not running for {self._supervisor.stalled_s - stalled_before_s:.3g} s before seq "
+            f"{self._sim.step_index} (stopped or starved): the command timeout runs afresh from now{then}")
+
     def _lockstep_watchdog(self) -> None:
-        if self._supervisor.watchdog_expired() and self._looping("lockstep"):
+        stalled_s = self._supervisor.stalled_s
+        expired = self._supervisor.watchdog_expired()
+        if self._supervisor.stalled_s - stalled_s > self._cfg["command_timeout_s"]:
+            self._log_stall(stalled_s)
+        if expired and self._looping("lockstep"):
             why = f"no valid command for seq {self._sim.step_index} within {self._cfg['command_timeout_s']:g} s"
             self._step(self._supervisor.engage(why))
 
@@ -580,8 +604,15 @@ class SimulatorNode(Node):
         It only steps, publishes the state and (through the supervisor) may engage the
         fail-safe; the executor thread sees the end (_watch_stepping) and does the rest.
         """
-        sim = self._sim
+        sim, sup, stepper = self._sim, self._supervisor, self._stepper
+        stalled_s = sup.stalled_s
         sim.advance(self._held_current())
+        if sup.stalled_s - stalled_s > self._cfg["command_timeout_s"] and stepper is not None:
+            # stopped (or starved) longer than the command timeout: resume at the rate from here, no
+            # catch-up burst that the controller could not follow (the time lost stays in the lateness
+            # statistics); a shorter stall is caught up step by step
+            stepper.reanchor(self._cfg["real_time_factor"])
+            self._log_stall(stalled_s, "; the realtime schedule resumes from here")
         if not self._publish_state():
             self._stepping_end = FAULT
             return None
@@ -600,7 +631,7 @@ class SimulatorNode(Node):
         if not self._looping("realtime"):
             return
         if stepper is None:
-            if not self._supervisor.awaiting_first_command:
+            if not self._supervisor.awaiting_first_command():
                 self._start_stepping()
             return
         if stepper.alive:

@@ -100,6 +100,44 @@ def test_a_hung_controller_still_on_the_graph_keeps_the_lock(graph):
         controller_executor.shutdown()
 
 
+def test_a_replay_of_old_states_beside_a_live_run_is_ignored_by_the_controller(graph, capfd):
+    """Issue 29 item 2: a replay publishes an old bag's states (seq 0 up, again and again) during a live run.
+
+    The controller follows the simulator (the first state publisher) only: the live run is
+    bit-identical to the offline FEB run (FEB's estimators were never restarted), no
+    fail-safe, no answer to a replayed state; the replayed states are counted and reported
+    in one line naming the replay.
+    """
+    executor, add, probe, states, statuses = graph
+    sim = add(simulator(duration_s=1.0))
+    add(ControllerNode(strategy="feb"))
+    assert spin_until(executor, lambda: sim.status.commands_accepted > 10, HANG_S)   # (it would not start beside it)
+    replay = add(rclpy.create_node("replay"))
+    old_states = replay.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
+    old = SuspensionState(plant="old_bag")
+    replayed = []
+
+    def play():
+        old.seq = len(replayed) % 200
+        old.t_s = old.seq * 0.001
+        old_states.publish(old)
+        replayed.append(old.seq)
+
+    replay.create_timer(0.001, play)
+    assert spin_until(executor, lambda: sim.run_state == SimStatus.STATE_FINISHED, HANG_S)
+    final = final_status(executor, statuses)
+    assert len(replayed) > 200, "the replay did not run beside the live run"
+    assert final.commands_accepted == 1000 and final.command_timeouts == 0
+    assert final.commands_rejected_seq == final.commands_rejected_foreign == 0, "a replayed state was answered"
+    live = [m for m in states.messages if m.plant != "old_bag"]
+    states.messages[:] = live
+    spin_until(executor, lambda: len(states.messages) == 1001, 5)
+    assert_same_as_offline(states, offline("feb", 1.0))
+    log = Log(capfd)   # the report comes once per GRAPH_CHECK_PERIOD_S (the replay goes on)
+    assert spin_until(executor, lambda: "(node /replay): this controller follows publisher" in log, HANG_S)
+    assert "ignored" in log.text and "estimators restarted" not in log.text
+
+
 def test_second_simulator_is_seen_by_both_and_does_not_start_unless_allowed(graph, capfd):
     executor, add, probe, states, statuses = graph
     first = add(simulator(duration_s=60.0, wait_for_subscribers=0, command_timeout_s=60.0))
