@@ -1,14 +1,16 @@
-"""Controller-side cost per control step: core laws alone, and the ROS node in a lockstep round trip.
+"""Controller-side cost per control step: the compiled law alone, the core controller, and the ROS node.
 
 The node runs in one process on an EventsExecutor; a driver publishes a state and waits
 for the command.
 
 Run: ``.venv/bin/python bench/bench_controllers.py [steps] [--repeats N] [--core-only]``. Prints
 microseconds per step and the ratio to the budget (100 us per step at 1 kHz for ~5x real time
-including the simulator side). The core laws are timed in ``N`` rounds, every law once per
-round (interleaved, so a disturbance of the shared machine hits all alike): the median and
-the spread (min-max) per law, and the ratios of the medians to the passive law and to Mix-1
-(the force-tracking laws' goal: at most 3x Mix-1).
+including the simulator side), and the law kernel's own cost per step in a compiled loop
+(``law_kernels.step_stream`` on the controller's packed arrays, as a batch runs it). The core
+laws are timed in ``N`` rounds, every law once per round (interleaved, so a disturbance of
+the shared machine hits all alike): the median and the spread (min-max) per law, and the
+ratios of the medians to the passive law and to Mix-1 (the force-tracking laws' goal: at
+most 3x Mix-1).
 """
 from __future__ import annotations
 
@@ -19,9 +21,14 @@ import sys
 import time
 from types import SimpleNamespace
 
+import numpy as np
+
+from suspension_ctrl import law_kernels
+from suspension_ctrl.measurements import Measurements
 from suspension_ctrl.registry import STRATEGIES, make_controller
 
 BUDGET_US = 100.0
+ANSWER_TIMEOUT_S = 10.0   # a round trip without an answer this long is a fault, not a slow machine
 DT_S = 0.001
 
 
@@ -46,6 +53,21 @@ def core_us_per_step(strategy: str, steps: int) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
+def kernel_ns_per_step(strategy: str, steps: int) -> float:
+    """Nanoseconds per step of the law kernel in a compiled loop over the same samples."""
+    controller = make_controller(strategy, None, DT_S)
+    meas = np.array([[getattr(Measurements.from_state(_sample(k), DT_S), f) for f in law_kernels.MEAS_FIELDS]
+                     for k in range(steps)])
+    out = np.empty((steps, law_kernels.N_OUT_LAW))
+    law_id, params, state = controller.pack()
+    best_s = math.inf
+    for _ in range(3):    # the first also loads the kernel
+        t0 = time.perf_counter()
+        law_kernels.step_stream(law_id, params, state.copy(), meas, out)
+        best_s = min(best_s, time.perf_counter() - t0)
+    return best_s / steps * 1e9
+
+
 def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
     """(the node's own state callback incl. publish, the full lockstep round trip) in us/step."""
     import rclpy
@@ -60,6 +82,16 @@ def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
+        # timed alone: it follows the (empty) publisher GID it is handed, so a second node answers the driver
+        callback_node = ControllerNode(strategy, context=context)
+        msg = SuspensionState()
+        info = {"publisher_gid": None}      # the message info the node's subscription hands over
+        t0 = time.perf_counter()
+        for k in range(steps):
+            msg.seq, msg.t_s = k, k * DT_S
+            callback_node._on_state(msg, info)
+        callback = (time.perf_counter() - t0) / steps * 1e6
+        callback_node.destroy_node()
         node = ControllerNode(strategy, context=context)
         driver = rclpy.create_node("controller_bench_driver", context=context)
         answered = []
@@ -70,21 +102,16 @@ def node_us_per_step(strategy: str, steps: int) -> tuple[float, float]:
         executor.add_node(driver)
         while publisher.get_subscription_count() == 0:
             executor.spin_once(timeout_sec=0.01)
-        msg = SuspensionState()
-        t0 = time.perf_counter()
-        for k in range(steps):
-            msg.seq, msg.t_s = k, k * DT_S
-            node._on_state(msg)
-        callback = (time.perf_counter() - t0) / steps * 1e6
-        executor.spin_once(timeout_sec=0.01)
-        answered.clear()  # the round trip below starts again at seq 0: the node restarts its estimators
         t0 = time.perf_counter()
         for k in range(steps):
             s = _sample(k)
             msg.seq, msg.t_s, msg.a_s_mps2, msg.v_def_mps = k, k * DT_S, s.a_s_mps2, s.v_def_mps
             publisher.publish(msg)
+            deadline = time.monotonic() + ANSWER_TIMEOUT_S
             while len(answered) <= k:
-                executor.spin_once(timeout_sec=1.0)
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"{strategy}: no command for state {k} within {ANSWER_TIMEOUT_S} s")
+                executor.spin_once(timeout_sec=0.1)
         elapsed = time.perf_counter() - t0
         executor.shutdown()
         node.destroy_node()
@@ -112,17 +139,20 @@ def main(argv=None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     core = core_rounds(args.steps, args.repeats)
     median = {strategy: statistics.median(t) for strategy, t in core.items()}
-    print(f"{'strategy':<22}{'core us':>9}{'min-max':>13}{'x passive':>11}{'x mix1':>8}{'budget/core':>13}"
+    print(f"{'strategy':<22}{'kernel ns':>10}{'core us':>9}{'min-max':>13}{'x passive':>11}{'x mix1':>8}"
+          f"{'budget/core':>13}"
           + ("" if args.core_only else f"{'node cb us':>12}{'budget/cb':>11}{'round trip us':>15}{'budget/trip':>13}"))
     for strategy in STRATEGIES:
         m = median[strategy]
-        line = (f"{strategy:<22}{m:>9.2f}{min(core[strategy]):>6.2f}-{max(core[strategy]):<6.2f}"
+        kernel_ns = kernel_ns_per_step(strategy, args.steps)
+        line = (f"{strategy:<22}{kernel_ns:>10.0f}{m:>9.2f}{min(core[strategy]):>6.2f}-{max(core[strategy]):<6.2f}"
                 f"{m / median['passive']:>11.2f}{m / median['mix1']:>8.2f}{BUDGET_US / m:>13.1f}")
         if not args.core_only:
             callback, trip = node_us_per_step(strategy, args.steps)
             line += f"{callback:>12.1f}{BUDGET_US / callback:>11.1f}{trip:>15.1f}{BUDGET_US / trip:>13.2f}"
         print(line)
-    print(f"core: Measurements + law, median of {args.repeats} interleaved rounds of {args.steps} steps; node cb: + "
+    print("kernel: the law kernel alone in a compiled loop, best of 3; "
+          f"core: Measurements + law, median of {args.repeats} interleaved rounds of {args.steps} steps; node cb: + "
           "fill and publish the DamperCommand; round trip: + the driver's publish, both executor dispatches and the "
           "driver's callback (a stand-in for the simulator side)")
     return 0

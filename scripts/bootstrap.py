@@ -54,6 +54,8 @@ scenarios = [load_scenario(name) for name in sys.argv[1].split()]
 scenarios += [dataclasses.replace(scenarios[0], plant=plant) for plant in sys.argv[2].split()]
 for scenario in scenarios:
     run_offline(scenario, lambda state: 0.0, duration_s=scenario.control_period_s)
+from suspension_ctrl.law_kernels import warm_up
+warm_up()   # every control law's kernel (one signature serves them all)
 """
 
 
@@ -254,7 +256,7 @@ def step_ros_layout() -> None:
 
 def step_compile_cache() -> None:
     """Step 6: warm numba's on-disk cache (WARM_UP), unless nothing it depends on changed."""
-    sources = [p for folder in ("suspension_sim", "config") for p in (ROOT / folder).rglob("*")
+    sources = [p for folder in ("suspension_sim", "suspension_ctrl", "config") for p in (ROOT / folder).rglob("*")
                if p.is_file() and "__pycache__" not in p.parts]
     # numba keys its cache entries on the compiled module's modification time, not its content
     compiled = sorted(p for p in sources if p.suffix == ".py" and "numba" in p.read_text())

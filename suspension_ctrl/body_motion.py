@@ -5,13 +5,10 @@ when told to.
 """
 from __future__ import annotations
 
-import math
-
 from suspension_common.params import ParamSpec
 
 from .estimator_pool import EstimatorPool
 from .filters import band_limited_integrator
-from .measurements import Measurements
 
 SPECS = (
     ParamSpec("use_true_velocity", False,
@@ -24,11 +21,12 @@ SPECS = (
 
 
 class BodyMotion:
-    """``update(m) -> (zs', zs)`` once per step; ``zs`` is NaN unless ``with_position``."""
+    """The law kernels' body-motion slots (``law_kernels.body_motion``): zs' and, ``with_position``, zs."""
 
     def __init__(self, values: dict, dt_s: float, pool: EstimatorPool, with_position: bool = False):
         self.true_motion = values["use_true_velocity"]
         self._with_position = with_position
+        self._velocity = self._position = None
         if self.true_motion:
             self.uses = ("v_s_mps", "z_s_m") if with_position else ("v_s_mps",)
             return
@@ -39,9 +37,9 @@ class BodyMotion:
         self._position = pool.get(("integrator", 2, cutoff_hz, dt_s),
                                   lambda: band_limited_integrator(2, cutoff_hz, dt_s)) if with_position else None
 
-    def update(self, m: Measurements) -> tuple[float, float]:
-        """(zs', zs) after this period's measurements; zs is NaN unless ``with_position``."""
+    def slots(self, place) -> list[float]:
+        """[true_motion, velocity (po, so), position (po, so) or -1]; ``place(block) -> (po, so)``."""
         if self.true_motion:
-            return m.v_s_mps, (m.z_s_m if self._with_position else math.nan)
-        a = m.a_s_mps2
-        return self._velocity.step(a), (self._position.step(a) if self._position is not None else math.nan)
+            return [1.0, -1.0, -1.0, 0.0 if self._with_position else -1.0, -1.0]
+        position = place(self._position) if self._position is not None else (-1.0, -1.0)
+        return [0.0, *place(self._velocity), *position]

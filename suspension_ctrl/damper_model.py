@@ -22,6 +22,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import law_kernels
+from .estimator_pool import StateBlock
+
 
 def dissipative(force_n: float, v_mps: float) -> bool:
     """Tell whether a damper can give ``force_n`` at deflection rate ``v_mps``: force and rate of one sign.
@@ -34,7 +37,7 @@ def dissipative(force_n: float, v_mps: float) -> bool:
     >>> dissipative(300.0, 0.1), dissipative(-300.0, -0.1), dissipative(-300.0, 0.1), dissipative(300.0, 0.0)
     (True, True, False, False)
     """
-    return force_n * v_mps > 0.0
+    return law_kernels.dissipative(force_n, v_mps)
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,8 @@ class MRDamperModel:
         self.force_scale = force_scale
         # per side (c0, k0, fc, c1, k1) in wheel terms: x = lever z_def, v = lever v_def, F_wheel = lever F_strut
         self._ext, self._comp = self._wheel_terms(extension), self._wheel_terms(compression)
+        #: The law kernels' damper-model block: [i_lo, i_hi, extension terms, compression terms].
+        self.block = StateBlock((current_min_a, current_max_a) + self._ext + self._comp)
 
     def _wheel_terms(self, side: MRSideModel) -> tuple[float, float, float, float, float]:
         s, r = self.force_scale, self.lever
@@ -100,16 +105,7 @@ class MRDamperModel:
 
     def current_for_force(self, force_n: float, z_def_m: float, v_def_mps: float) -> float:
         """The current giving ``force_n`` [N] at the wheel, clipped to the range; the minimum where it cannot."""
-        lo = self.current_min_a
-        if not dissipative(force_n, v_def_mps):
-            return lo
-        c0, k0, fc, c1, k1 = self._comp if v_def_mps < 0.0 else self._ext
-        excess_n = force_n - (c0 * v_def_mps + k0 * z_def_m)      # beyond the current-free part
-        per_amp_n = fc * math.tanh(c1 * v_def_mps + k1 * z_def_m)
-        if not excess_n * per_amp_n > 0.0:                         # more current would not come nearer
-            return lo
-        current_a = excess_n / per_amp_n
-        return lo if current_a < lo else self.current_max_a if current_a > self.current_max_a else current_a
+        return law_kernels.current_for_force(self.block.params, 0, force_n, z_def_m, v_def_mps)
 
     def damping_at_rest_n_s_per_m(self, current_a: float) -> float:
         """Slope dF/dv_def at rest, at ``current_a``, the mean of both directions (the linearised damper)."""
@@ -120,7 +116,7 @@ class MRDamperModel:
         return 0.5 * sum(k0 + current_a * fc * k1 for _, k0, fc, _, k1 in (self._ext, self._comp))
 
 
-class LagInverse:
+class LagInverse(StateBlock):
     """Commands that make the ECU's model of the lagged coil current reach a wanted current.
 
     The plant's effective current follows the command (held over the period ``dt_s``) by
@@ -137,15 +133,18 @@ class LagInverse:
     [2.5, 2.5, 2.5, 1.0]
     """
 
+    __slots__ = ()
+
     def __init__(self, t90_s: float, dt_s: float, current_min_a: float, current_max_a: float):
-        self._decay = math.exp(-dt_s * math.log(10.0) / t90_s) if t90_s > 0.0 else 0.0
-        self._lo, self._hi = current_min_a, current_max_a
-        self.current_a = current_min_a      # the model's effective current (the damper starts at rest)
+        decay = math.exp(-dt_s * math.log(10.0) / t90_s) if t90_s > 0.0 else 0.0
+        # params [decay, lo, hi]; state: the model's effective current (the damper starts at rest)
+        super().__init__((decay, current_min_a, current_max_a), (current_min_a,))
+
+    @property
+    def current_a(self) -> float:
+        """The model's effective current [A]."""
+        return float(self.state[0])
 
     def command(self, wanted_a: float) -> float:
         """The command for this period, and the model's current advanced by it."""
-        i = self.current_a
-        u = i + (wanted_a - i) / (1.0 - self._decay)
-        u = self._lo if u < self._lo else self._hi if u > self._hi else u
-        self.current_a = u + (i - u) * self._decay
-        return u
+        return law_kernels.lag_command(self.params, 0, self.state, 0, wanted_a)

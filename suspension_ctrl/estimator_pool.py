@@ -3,11 +3,29 @@
 When the node switches law or a parameter changes, the new controller takes over every
 estimator of the old one that has the same configuration (same key), so e.g. the body
 velocity estimate continues without a start-up transient. Estimators the old one lacked
-start from rest.
+start from rest. An estimator is a :class:`StateBlock` of the law kernels: the new
+controller copies its running state from the old controller's state array.
 """
 from __future__ import annotations
 
 from typing import Any, Callable, Hashable
+
+import numpy as np
+
+
+class StateBlock:
+    """One component of a compiled law: its parameter block and running state (float64 arrays).
+
+    The layouts are those of :mod:`suspension_ctrl.law_kernels`. A controller copies both into
+    its own arrays and then rebinds ``state`` to its part of them, so the block always shows
+    the running state of the controller that uses it last.
+    """
+
+    __slots__ = ("params", "state")
+
+    def __init__(self, params, state=()):
+        self.params = np.asarray(params, dtype=np.float64)
+        self.state = np.array(state, dtype=np.float64)
 
 
 class EstimatorPool:

@@ -1,4 +1,4 @@
-"""The controller every user calls: a law behind a fail-safe guard.
+"""The controller every user calls: a law behind a fail-safe guard, stepped by the law kernels.
 
 Measurements that are NaN/inf, missing, or finite but outside their plausible range
 (:mod:`suspension_ctrl.sensor_ranges`) never reach the law: the step answers the law's
@@ -8,33 +8,61 @@ bad sample had never been in the stream (from the next valid sample on, the comm
 exactly those of a controller fed the stream without it). Laws only answer I_min, I_max, a
 current validated against them at construction or (the force-tracking laws) one clipped to
 them, so no clamping is needed here.
+
+The check and the law are one compiled call, :func:`suspension_ctrl.law_kernels.controller_step`,
+on the arrays :meth:`Controller.pack` gives: the same function the offline runner, the node
+and the batch call.
 """
 from __future__ import annotations
 
-import dataclasses
+import functools
+import math
+from operator import attrgetter
 from typing import Any, Mapping
 
-from .estimator_pool import EstimatorPool
+import numpy as np
+
+from . import law_kernels as lk
+from .estimator_pool import EstimatorPool, StateBlock
 from .laws.base import Law
-from .measurements import CONTROL_PERIOD_RANGE_S, MODE_FAILSAFE, ControlOutput, Measurements
+from .measurements import CONTROL_PERIOD_RANGE_S, ControlOutput, Measurements
+
+_NAN = math.nan
+_READ_MEASUREMENTS = attrgetter(*lk.MEAS_FIELDS)
 
 
-def _plausibility_check(ranges: Mapping[str, tuple[float, float]]):
-    """``check(m) -> bool``: every field of ``ranges`` of a Measurements lies in its closed range.
+@functools.cache
+def _step_signals():
+    """law_kernels.step_signals, compiled (or loaded from numba's cache) once per process before any first period."""
+    lk.warm_up()
+    return lk.entry_point(lk.step_signals, 0, np.zeros(lk.P_BLOCKS + lk.S_BLOCKS + lk.N_MEAS + lk.N_OUT_LAW),
+                          lk.P_BLOCKS, lk.S_BLOCKS, *np.zeros(lk.N_MEAS).tolist())
 
-    NaN compares false, so it fails too; the bounds are finite, so inf fails. It runs every
-    period, so it is compiled into one ``if lo <= m.a and m.a <= hi and ...`` with the
-    bounds as constants: as single comparisons in an ``if`` CPython specialises each into a
-    float compare-and-jump (a chained ``lo <= m.a <= hi`` as a returned value costs 1.5x).
-    """
-    known = {f.name for f in dataclasses.fields(Measurements)}
-    unknown = [f for f in ranges if f not in known]
-    if unknown:
-        raise ValueError(f"Measurements has no field {', '.join(unknown)}; its fields: {', '.join(sorted(known))}")
-    test = " and ".join(f"{float(lo)!r} <= m.{f} and m.{f} <= {float(hi)!r}" for f, (lo, hi) in ranges.items())
-    namespace = {}
-    exec(f"def plausible(m):\n    if {test}:\n        return True\n    return False", namespace)
-    return namespace["plausible"]
+
+def _pack(law: Law, ranges: Mapping[str, tuple[float, float]], invalid_input_count: int):
+    """(params, state, blocks) of ``law``: the kernel's layout (law_kernels), components after the law's slots."""
+    head = np.zeros(lk.P_BLOCKS)
+    head[lk.P_I_MIN], head[lk.P_I_MAX], head[lk.P_FAILSAFE] = law.i_soft_a, law.i_hard_a, law.failsafe_current_a
+    for j, field in enumerate(lk.MEAS_FIELDS):
+        if field in ranges:
+            head[lk.P_RANGES + 3 * j:lk.P_RANGES + 3 * j + 3] = (1.0, *ranges[field])
+    param_blocks, state_blocks, placed = [head], [np.array([float(invalid_input_count)])], {}
+    sizes = [lk.P_BLOCKS, lk.S_BLOCKS]
+
+    def place(block: StateBlock) -> tuple[int, int]:
+        if id(block) not in placed:
+            placed[id(block)] = (block, sizes[0], sizes[1])
+            param_blocks.append(block.params)
+            state_blocks.append(block.state)
+            sizes[0] += block.params.size
+            sizes[1] += block.state.size
+        return placed[id(block)][1:]
+
+    slots = law.slots(place)
+    if len(slots) > lk.N_LAW_SLOTS:
+        raise RuntimeError(f"{law.name}: {len(slots)} law slots, the kernel has {lk.N_LAW_SLOTS}")
+    head[lk.P_LAW:lk.P_LAW + len(slots)] = slots
+    return np.concatenate(param_blocks), np.concatenate(state_blocks), placed.values()
 
 
 class Controller:
@@ -49,19 +77,35 @@ class Controller:
         self.strategy = law.name
         self.dt_s = dt_s
         self.pool = pool
-        self.invalid_input_count = invalid_input_count
         self.true_motion = law.true_motion
         #: The checked fields and their closed plausible ranges.
         self.ranges = {"dt_s": CONTROL_PERIOD_RANGE_S, **{f: sensor_ranges[f] for f in law.uses}}
-        self._plausible = _plausibility_check(self.ranges)
-        self._failsafe = ControlOutput(law.failsafe_current_a, MODE_FAILSAFE)
+        self._law_id = law.law_id
+        params, state, placed = _pack(law, self.ranges, invalid_input_count)
+        # params, state, meas and out in one buffer: one array for the per-period call (law_kernels.step_signals)
+        self._buffer = np.concatenate((params, state, np.zeros(lk.N_MEAS + lk.N_OUT_LAW)))
+        self._n_params, self._n_state = params.size, state.size
+        self._params, self._state = self._buffer[:params.size], self._buffer[params.size:params.size + state.size]
+        for block, _, so in placed:    # the blocks now show this controller's running state (pool handover)
+            block.state = self._state[so:so + block.state.size]
+        self._step_signals = _step_signals()
+
+    @property
+    def invalid_input_count(self) -> int:
+        """Steps answered with the fail-safe current (this controller's and the ones it replaced)."""
+        return int(self._state[lk.S_INVALID_COUNT])
+
+    def pack(self) -> tuple[int, np.ndarray, np.ndarray]:
+        """``(law_id, params, state)`` for :func:`~suspension_ctrl.law_kernels.controller_step`: copies, as now."""
+        return self._law_id, self._params.copy(), self._state.copy()
 
     def step(self, m: Measurements) -> ControlOutput:
         """The law's output, or the fail-safe current (counted) if a checked field is implausible."""
-        if not self._plausible(m):
-            self.invalid_input_count += 1
-            return self._failsafe
-        return self.law.step(m)
+        current_a, mode, frequency_hz, v_s, switching = self._step_signals(
+            self._law_id, self._buffer, self._n_params, self._n_state, *_READ_MEASUREMENTS(m))
+        # NaN as the one math.nan object, as the defaults: outputs then compare equal as before (identity first)
+        return ControlOutput(current_a, int(mode), frequency_hz if frequency_hz == frequency_hz else _NAN,
+                             v_s if v_s == v_s else _NAN, switching if switching == switching else _NAN)
 
     def implausible(self, m: Measurements) -> str:
         """What is wrong with ``m`` ("a_s_mps2 = 1000.0 outside [-156.9, 156.9]"), for a log line."""

@@ -1,8 +1,9 @@
 """Tiny per-sample recursive filters and the band-limited integrator of the body accelerometer.
 
-Filters are designed once with scipy.signal and then run one sample per control step as
-second-order sections in plain Python floats: one call costs about a microsecond, cheaper
-than any numpy/numba call overhead for a single scalar.
+Filters are designed once with scipy.signal and run one sample per control step as
+second-order sections by the law kernel :func:`suspension_ctrl.law_kernels.sos_step` (the
+laws call it inside their compiled step; :meth:`RecursiveFilter.step` is the same function
+called from Python).
 """
 from __future__ import annotations
 
@@ -13,11 +14,15 @@ from scipy import signal
 
 from suspension_common.params import ParameterError, check_int, check_positive
 
+from .estimator_pool import StateBlock
+from .law_kernels import sos_step
 
-class RecursiveFilter:
+
+class RecursiveFilter(StateBlock):
     """A discrete filter given as second-order sections, stepped one sample at a time.
 
-    Transposed direct form II, zero initial state.
+    Transposed direct form II, zero initial state. Params block ``[n, (b0, b1, b2, a1, a2) * n]``
+    (normalised so that a0 = 1), state ``[(z0, z1) * n]``.
 
     Examples
     --------
@@ -29,24 +34,16 @@ class RecursiveFilter:
     [1.0, 1.0, 0.75, 0.5, 0.3125]
     """
 
-    __slots__ = ("_sections",)
+    __slots__ = ()
 
     def __init__(self, sos: np.ndarray):
         sos = np.atleast_2d(np.asarray(sos, dtype=float))
-        # Per section [b0, b1, b2, a1, a2, z0, z1]: coefficients normalised so that a0 == 1,
-        # then the two state values; Python floats in one flat list for fast scalar arithmetic.
-        self._sections = [[float(c) for c in (row[:3] / row[3]).tolist() + (row[4:] / row[3]).tolist()] + [0.0, 0.0]
-                          for row in sos]
+        coefficients = [np.concatenate((row[:3] / row[3], row[4:] / row[3])) for row in sos]
+        super().__init__(np.concatenate([[len(sos)], *coefficients]), np.zeros(2 * len(sos)))
 
     def step(self, x: float) -> float:
         """The output for the next input sample."""
-        for s in self._sections:
-            b0, b1, b2, a1, a2, z0, z1 = s
-            y = b0 * x + z0
-            s[5] = b1 * x - a1 * y + z1
-            s[6] = b2 * x - a2 * y
-            x = y
-        return x
+        return sos_step(self.params, 0, self.state, 0, x)
 
 
 def band_limited_integrator(order: int, cutoff_hz: float, dt_s: float) -> RecursiveFilter:

@@ -22,13 +22,15 @@ so the estimate is exact up to the linear interpolation of the crossing instants
 from __future__ import annotations
 
 import math
-from collections import deque
 
+import numpy as np
 from scipy import signal
 
 from suspension_common.params import ParameterError, ParamSpec, check_int, check_nonnegative, check_positive
 
+from .estimator_pool import StateBlock
 from .filters import RecursiveFilter
+from .law_kernels import frequency_update
 
 SPECS = (
     ParamSpec("feb.bandpass_low_hz", 0.3, "low edge of the band-pass applied before counting crossings",
@@ -41,8 +43,15 @@ SPECS = (
 )
 
 
-class ZeroCrossingFrequencyEstimator:
-    """``update(a_s_mps2, dt_s) -> frequency_hz`` once per step (NaN until two crossings)."""
+class ZeroCrossingFrequencyEstimator(StateBlock):
+    """``update(a_s_mps2, dt_s) -> frequency_hz`` once per step (NaN until two crossings).
+
+    The step is :func:`suspension_ctrl.law_kernels.frequency_update`; params block ``[h, n,
+    band-pass sections]``, state ``[t, y_prev, level, window_hz, frequency_hz, count, head,
+    band-pass state, n instants]`` (the last ``n`` trigger instants, a ring).
+    """
+
+    __slots__ = ()
 
     def __init__(self, dt_s: float, bandpass_low_hz: float, bandpass_high_hz: float,
                  hysteresis_mps2: float, window_periods: int):
@@ -52,43 +61,25 @@ class ZeroCrossingFrequencyEstimator:
         if not lo < hi < 0.5 / dt_s:
             raise ParameterError(f"feb.bandpass_low_hz = {lo} Hz, feb.bandpass_high_hz = {hi} Hz are not allowed; "
                                  f"low < high < {0.5 / dt_s} Hz (half the control rate) is required")
-        self._h = check_nonnegative("feb.hysteresis_mps2", hysteresis_mps2, "m/s^2")
+        h = check_nonnegative("feb.hysteresis_mps2", hysteresis_mps2, "m/s^2")
         n = 2 * check_int("feb.window_periods", window_periods, 1) + 1
         try:
             sos = signal.butter(2, [lo, hi], btype="bandpass", fs=1.0 / dt_s, output="sos")
         except ValueError as exc:   # edges a rounding apart: equal once scaled to the Nyquist rate
             raise ParameterError(f"feb.bandpass_low_hz = {lo} Hz, feb.bandpass_high_hz = {hi} Hz are not allowed; "
                                  f"no band-pass filter has these edges ({exc})") from None
-        self._bandpass = RecursiveFilter(sos)
-        self._instants: deque[float] = deque(maxlen=n)
-        self._t_s = 0.0
-        self._y_prev = 0.0
-        self._level = 0  # +1 after rising through +h, -1 after falling through -h, 0 at start
-        self._window_hz = math.nan
-        self.frequency_hz = math.nan
+        bandpass = RecursiveFilter(sos)
+        # t, y_prev, level (+1 after rising through +h, -1 after falling through -h, 0 at start),
+        # window_hz, frequency_hz, count, head
+        start = [0.0, 0.0, 0.0, math.nan, math.nan, 0.0, 0.0]
+        super().__init__(np.concatenate([[h, n], bandpass.params]),
+                         np.concatenate([start, bandpass.state, np.zeros(n)]))
+
+    @property
+    def frequency_hz(self) -> float:
+        """The latest estimate [Hz] (NaN until there is one)."""
+        return float(self.state[4])
 
     def update(self, a_s_mps2: float, dt_s: float) -> float:
         """The frequency estimate [Hz] after this sample (NaN until there is one)."""
-        y = self._bandpass.step(a_s_mps2)
-        t = self._t_s + dt_s
-        h = self._h
-        threshold = None
-        if self._level <= 0 and y > h:
-            threshold, self._level = h, 1
-        elif self._level >= 0 and y < -h:
-            threshold, self._level = -h, -1
-        if threshold is not None:
-            # linear interpolation of the instant the threshold was crossed within this step
-            t_cross = t - dt_s * (y - threshold) / (y - self._y_prev) if y != self._y_prev else t
-            instants = self._instants
-            instants.append(t_cross)
-            if len(instants) >= 2:
-                self._window_hz = (len(instants) - 1) / (2.0 * (instants[-1] - instants[0]))
-        self._t_s, self._y_prev = t, y
-        f = self._window_hz
-        if self._instants and f == f:
-            since = t - self._instants[-1]
-            if 2.0 * since * f > 1.0:
-                f = 1.0 / (2.0 * since)
-        self.frequency_hz = f
-        return f
+        return frequency_update(self.params, 0, self.state, 0, a_s_mps2, dt_s)

@@ -9,6 +9,7 @@ import pytest
 
 from suspension_ctrl.filters import band_limited_integrator
 from suspension_ctrl.frequency_estimator import ZeroCrossingFrequencyEstimator
+from suspension_ctrl.law_kernels import FREQUENCY_STATE_FIELDS
 from suspension_ctrl.measurements import MODE_HARD, MODE_SOFT
 from suspension_ctrl.registry import make_controller
 
@@ -79,7 +80,8 @@ def test_feb_is_hard_without_an_estimate():
 def test_feb_band_edges(f_hz, soft):
     """A band is lo <= f < hi: its low edge belongs to it, its high edge does not; NaN is hard."""
     c = make_controller("feb", {"feb.soft_bands_hz": [1.0, 2.0, 5.0, math.inf]}, DT)
-    c.law._estimator = SimpleNamespace(update=lambda a_s_mps2, dt_s: f_hz)   # the band test alone
+    # the band test alone: an estimate f_hz held (no instant yet, so no cap) and a still body (no crossing)
+    c.law._estimator.state[FREQUENCY_STATE_FIELDS.index("window_hz")] = f_hz
     assert c.step_state(SimpleNamespace(a_s_mps2=0.0)).mode == (MODE_SOFT if soft else MODE_HARD)
 
 

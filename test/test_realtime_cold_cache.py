@@ -13,6 +13,11 @@ old and no fail-safe engages. No wall-clock threshold: the limits are in periods
 The set-up's warm step: truth is numba's own count of cache misses (compiles) and of the
 signatures each kernel has: after the warm step, building every built-in scenario and plant
 preset misses nothing, and its first step adds no signature (it was compiled at construction).
+
+The controller (issue 31 item 3): every law is one compiled kernel; on an empty cache a
+controller compiles it when it is built (the node builds its controller at construction),
+so its first period adds no signature; after the warm step building every controller
+preset misses nothing.
 """
 import dataclasses
 import importlib.util
@@ -112,6 +117,36 @@ def construction_check() -> None:
                       "cache_misses": sorted(name for name, k in kernels.items() if k.stats.cache_misses)}))
 
 
+def controller_check() -> None:
+    """Child: build every controller preset and step it once.
+
+    Prints as JSON the law kernels numba had to compile (cache misses) and those the first
+    step added a signature to (a compile on the clock).
+    """
+    from numba.core.dispatcher import Dispatcher
+
+    from suspension_ctrl import law_kernels
+    from suspension_ctrl.measurements import Measurements
+    from suspension_ctrl.registry import STRATEGIES, controller_from_preset
+
+    kernels = {name: obj for name, obj in vars(law_kernels).items() if isinstance(obj, Dispatcher)}
+    compiled_by_step = []
+    for strategy in STRATEGIES:
+        controller = controller_from_preset(strategy)
+        before = {name: len(k.signatures) for name, k in kernels.items()}
+        controller.step(Measurements(controller.dt_s, 0.1, 0.0, 0.1, 0.0))
+        compiled_by_step += [f"{name} ({strategy})" for name, k in kernels.items() if len(k.signatures) > before[name]]
+    print(json.dumps({"kernels": sorted(kernels), "compiled_by_step": compiled_by_step,
+                      "cache_misses": sorted(name for name, k in kernels.items() if k.stats.cache_misses)}))
+
+
+def test_a_controller_on_an_empty_numba_cache_compiles_at_construction_not_at_its_first_period():
+    with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
+        result = in_child("controller", cache=cache)
+    assert "controller_step" in result["kernels"] and result["cache_misses"], result   # it did compile
+    assert not result["compiled_by_step"], f"law kernels compiled at a first period, not at construction: {result}"
+
+
 def test_after_the_set_up_warm_step_building_a_built_in_scenario_compiles_nothing():
     spec = importlib.util.spec_from_file_location("bootstrap", ROOT / "scripts" / "bootstrap.py")
     bootstrap = importlib.util.module_from_spec(spec)
@@ -119,10 +154,13 @@ def test_after_the_set_up_warm_step_building_a_built_in_scenario_compiles_nothin
     with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
         bootstrap.warm_compile_cache({**os.environ, "NUMBA_CACHE_DIR": cache})
         result = in_child("construct", cache=cache)
+        controllers = in_child("controller", cache=cache)
+    assert not controllers["cache_misses"], f"law kernels the set-up's warm step left uncompiled: {controllers}"
     assert result["scenarios"] >= 2, result
     assert not result["compiled_by_step"], f"kernels compiled at a run's first step, not at construction: {result}"
     assert not result["cache_misses"], f"kernels the set-up's warm step left uncompiled: {result}"
 
 
 if __name__ == "__main__":
-    {"realtime": realtime_run, "construct": construction_check}[sys.argv[1]](*sys.argv[2:])
+    {"realtime": realtime_run, "construct": construction_check, "controller": controller_check}[sys.argv[1]](
+        *sys.argv[2:])

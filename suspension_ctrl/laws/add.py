@@ -4,7 +4,6 @@ Needs no integration: both signals are measured directly.
 """
 from __future__ import annotations
 
-from ..measurements import ControlOutput, Measurements
 from .base import Law
 
 
@@ -13,8 +12,3 @@ class AddLaw(Law):
 
     name = "add"
     uses = ("a_s_mps2", "v_def_mps")
-
-    def step(self, m: Measurements) -> ControlOutput:
-        """Hard if zs'' z_def' > 0, else soft."""
-        s = m.a_s_mps2 * m.v_def_mps
-        return self.two_state(s > 0.0, s)

@@ -1,12 +1,10 @@
 """What every law shares: the current limits, the fail-safe current and the two-state output."""
 from __future__ import annotations
 
-import math
-
 from suspension_common.params import ParameterError, ParamSpec
 
 from ..estimator_pool import EstimatorPool
-from ..measurements import MODE_CONTINUOUS, MODE_HARD, MODE_SOFT, ControlOutput, Measurements
+from ..law_kernels import LAW_IDS
 
 CURRENT_SPECS = (
     ParamSpec("i_min_a", 0.0, "soft current I_min", min=0.0, max=10.0, unit="A"),
@@ -26,11 +24,14 @@ def check_current_within(name: str, value: float, values: dict) -> float:
 
 
 class Law:
-    """A control law: ``step(m) -> ControlOutput`` once per control period.
+    """A control law: its parameters, validated, packed into the slots of its compiled step.
 
+    The step itself is :func:`suspension_ctrl.law_kernels.controller_step` (dispatching on
+    :attr:`law_id`), called by the fail-safe :class:`~suspension_ctrl.failsafe.Controller`.
     Subclasses set ``name``, ``specs`` (their ParamSpecs) and, per instance, ``uses`` (the
-    Measurements fields they read, which the fail-safe wrapper checks before each step) and
-    ``true_motion`` (whether the true body/wheel motion must be read from the state).
+    Measurements fields they read, which the fail-safe wrapper checks before each step),
+    ``true_motion`` (whether the true body/wheel motion must be read from the state) and
+    :meth:`slots`.
     """
 
     name = ""
@@ -46,21 +47,11 @@ class Law:
         self.i_hard_a = values["i_max_a"]
         self.failsafe_current_a = check_current_within("failsafe_current_a", values["failsafe_current_a"], values)
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """The command for one control period's measurements (laws keep their filter state)."""
-        raise NotImplementedError
+    @property
+    def law_id(self) -> int:
+        """The law's id in :data:`suspension_ctrl.law_kernels.LAW_IDS`."""
+        return LAW_IDS[self.name]
 
-    def two_state(self, hard: bool, switching_function: float, body_velocity_mps: float = math.nan,
-                  frequency_hz: float = math.nan) -> ControlOutput:
-        """The hard (i_max_a) or soft (i_min_a) output, carrying the law's diagnostics."""
-        if hard:
-            return ControlOutput(self.i_hard_a, MODE_HARD, frequency_hz, body_velocity_mps, switching_function)
-        return ControlOutput(self.i_soft_a, MODE_SOFT, frequency_hz, body_velocity_mps, switching_function)
-
-    def mode_of(self, current_a: float) -> int:
-        """The command mode of a current: soft or hard where it is a limit, else continuous."""
-        return MODE_SOFT if current_a == self.i_soft_a else MODE_HARD if current_a == self.i_hard_a else MODE_CONTINUOUS
-
-    def constant(self, current_a: float) -> ControlOutput:
-        """A fixed current, its mode soft or hard where it is a limit, else continuous."""
-        return ControlOutput(current_a, self.mode_of(current_a))
+    def slots(self, place) -> list[float]:
+        """The law's own parameter slots (law_kernels ``L_*``); ``place(block) -> (po, so)`` lays out a component."""
+        return []

@@ -35,7 +35,6 @@ import scipy.linalg
 from suspension_common.params import ParameterError, ParamSpec
 
 from ..ecu_model import CornerModel
-from ..measurements import Measurements
 from .force_tracking import FORCE_SPECS, ForceLaw
 
 WEIGHT_SPECS = (
@@ -114,8 +113,6 @@ class ClippedLqrLaw(ForceLaw):
                          k_tire * corner.sprung_mass_kg / corner.tire_rate_n_per_m,
                          k_tire * corner.unsprung_mass_kg / corner.tire_rate_n_per_m)
 
-    def desired_force_n(self, m: Measurements, v_s: float, v_u: float) -> float:
-        """c_p z_def' + k_p z_def - K x, with x estimated from the signals (see the module)."""
-        w_z, w_vdef, w_vs, w_vu, w_as, w_au = self._weights
-        return (w_z * m.z_def_m + w_vdef * m.v_def_mps + w_vs * v_s + w_vu * v_u + w_as * m.a_s_mps2
-                + w_au * m.a_u_mps2)
+    def force_weights(self) -> list[float]:
+        """The weights of z_def, z_def', zs', zu', a_s, a_u in c_p z_def' + k_p z_def - K x (see the module)."""
+        return list(self._weights)

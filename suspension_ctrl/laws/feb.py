@@ -9,12 +9,11 @@ band is ``lo <= f < hi``; ``.inf`` is allowed as the last edge.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 
 from suspension_common.params import ParameterError, ParamSpec
 
 from ..frequency_estimator import SPECS as ESTIMATOR_SPECS, ZeroCrossingFrequencyEstimator
-from ..measurements import ControlOutput, Measurements
+from ..estimator_pool import StateBlock
 from .base import CURRENT_SPECS, Law
 
 BANDS = "feb.soft_bands_hz"
@@ -61,16 +60,13 @@ class FebLaw(Law):
 
     def __init__(self, values, dt_s, pool):
         super().__init__(values, dt_s, pool)
-        # validated ascending edges, flat: [lo1, hi1, lo2, hi2, ...]
-        self._edges = [edge for band in parse_bands(values[BANDS]) for edge in band]
+        # validated ascending edges, flat: [lo1, hi1, lo2, hi2, ...], as the kernel's block [n, edges...]
+        edges = [edge for band in parse_bands(values[BANDS]) for edge in band]
+        self._edges = StateBlock([len(edges)] + edges)
         config = tuple(values[s.name] for s in ESTIMATOR_SPECS)
         self._estimator = pool.get(("frequency", dt_s) + config,
                                    lambda: ZeroCrossingFrequencyEstimator(dt_s, *config))
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """Soft if the estimated body frequency lies in a soft band, else (or without an estimate) hard."""
-        f = self._estimator.update(m.a_s_mps2, m.dt_s)
-        # f lies in a band lo <= f < hi exactly when an odd number of the ascending edges are <= f.
-        # NaN compares false, so it counts as above every edge: hard until an estimate exists.
-        soft = bisect_right(self._edges, f) & 1 == 1
-        return self.two_state(not soft, -1.0 if soft else 1.0, frequency_hz=f)
+    def slots(self, place) -> list[float]:
+        """The estimator's (po, so), the edges' po."""
+        return [*place(self._estimator), place(self._edges)[0]]

@@ -10,19 +10,20 @@ the clip); ``body_velocity_estimate_mps`` the body velocity the law used.
 """
 from __future__ import annotations
 
-import math
-
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
 from ..damper_model import LagInverse
 from ..ecu_model import SPECS as ECU_SPECS, CornerModel, corner_model
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law
 
 FORCE_SPECS = CURRENT_SPECS + BODY_SPECS + ECU_SPECS
 
 
 class ForceLaw(Law):
-    """Subclasses give ``desired_force_n(m, v_s, v_u)`` and say what they read.
+    """Subclasses give the gains of their desired force (:meth:`force_weights`) and say what they read.
+
+    The kernel (``law_kernels._force_tracking``) forms the force from the signals and the
+    gains, by the law: ``c_sky zs' - c_gnd zu'`` (continuous Skyhook, Groundhook, hybrid), the
+    LQR's weighted sum, PDD's ``-k z_def``.
 
     ``body_velocity``: whether they need zs' (band-limited integration of ``a_s_mps2``, or
     ``v_s_mps`` with ``use_true_velocity``; NaN otherwise); ``wheel_velocity``: whether they
@@ -47,17 +48,13 @@ class ForceLaw(Law):
         wheel = ("v_u_mps",) if self.true_motion and self.wheel_velocity else ()
         self.uses = tuple(dict.fromkeys((self._body.uses if self._body else ()) + wheel + self.reads))
 
-    def desired_force_n(self, m: Measurements, v_s: float, v_u: float) -> float:
-        """The force [N] the law wants between body and wheel this step (tension positive)."""
+    def force_weights(self) -> list[float]:
+        """The gains of the desired force (law_kernels ``L_WEIGHTS``..)."""
         raise NotImplementedError
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """The current that makes the desired force, as near as the damper can."""
-        v_s = self._body.update(m)[0] if self._body is not None else math.nan
-        v_u = m.v_u_mps if self.true_motion and self.wheel_velocity else v_s - m.v_def_mps
-        force_n = self.desired_force_n(m, v_s, v_u)
-        current_a = self.damper.current_for_force(force_n, m.z_def_m, m.v_def_mps)
-        if self._lag is not None:
-            current_a = self._lag.command(current_a)
-        return ControlOutput(current_a, self.mode_of(current_a), body_velocity_estimate_mps=v_s,
-                             switching_function=force_n)
+    def slots(self, place) -> list[float]:
+        """Body motion, whether it is read, zu' true, the damper model's po, the lag's (po, so), the gains."""
+        body = self._body.slots(place) if self._body is not None else [0.0, -1.0, -1.0, -1.0, -1.0]
+        lag = place(self._lag) if self._lag is not None else (-1.0, -1.0)
+        return body + [1.0 if self._body is not None else 0.0, 1.0 if self.true_motion and self.wheel_velocity else 0.0,
+                       place(self.damper.block)[0], *lag] + self.force_weights()

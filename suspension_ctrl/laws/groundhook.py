@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law
 
 
@@ -17,17 +16,10 @@ class GroundhookLaw(Law):
 
     def __init__(self, values, dt_s, pool):
         super().__init__(values, dt_s, pool)
-        self.true_motion = values["use_true_velocity"]
-        self._body = None if self.true_motion else BodyMotion(values, dt_s, pool)
+        self._body = BodyMotion(values, dt_s, pool)
+        self.true_motion = self._body.true_motion
         self.uses = ("v_u_mps", "v_def_mps") if self.true_motion else self._body.uses + ("v_def_mps",)
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """Hard if -zu' z_def' > 0, else soft."""
-        v_def = m.v_def_mps
-        if self.true_motion:
-            v_s, v_u = m.v_s_mps, m.v_u_mps
-        else:
-            v_s, _ = self._body.update(m)
-            v_u = v_s - v_def
-        s = -v_u * v_def
-        return self.two_state(s > 0.0, s, v_s)
+    def slots(self, place) -> list[float]:
+        """The body-motion slots (zs' diagnostic only with the true motion: v_u_mps is read then)."""
+        return self._body.slots(place)

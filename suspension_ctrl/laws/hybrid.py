@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from suspension_common.params import ParamSpec
 
-from ..measurements import Measurements
 from .force_tracking import FORCE_SPECS, ForceLaw
 
 
@@ -47,6 +46,6 @@ class HybridLaw(ForceLaw):
         alpha = values["hybrid.alpha"]
         return alpha * c, (1.0 - alpha) * c
 
-    def desired_force_n(self, m: Measurements, v_s: float, v_u: float) -> float:
-        """c_sky zs' - c_gnd zu'."""
-        return self.c_sky_n_s_per_m * v_s - self.c_gnd_n_s_per_m * v_u
+    def force_weights(self) -> list[float]:
+        """[c_sky, c_gnd] of c_sky zs' - c_gnd zu'."""
+        return [self.c_sky_n_s_per_m, self.c_gnd_n_s_per_m]

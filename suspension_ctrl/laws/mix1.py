@@ -14,7 +14,6 @@ from __future__ import annotations
 from suspension_common.params import ParamSpec
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law
 
 VARIANTS = ("acceleration", "velocity")
@@ -41,11 +40,6 @@ class Mix1Law(Law):
         self.true_motion = self._body.true_motion
         self.uses = self._body.uses if self._velocity_form else tuple(dict.fromkeys(("a_s_mps2",) + self._body.uses))
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """Hard where the body motion is slower than alpha (the variant's test), else soft."""
-        v_s, z_s = self._body.update(m)
-        if self._velocity_form:
-            s = self._alpha2 * z_s * z_s - v_s * v_s
-        else:
-            s = self._alpha2 * v_s * v_s - m.a_s_mps2 * m.a_s_mps2
-        return self.two_state(s >= 0.0, s, v_s)
+    def slots(self, place) -> list[float]:
+        """Body motion (with position in the velocity form), alpha^2, the form."""
+        return self._body.slots(place) + [self._alpha2, 1.0 if self._velocity_form else 0.0]

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from suspension_common.params import ParamSpec
 
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law, check_current_within
 
 
@@ -18,8 +17,8 @@ class PassiveLaw(Law):
 
     def __init__(self, values, dt_s, pool):
         super().__init__(values, dt_s, pool)
-        self._output = self.constant(check_current_within("passive.current_a", values["passive.current_a"], values))
+        self.current_a = check_current_within("passive.current_a", values["passive.current_a"], values)
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """The constant current, whatever the measurements."""
-        return self._output
+    def slots(self, place) -> list[float]:
+        """[the constant current]."""
+        return [self.current_a]

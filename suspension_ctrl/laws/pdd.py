@@ -21,7 +21,6 @@ so the law needs only the deflection sensor: no body velocity, no integrator.
 from __future__ import annotations
 
 from ..ecu_model import SPECS as ECU_SPECS
-from ..measurements import Measurements
 from .base import CURRENT_SPECS
 from .force_tracking import ForceLaw
 
@@ -37,6 +36,6 @@ class PddLaw(ForceLaw):
         super().__init__(values, dt_s, pool)
         self._k_n_per_m = self.corner.wheel_rate_n_per_m
 
-    def desired_force_n(self, m: Measurements, v_s: float, v_u: float) -> float:
-        """-k z_def: the force that cancels the spring's."""
-        return -self._k_n_per_m * m.z_def_m
+    def force_weights(self) -> list[float]:
+        """[k] of -k z_def: the force that cancels the spring's."""
+        return [self._k_n_per_m]

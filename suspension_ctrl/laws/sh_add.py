@@ -13,7 +13,6 @@ from __future__ import annotations
 from suspension_common.params import ParamSpec
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law
 
 
@@ -33,9 +32,6 @@ class ShAddLaw(Law):
         self.true_motion = self._body.true_motion
         self.uses = tuple(dict.fromkeys(("a_s_mps2", "v_def_mps") + self._body.uses))
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """ADD's or Skyhook's decision, by the frequency test of the body motion."""
-        v_s, _ = self._body.update(m)
-        a_s = m.a_s_mps2
-        s = (a_s if a_s * a_s > self._alpha2 * v_s * v_s else v_s) * m.v_def_mps
-        return self.two_state(s > 0.0, s, v_s)
+    def slots(self, place) -> list[float]:
+        """Body motion, alpha^2."""
+        return self._body.slots(place) + [self._alpha2]

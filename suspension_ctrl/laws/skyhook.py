@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from ..body_motion import SPECS as BODY_SPECS, BodyMotion
-from ..measurements import ControlOutput, Measurements
 from .base import CURRENT_SPECS, Law
 
 
@@ -18,8 +17,6 @@ class SkyhookLaw(Law):
         self.true_motion = self._body.true_motion
         self.uses = self._body.uses + ("v_def_mps",)
 
-    def step(self, m: Measurements) -> ControlOutput:
-        """Hard if zs' z_def' > 0, else soft."""
-        v_s, _ = self._body.update(m)
-        s = v_s * m.v_def_mps
-        return self.two_state(s > 0.0, s, v_s)
+    def slots(self, place) -> list[float]:
+        """The body-motion slots."""
+        return self._body.slots(place)
