@@ -26,6 +26,54 @@ def _save(fig: plt.Figure, path: str | Path) -> Path:
     return path
 
 
+def log_axis_values(values) -> np.ndarray:
+    """``values`` as floats with every value a log axis cannot show (<= 0, NaN, inf) as NaN, which is not drawn.
+
+    Parameters
+    ----------
+    values : array_like
+        Values for a log axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        The finite positive values, NaN elsewhere.
+
+    Examples
+    --------
+    >>> log_axis_values([1e-3, 0.0, -2.0, float("inf"), float("nan"), 5.0]).tolist()
+    [0.001, nan, nan, nan, nan, 5.0]
+    """
+    v = np.asarray(values, dtype=float)
+    return np.where(np.isfinite(v) & (v > 0), v, np.nan)
+
+
+def set_log_scale(ax, axis: str, values) -> bool:
+    """Put ``axis`` ("x" or "y") of ``ax`` on a log scale where ``values`` hold a finite positive value.
+
+    Matplotlib refuses a log axis with nothing to show ("Data cannot be log-scaled"); then the axis
+    stays linear and False says so.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    axis : str
+        ``"x"`` or ``"y"``.
+    values : array_like
+        Every value drawn on that axis.
+
+    Returns
+    -------
+    bool
+        Whether the axis is logarithmic.
+    """
+    positive = bool(np.any(np.isfinite(log_axis_values(np.ravel(values)))))
+    if positive:
+        getattr(ax, f"set_{axis}scale")("log")
+    return positive
+
+
 def plot_gain_map(frequency_hz: np.ndarray, curves: Mapping[str, Mapping[str, np.ndarray]], title: str,
                   path: str | Path, reference: Mapping[str, np.ndarray] | None = None,
                   reference_label: str = "analytic") -> Path:
@@ -53,10 +101,14 @@ def plot_gain_map(frequency_hz: np.ndarray, curves: Mapping[str, Mapping[str, np
     """
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
     for ax, (field, label) in zip(axes.flat, RESPONSES.items()):
+        drawn = []
         for curve, gains in curves.items():
-            ax.semilogy(frequency_hz, gains[field], marker=".", ms=3, lw=1.2, label=curve)
+            drawn.append(log_axis_values(gains[field]))
+            ax.plot(frequency_hz, drawn[-1], marker=".", ms=3, lw=1.2, label=curve)
         if reference is not None:
-            ax.semilogy(frequency_hz, reference[field], "k--", lw=1, label=reference_label)
+            drawn.append(log_axis_values(reference[field]))
+            ax.plot(frequency_hz, drawn[-1], "k--", lw=1, label=reference_label)
+        set_log_scale(ax, "y", drawn)
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
     for ax in axes[1]:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -9,14 +10,17 @@ from pathlib import Path
 from suspension_common.params import config_names
 from suspension_common.tool import tool_main
 from .design import load_study
-from .execution import IN_PROCESS, LOCAL, STEPPED_CHUNK_SIM_S, run_study
+from .execution import (IN_PROCESS, LOCAL, MAX_RUNS_UNCONFIRMED, STEPPED_CHUNK_SIM_S, StudyInterrupted, StudyStopped,
+                        run_study)
 
 EPILOG = f"""shipped studies (config/studies): {', '.join(config_names('studies'))}
 
 Re-running the same command resumes: runs already in --out are skipped. --scheduler
 takes '{LOCAL}' (an embedded Dask LocalCluster, one worker per core unless --workers),
 '{IN_PROCESS}' (no Dask) or the address of a running Dask scheduler, e.g.
-tcp://10.0.0.5:8786 (started with `dask scheduler` and `dask worker ADDRESS`)."""
+tcp://10.0.0.5:8786 (started with `dask scheduler` and `dask worker ADDRESS`).
+Before the runs it prints their count and an estimated time; a study of more than
+{MAX_RUNS_UNCONFIRMED} runs starts only with --yes."""
 
 
 @tool_main("suspension_study")
@@ -32,7 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
         0 once results (and report) are written; 2 for bad input, as every tool
-        (:func:`~suspension_common.tool.tool_main`); 130 for Ctrl-C (finished runs are kept; the same command resumes).
+        (:func:`~suspension_common.tool.tool_main`); 1 when the Dask scheduler is lost and 130 for Ctrl-C, each
+        with one line saying how many runs are saved and the command that resumes.
     """
     ap = argparse.ArgumentParser(prog="suspension_study", description=__doc__, epilog=EPILOG,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -48,15 +53,21 @@ def main(argv: list[str] | None = None) -> int:
                     help="first tune the controller of the study's 'optimize' section (differential evolution)")
     ap.add_argument("--no-report", action="store_true", help="write the results only")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--yes", action="store_true", help=f"start a study of more than {MAX_RUNS_UNCONFIRMED} runs")
     args = ap.parse_args(argv)
+    resume = shlex.join(["suspension_study", *(sys.argv[1:] if argv is None else argv)])
     t0 = time.monotonic()
     try:
         study = load_study(args.study)
         table = run_study(study, args.out, args.scheduler, args.workers, optimize=args.optimize,
-                          report=not args.no_report, progress=not args.quiet, chunk_sim_s=args.chunk_seconds)
-    except KeyboardInterrupt:
-        print(f"\nsuspension_study: interrupted; finished runs are kept in {args.out}/chunks; run the same "
-              "command again to resume", file=sys.stderr)
+                          report=not args.no_report, progress=not args.quiet, chunk_sim_s=args.chunk_seconds,
+                          max_runs=None if args.yes else MAX_RUNS_UNCONFIRMED)
+    except StudyStopped as exc:
+        print(f"suspension_study: {exc}; resume with: {resume}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:
+        saved = f"{exc}" if isinstance(exc, StudyInterrupted) else f"finished runs are kept in {args.out}/chunks"
+        print(f"\nsuspension_study: interrupted; {saved}; resume with: {resume}", file=sys.stderr)
         return 130
     print(f"[study] {len(table)} runs in {time.monotonic() - t0:.1f} s -> {args.out / 'results.parquet'}")
     return 0

@@ -23,10 +23,10 @@ import hashlib
 import itertools
 import json
 import math
-from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from dataclasses import dataclass, replace
+from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 from scipy.stats import qmc
@@ -308,7 +308,10 @@ class StressSpec:
 
 @dataclass
 class Study:
-    """A study: its factors and the runs they expand to (:func:`expand`, unless ``runs`` is given).
+    """A study: its factors and the runs they expand to (:func:`iter_runs`), generated as they are needed.
+
+    :attr:`n_runs` counts the runs without generating them, :meth:`iter_runs` streams them, and
+    :attr:`runs` is the list of all of them (for a study small enough to hold).
 
     Parameters
     ----------
@@ -330,8 +333,6 @@ class Study:
         The parsed ``optimize`` section (:func:`parse_optimize`), or None.
     description : str, optional
         Free text for the report.
-    runs : list of RunSpec, optional
-        The runs; empty expands the factors.
     """
 
     name: str
@@ -343,11 +344,34 @@ class Study:
     stress: StressSpec
     optimize: dict | None = None
     description: str = ""
-    runs: list[RunSpec] = field(default_factory=list)
 
-    def __post_init__(self):
-        if not self.runs:
-            self.runs = expand(self.controllers, self.plants, self.roads, self.stress)
+    @cached_property
+    def _layout(self) -> "_RunLayout":
+        return _RunLayout(self.controllers, self.plants, self.roads)
+
+    @property
+    def n_runs(self) -> int:
+        """How many runs the study has, counted without generating them."""
+        return self._layout.n_runs
+
+    @property
+    def distinct_roads(self) -> list[RoadCase]:
+        """The roads the runs use: one of each definition, in order."""
+        return [road for _, road in self._layout.roads]
+
+    @property
+    def plant_settings(self) -> list[tuple[PlantVariant, list[ControllerSetting]]]:
+        """Each plant with the settings that run on it (:meth:`ControllerSetting.for_plant`), each pair once."""
+        return [(plant, [ctrl for ctrl, _ in settings]) for plant, _, settings in self._layout.pairs]
+
+    @cached_property
+    def runs(self) -> list[RunSpec]:
+        """Every run in study order (:meth:`iter_runs` as a list)."""
+        return list(self.iter_runs())
+
+    def iter_runs(self) -> Iterator[RunSpec]:
+        """The runs in study order, one at a time (:func:`iter_runs`)."""
+        return self._layout.runs(self.stress)
 
     def with_controllers(self, extra: Sequence[ControllerSetting]) -> "Study":
         """The same study with more controller settings (e.g. a tuned one).
@@ -379,8 +403,7 @@ def definition_digest(definition: Any) -> str:
     str
         20 hexadecimal digits (BLAKE2b, 10 bytes).
     """
-    text = json.dumps(definition, sort_keys=True, default=repr)
-    return hashlib.blake2b(text.encode(), digest_size=10).hexdigest()
+    return hashlib.blake2b(_definition_text(definition).encode(), digest_size=10).hexdigest()
 
 
 def run_key(controller: ControllerSetting, plant: PlantVariant, road: RoadCase, stress: StressSpec) -> str:
@@ -430,6 +453,23 @@ def check_keys(d: Mapping[str, Any], allowed: Sequence[str], where: str) -> None
 
 def expand(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant], roads: Sequence[RoadCase],
            stress: StressSpec) -> list[RunSpec]:
+    """:func:`iter_runs` as a list.
+
+    Parameters
+    ----------
+    controllers, plants, roads, stress
+        As in :func:`iter_runs`.
+
+    Returns
+    -------
+    list of RunSpec
+        The runs in study order.
+    """
+    return list(iter_runs(controllers, plants, roads, stress))
+
+
+def iter_runs(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant], roads: Sequence[RoadCase],
+              stress: StressSpec) -> Iterator[RunSpec]:
     """Every plant x road x controller (:meth:`ControllerSetting.for_plant`), controllers innermost; duplicates once.
 
     Parameters
@@ -443,21 +483,60 @@ def expand(controllers: Sequence[ControllerSetting], plants: Sequence[PlantVaria
     stress : StressSpec
         Stress settings (part of every run key).
 
-    Returns
-    -------
-    list of RunSpec
-        The runs in study order; a run whose key is already there (same definition, any label)
-        is kept only the first time, and a setting that does not exist on a plant is left out there.
+    Yields
+    ------
+    RunSpec
+        The runs in study order, generated one at a time; a run whose key came earlier (same definition, any
+        label) is left out, and so is a setting that does not exist on a plant.
     """
-    runs, seen = [], set()
-    for plant in plants:
-        settings = [c for c in (setting.for_plant(plant) for setting in controllers) if c is not None]
-        for road, ctrl in itertools.product(roads, settings):
-            key = run_key(ctrl, plant, road, stress)
-            if key not in seen:
-                seen.add(key)
-                runs.append(RunSpec(len(runs), key, ctrl, plant, road))
-    return runs
+    return _RunLayout(controllers, plants, roads).runs(stress)
+
+
+def _definition_text(definition: Any) -> str:
+    """The JSON text :func:`definition_digest` hashes."""
+    return json.dumps(definition, sort_keys=True, default=repr)
+
+
+class _RunLayout:
+    """The distinct factor levels of a study, with their definitions as JSON text, to count and generate runs.
+
+    A run key hashes the (controller, plant, road) definitions, so two runs are the same exactly when
+    their road definitions and their (plant, controller-on-that-plant) definitions are: the distinct
+    roads times the distinct (plant, setting) pairs are the distinct runs, and each key is the digest of
+    the three texts joined as :func:`run_key` would write them.
+    """
+
+    def __init__(self, controllers: Sequence[ControllerSetting], plants: Sequence[PlantVariant],
+                 roads: Sequence[RoadCase]):
+        texts: dict[str, RoadCase] = {}
+        for road in roads:
+            texts.setdefault(_definition_text(road.definition()), road)
+        self.roads = list(texts.items())
+        self.pairs: list[tuple[PlantVariant, str, list[tuple[ControllerSetting, str]]]] = []
+        seen: set[tuple[str, str]] = set()
+        for plant in plants:
+            plant_text = _definition_text(plant.definition())
+            settings = []
+            for ctrl in (setting.for_plant(plant) for setting in controllers):
+                if ctrl is not None:
+                    pair = (plant_text, _definition_text(ctrl.definition()))
+                    if pair not in seen:
+                        seen.add(pair)
+                        settings.append((ctrl, pair[1]))
+            self.pairs.append((plant, plant_text, settings))
+        self.n_runs = len(self.roads) * sum(len(settings) for _, _, settings in self.pairs)
+
+    def runs(self, stress: StressSpec) -> Iterator[RunSpec]:
+        stress_text = _definition_text([stress.component, stress.mode])
+        index = 0
+        for plant, plant_text, settings in self.pairs:
+            for road_text, road in self.roads:
+                for ctrl, ctrl_text in settings:
+                    text = f'{{"controller": {ctrl_text}, "plant": {plant_text}, "road": {road_text}, ' \
+                           f'"stress": {stress_text}}}'
+                    yield RunSpec(index, hashlib.blake2b(text.encode(), digest_size=10).hexdigest(), ctrl, plant,
+                                  road)
+                    index += 1
 
 
 # --- loading -----------------------------------------------------------------------------

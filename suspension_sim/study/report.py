@@ -14,6 +14,7 @@ from ..analysis import plots
 from ..analysis.metrics import METRIC_INFO
 from ..analysis.report import Report
 from .design import Study
+from .runs import STATUS_OK
 from .statistics import POOLED, paired_statistics, standing_significance
 from .tradeoff import (COMFORT, END_STOP_SHARE, HOLDING, PLANES, STROKE, classify, passive_families,
                        population_means)
@@ -210,13 +211,11 @@ def plot_fatigue(means: pd.DataFrame, component: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(max(8.0, 0.5 * len(pivot) + 3), 4.8))
     x = np.arange(len(pivot))
     width = 0.8 / max(1, len(pivot.columns))
+    values = plots.log_axis_values(pivot.to_numpy(dtype=float))
     for j, col in enumerate(pivot.columns):
-        ax.bar(x + j * width, pivot[col].to_numpy(), width, label=col)
+        ax.bar(x + j * width, values[:, j], width, label=col)
     ax.set_xticks(x + 0.4 - width / 2, pivot.index, rotation=75, fontsize=7)
-    values = pivot.to_numpy(dtype=float)
-    positive = np.any(np.isfinite(values) & (values > 0))
-    if positive:
-        ax.set_yscale("log")
+    positive = plots.set_log_scale(ax, "y", values)
     ax.set_ylabel("Miner damage per km [1/km]")
     ax.set_title(f"{component}: fatigue damage per km (mean over each road group; none where its roads are too "
                  "short for a per-km value)" + ("" if positive else ": no finite positive value to draw"), fontsize=9)
@@ -361,14 +360,27 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     Returns
     -------
     pathlib.Path
-        The Markdown report (the HTML lies beside it).
+        The Markdown report (the HTML lies beside it). Failed runs (``status`` not ``ok``) are listed
+        in their own section and take no part in any mean, verdict, statistic or figure.
     """
     out = Path(out_dir)
     figures = out / "figures"
-    standing, paired = report_tables(table)
+    ok = table["status"] == STATUS_OK if "status" in table.columns else pd.Series(True, index=table.index)
+    failed, table = table[~ok], table[ok]
     out.mkdir(parents=True, exist_ok=True)
-    paired.to_csv(out / "statistics.csv", index=False)
     rep = Report(f"Study {study.name}: controllers against the passive families")
+    if not failed.empty:
+        rep.heading("Failed runs")
+        rep.paragraph(f"{len(failed)} of {len(failed) + len(table)} runs stopped with an error and are left out of "
+                      "every mean, verdict, statistic and figure below (rows with status 'failed' in results.parquet):")
+        rep.table(["controller", "plant", "road", "error"],
+                  failed[["controller", "plant", "road", "error"]].values.tolist())
+    if table.empty:
+        rep.paragraph("No run gave results: nothing to compare.")
+        pd.DataFrame().to_csv(out / "statistics.csv", index=False)
+        return rep.write(out, "report")[0]
+    standing, paired = report_tables(table)
+    paired.to_csv(out / "statistics.csv", index=False)
     rep.heading("What ran")
     plants = ", ".join(dict.fromkeys(table["plant"]))
     roads_per_group = table.groupby("road_group", sort=False)["road"].nunique()

@@ -1,29 +1,39 @@
 """Results of a study on disk: one Parquet file per finished chunk, then one table.
 
 Rows reach the disk as chunks finish (written whole to a temporary name, then renamed,
-so a file is either complete or absent). Re-running a study reads the run keys already
-there and skips them: an interrupted study resumes. :meth:`ResultStore.consolidate`
-writes ``results.parquet`` and ``results.csv`` with exactly one row per run of the
-study, in the study's order, whatever order the chunks finished in.
+so a file is either complete or absent). Each chunk's name carries its row count and a
+hash of its bytes, so a chunk damaged later (a truncated copy, a flipped bit) is known as
+such, named, moved to ``chunks/damaged/`` and its runs recomputed, never read as rows.
+Re-running a study reads the run keys already there and skips them: an interrupted study
+resumes. :meth:`ResultStore.consolidate` writes ``results.parquet`` and ``results.csv``
+with exactly one row per run of the study, in the study's order, whatever order the
+chunks finished in.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import pandas as pd
 
 from ..analysis.metrics import METRIC_INFO
 from suspension_common.params import ParameterError
 from .design import Study
-from .runs import STRESS_COLUMNS
+from .runs import STATUS_OK, STRESS_COLUMNS
 
 #: Factor columns every study has, in table order; ``ctrl.*`` and ``scale.*`` follow.
 FACTOR_COLUMNS = ("run_key", "run_index", "controller", "strategy", "controller_preset", "current_a", "family",
                   "family_value", "passive", "plant", "plant_preset", "road", "road_group", "road_type", "road_class",
                   "bump", "speed_kph", "road_seed", "duration_s_planned")
-RESULT_COLUMNS = (*METRIC_INFO, "zeta_eq", "stress_component", *STRESS_COLUMNS)
+RESULT_COLUMNS = (*METRIC_INFO, "zeta_eq", "stress_component", *STRESS_COLUMNS, "status", "error")
+#: Suffix of the file beside results.parquet holding the hash of its bytes.
+HASH_SUFFIX = ".hash"
+#: Where damaged chunk files are moved (inside ``chunks/``), out of the way of every reader.
+DAMAGED_DIR = "damaged"
+#: Read errors of a damaged Parquet file (pyarrow's ArrowInvalid is a ValueError, a short read an OSError).
+_READ_ERRORS = (OSError, ValueError, KeyError, IndexError, TypeError)
 
 
 def column_order(columns: Sequence[str]) -> list[str]:
@@ -52,6 +62,8 @@ class ResultStore:
     ----------
     out_dir : str or pathlib.Path
         Output folder.
+    log : callable, optional
+        Called with the line naming each damaged chunk.
 
     Raises
     ------
@@ -59,9 +71,10 @@ class ResultStore:
         If the folder cannot be created.
     """
 
-    def __init__(self, out_dir: str | Path):
+    def __init__(self, out_dir: str | Path, log: Callable[[str], Any] = print):
         self.dir = Path(out_dir)
         self.chunks_dir = self.dir / "chunks"
+        self.log = log
         try:
             self.chunks_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -72,11 +85,47 @@ class ResultStore:
     def _chunk_files(self) -> list[Path]:
         return sorted(self.chunks_dir.glob("*.parquet"))
 
-    def finished_keys(self) -> set[str]:
-        """Run keys of every row already on disk (the runs a resumed study skips)."""
-        keys: set[str] = set()
+    def read_chunks(self, columns: Sequence[str] | None = None) -> list[pd.DataFrame]:
+        """Every intact chunk's rows; each damaged one is named in one log line and moved to ``chunks/damaged/``.
+
+        A chunk is intact when its bytes hash to the digest in its name and it holds the row count
+        in its name, each with a run key.
+
+        Parameters
+        ----------
+        columns : sequence of str, optional
+            Columns to keep (all: None).
+
+        Returns
+        -------
+        list of pandas.DataFrame
+            One frame per intact chunk.
+        """
+        frames = []
         for path in self._chunk_files():
-            keys.update(pd.read_parquet(path, columns=["run_key"])["run_key"])
+            try:
+                frame = _read_chunk(path)
+            except _ChunkDamaged as exc:
+                self._set_aside(path, str(exc))
+                continue
+            frames.append(frame if columns is None else frame[list(columns)])
+        return frames
+
+    def _set_aside(self, path: Path, why: str) -> None:
+        damaged = self.chunks_dir / DAMAGED_DIR
+        damaged.mkdir(exist_ok=True)
+        target = damaged / path.name
+        n = 1
+        while target.exists():       # the same chunk damaged again after a recompute
+            target, n = damaged / f"{path.stem}.{n}{path.suffix}", n + 1
+        os.replace(path, target)
+        self.log(f"[study] damaged chunk {path} ({why}): moved to {target}; its runs are recomputed")
+
+    def finished_keys(self) -> set[str]:
+        """Run keys of every row in an intact chunk (the runs a resumed study skips); damaged chunks are set aside."""
+        keys: set[str] = set()
+        for frame in self.read_chunks(["run_key"]):
+            keys.update(frame["run_key"])
         return keys
 
     def write_chunk(self, rows: Sequence[dict[str, Any]]) -> Path:
@@ -90,12 +139,12 @@ class ResultStore:
         Returns
         -------
         pathlib.Path
-            The chunk's Parquet file, ``chunks/<first run key>-<rows>.parquet``.
+            The chunk's Parquet file, ``chunks/<first run key>-<rows>-<hash of its bytes>.parquet``.
         """
         frame = pd.DataFrame(rows)
-        path = self.chunks_dir / f"{rows[0]['run_key']}-{len(rows)}.parquet"
-        tmp = path.with_name(path.name + ".tmp")
+        tmp = self.chunks_dir / f"{rows[0]['run_key']}-{len(rows)}.tmp"
         frame.to_parquet(tmp, index=False)
+        path = tmp.with_name(f"{tmp.stem}-{_digest(tmp.read_bytes())}.parquet")
         os.replace(tmp, path)
         return path
 
@@ -118,9 +167,11 @@ class ResultStore:
             If a run of ``study`` has no row yet.
         """
         index = {run.key: run.index for run in study.runs}
-        frames = [pd.read_parquet(p) for p in self._chunk_files()]
+        frames = self.read_chunks()
         table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["run_key"])
         table = table[table["run_key"].isin(index)].drop_duplicates("run_key")
+        if "status" not in table.columns:      # chunks from before failed rows: every row gave its numbers
+            table["status"], table["error"] = STATUS_OK, ""
         missing = len(index) - len(table)
         if missing:
             raise ParameterError(f"{self.dir}: {missing} of {len(index)} runs have no result yet; "
@@ -133,7 +184,7 @@ class ResultStore:
 
 
 def write_table(table: pd.DataFrame, stem: Path) -> None:
-    """``stem``.parquet and ``stem``.csv (floats with 17 digits: they read back exactly).
+    """``stem``.parquet (with the hash of its bytes in ``stem``.parquet.hash) and ``stem``.csv (floats with 17 digits).
 
     Each file is written to a temporary name and renamed, so it is either complete or absent.
 
@@ -149,7 +200,15 @@ def write_table(table: pd.DataFrame, stem: Path) -> None:
         path = stem.with_suffix(suffix)
         tmp = path.with_name(path.name + ".tmp")
         write(tmp)
+        if suffix == ".parquet":
+            _replace_text(path.with_name(path.name + HASH_SUFFIX), _digest(tmp.read_bytes()))
         os.replace(tmp, path)
+
+
+def _replace_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def load_results(out_dir: str | Path) -> pd.DataFrame:
@@ -169,9 +228,54 @@ def load_results(out_dir: str | Path) -> pd.DataFrame:
     Raises
     ------
     ParameterError
-        If the folder has no ``results.parquet``.
+        If the folder has no ``results.parquet``, or it is damaged (its bytes do not match the hash
+        :func:`write_table` wrote beside it, or it is unreadable).
     """
     path = Path(out_dir) / "results.parquet"
     if not path.is_file():
         raise ParameterError(f"{out_dir}: no results.parquet; run suspension_study with --out {out_dir} first")
-    return pd.read_parquet(path)
+    try:
+        digest = path.with_name(path.name + HASH_SUFFIX)
+        if digest.is_file() and digest.read_text().strip() != _digest(path.read_bytes()):    # no hash: older
+            raise ValueError(f"its bytes do not match {digest.name}")
+        return pd.read_parquet(path)
+    except _READ_ERRORS as exc:
+        raise ParameterError(f"{path} is damaged ({_one_line(exc)}); run suspension_study again with --out "
+                             f"{out_dir} to rebuild it from the chunks") from None
+
+
+class _ChunkDamaged(Exception):
+    """A chunk file that is not what its writer wrote (the message says how)."""
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.blake2b(data, digest_size=8).hexdigest()
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:200] or type(exc).__name__
+
+
+def _read_chunk(path: Path) -> pd.DataFrame:
+    """A chunk's rows, checked against the row count and byte hash in its name (:meth:`ResultStore.write_chunk`).
+
+    Raises
+    ------
+    _ChunkDamaged
+        If the name is not a chunk's, the bytes do not hash to its digest, the file is unreadable, or it
+        holds another number of rows or no run key.
+    """
+    parts = path.stem.split("-")
+    if len(parts) not in (2, 3) or not parts[1].isdigit():
+        raise _ChunkDamaged("not a chunk name <first run key>-<rows>-<hash>")
+    try:
+        data = path.read_bytes()
+        if len(parts) == 3 and _digest(data) != parts[2]:    # a chunk from before the hash: row count only
+            raise _ChunkDamaged(f"its {len(data)} bytes do not match the hash in its name")
+        frame = pd.read_parquet(path)
+        rows = len(frame["run_key"])
+    except _READ_ERRORS as exc:
+        raise _ChunkDamaged(f"unreadable: {_one_line(exc)}") from None
+    if rows != int(parts[1]) or frame["run_key"].isna().any():
+        raise _ChunkDamaged(f"{rows} rows where its name says {parts[1]}")
+    return frame
