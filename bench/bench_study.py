@@ -1,6 +1,14 @@
-"""Study execution speed: Dask scaling, Dask overhead, and the shipped MR trade-off study.
+"""Study execution speed: closed-loop runs in the batch, Dask scaling, Dask overhead, the shipped MR trade-off study.
 
-    .venv/bin/python bench/bench_study.py [--repeats 3] [--full]
+    .venv/bin/python bench/bench_study.py [--repeats 3] [--full] [--closed-loop-only]
+
+Closed loop (issue 31): 24 ISO C roads of 10 s at 60 km/h on sedan_mr, in process, each repetition
+timing, one after the other, the passive 1.25 A runs batched (open-loop lanes), the Mix-1 runs
+batched (closed-loop lanes, the compiled law in the loop), the same Mix-1 runs stepped one by one
+(run_offline, the path every law took before), and a mixed batch (lane i: road i, the i-th of the
+11 laws in turn); the trajectories alone and the study's result rows (trajectory, metrics,
+stress). Ratios to the passive batch of the same repetition, median and spread; goal: a
+closed-loop study run <= 1.5x a batched constant-current run.
 
 A mid-sized study (the MR study's six laws and an 11-current passive family on ISO C at 60 km/h,
 5 road seeds of 10 s: 105 runs, about half batched, half stepped) is executed, each time from
@@ -22,8 +30,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from suspension_ctrl.registry import STRATEGIES
 from suspension_sim.study import load_study, open_executor, run_study
 from suspension_sim.study.execution import execute_study
+from suspension_sim.study.runs import run_chunk, run_group, run_stepped
 
 STUDY = """study:
   ros__parameters:
@@ -35,6 +45,55 @@ STUDY = """study:
     roads:
       iso8608: {classes: [C], speeds_kph: [60.0], seeds: 5, duration_s: 10.0}
 """
+
+
+CLOSED_LOOP_STUDY = """study:
+  ros__parameters:
+    name: bench_closed_loop
+    controllers:
+      presets: [mix1, %s]
+      passive_currents_a: [1.25]
+    roads:
+      iso8608: {classes: [C], speeds_kph: [60.0], seeds: 24, duration_s: 10.0}
+""" % ", ".join(s for s in STRATEGIES if s not in ("passive", "mix1"))
+
+
+def closed_loop(repeats: int, folder: Path) -> None:
+    """Print the closed-loop batch against the passive batch on the same 24 roads (module docstring)."""
+    path = folder / "closed_loop.yaml"
+    path.write_text(CLOSED_LOOP_STUDY)
+    study = load_study(path)
+    passive = [run for run in study.runs if run.controller.is_constant]
+    by: dict[str, list] = {}
+    for run in study.runs:
+        if not run.controller.is_constant:
+            by.setdefault(run.controller.strategy, []).append(run)
+    laws = sorted(by)
+    mixed = [by[laws[i % len(laws)]][i] for i in range(len(passive))]     # lane i: road i, law i mod 11
+    cases = {"passive batched": lambda: run_group(passive), "mix1 batched": lambda: run_group(by["mix1"]),
+             "mix1 stepped": lambda: [run_stepped(r) for r in by["mix1"]],
+             "mixed laws batched": lambda: run_group(mixed)}
+    rows = {"passive batched": passive, "mix1 batched": by["mix1"], "mixed laws batched": mixed}
+    for case in cases.values():
+        case()                                                  # compile / load every kernel first
+    times: dict[str, list[float]] = {name: [] for name in [*cases, *(f"{n} + rows" for n in rows)]}
+    for _ in range(repeats):
+        for name, case in cases.items():
+            t0 = time.perf_counter()
+            case()
+            times[name].append(time.perf_counter() - t0)
+        for name, runs in rows.items():
+            t0 = time.perf_counter()
+            run_chunk(runs, study.stress)
+            times[f"{name} + rows"].append(time.perf_counter() - t0)
+    print(f"closed loop: 24 ISO C roads x 10 s, sedan_mr, in process, {repeats} repetitions")
+    for name, values in times.items():
+        base = times["passive batched + rows" if name.endswith("rows") else "passive batched"]
+        print(f"  {name:28s} {statistics.median(values) / 24 * 1e3:7.1f} ms per run; x passive batched: "
+              f"{spread([a / b for a, b in zip(values, base)])}")
+    ratio = statistics.median(a / b for a, b in zip(times["mix1 batched + rows"], times["passive batched + rows"]))
+    print(f"closed-loop study run / batched constant-current run: {ratio:.2f}   goal <= 1.5: "
+          f"{'met' if ratio <= 1.5 else 'NOT MET'}")
 
 
 def timed(study, executor) -> float:
@@ -71,8 +130,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--full", action="store_true", help="also run mr_tradeoff.yaml (a few minutes)")
+    ap.add_argument("--closed-loop-only", action="store_true", help="only the closed-loop comparison")
     args = ap.parse_args()
     tmp = tempfile.TemporaryDirectory()
+    closed_loop(args.repeats, Path(tmp.name))
+    if args.closed_loop_only:
+        return
     path = Path(tmp.name) / "bench.yaml"
     path.write_text(STUDY)
     study = load_study(path)

@@ -52,10 +52,19 @@ from suspension_sim.runner import run_offline
 from suspension_sim.scenario import load_scenario
 scenarios = [load_scenario(name) for name in sys.argv[1].split()]
 scenarios += [dataclasses.replace(scenarios[0], plant=plant) for plant in sys.argv[2].split()]
+from suspension_ctrl.law_kernels import warm_up
+from suspension_ctrl.registry import make_controller
+from suspension_sim.plant.batch import harmonic_road, simulate_batch
+from suspension_sim.plant.quarter_car import QuarterCarParams
+from suspension_sim.plant_factory import make_simulation
+warm_up()   # every control law's kernel (one signature serves them all)
+road = harmonic_road([0.01], [1.0])
 for scenario in scenarios:
     run_offline(scenario, lambda state: 0.0, duration_s=scenario.control_period_s)
-from suspension_ctrl.law_kernels import warm_up
-warm_up()   # every control law's kernel (one signature serves them all)
+    params = make_simulation(scenario).params
+    if isinstance(params, QuarterCarParams):    # the study batch: open loop and closed loop (laws in the loop)
+        simulate_batch(params, road, [0.0], 1e-3, 2, 2)
+        simulate_batch(params, road, None, 1e-3, 2, 2, controllers=[make_controller("passive", {}, 1e-3)])
 """
 
 

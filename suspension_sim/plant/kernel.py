@@ -5,6 +5,9 @@ on-disk cache (``cache=True``) is invalidated per source file, so a kernel that 
 njit functions from other modules could keep running stale machine code after an edit.
 The Python classes in springs.py, dampers.py, strut.py, tire.py wrap these functions
 and pack their parameters into the flat float array ``p`` indexed by the ``P_*`` slots.
+The one kernel that calls another module, the closed-loop batch (:func:`run_batch_closed_loop`,
+each lane's control law from :mod:`suspension_ctrl.law_kernels`), has a cache whose index is
+stamped with the source of both files (:func:`jit_stamped_with`).
 The force laws are inlined into the integrator (inline="always"): the per-call overhead
 would otherwise dominate the four RK4 stages.
 
@@ -39,10 +42,16 @@ model's spring, undamped here.
 from __future__ import annotations
 
 import functools
+import hashlib
+import inspect
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
+from numba.core import caching
+
+from suspension_ctrl import law_kernels
 
 # error_model="numpy": a float division by zero gives inf instead of raising; the raise is
 # a branch per division that keeps LLVM from vectorising the batched loop. Divisors are
@@ -421,6 +430,33 @@ def step(y, command_a, z_r_rows, stamps, i, p, table_e, table_t, substeps, h, ou
     return clamped
 
 
+@_inline
+def integrate_lanes(k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h):
+    """Control period k of every lane of a batch, command u[r] held: the RK4 substeps of :func:`advance_period`.
+
+    The innermost loop runs over the lanes (runs), so it vectorises (SIMD lanes are runs).
+    """
+    decay_half, decay_full = lag_decays(p, h)
+    for n in range(substeps):
+        for r in range(zs.shape[0]):
+            c = cur[r]
+            cur_mid, cur_end = lagged_currents(u[r], c, decay_half, decay_full)
+            zs[r], vs[r], zu[r], vu[r] = rk4_substep(
+                zs[r], vs[r], zu[r], vu[r], c, cur_mid, cur_end, z_r[r, k, 2 * n],
+                z_r[r, k, 2 * n + 1], z_r[r, k, 2 * n + 2], h, p, table_e, table_t)
+            cur[r] = cur_end
+
+
+@_inline
+def lane_end_sample(r, k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h, out):
+    """Lane r at the end of period k: its state flushed as :func:`advance_period` does, its sample into ``out``."""
+    zs[r], vs[r], zu[r], vu[r], cur[r] = flush_state(zs[r], vs[r], zu[r], vu[r], cur[r])
+    v_r = road_rates_mps(z_r[r, k, 2 * substeps - 2], z_r[r, k, 2 * substeps - 1],
+                         z_r[r, k, 2 * substeps], 1.0 / h)[2]
+    _evaluate_state(zs[r], vs[r], zu[r], vu[r], cur[r], u[r], z_r[r, k, 2 * substeps], v_r,
+                    p, table_e, table_t, out)
+
+
 @_jit(nogil=True)
 def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, record, clamps):
     """Run R independent runs side by side for n_steps control periods, in place.
@@ -433,7 +469,6 @@ def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, reco
     Releases the GIL (batch threads).
     """
     n_runs = y.shape[1]
-    decay_half, decay_full = lag_decays(p, h)
     lo, hi = p[P_CURRENT_MIN], p[P_CURRENT_MAX]
     zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
     u = np.empty(n_runs)
@@ -442,22 +477,80 @@ def run_batch(y, commands_a, z_r, p, table_e, table_t, substeps, h, fields, reco
         for r in range(n_runs):
             u[r], clamped = clamp_command(commands_a[r, k], lo, hi)
             clamps[r] += clamped
-        for n in range(substeps):
-            for r in range(n_runs):
-                c = cur[r]
-                cur_mid, cur_end = lagged_currents(u[r], c, decay_half, decay_full)
-                zs[r], vs[r], zu[r], vu[r] = rk4_substep(
-                    zs[r], vs[r], zu[r], vu[r], c, cur_mid, cur_end, z_r[r, k, 2 * n],
-                    z_r[r, k, 2 * n + 1], z_r[r, k, 2 * n + 2], h, p, table_e, table_t)
-                cur[r] = cur_end
+        integrate_lanes(k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h)
         for r in range(n_runs):
-            zs[r], vs[r], zu[r], vu[r], cur[r] = flush_state(zs[r], vs[r], zu[r], vu[r], cur[r])
-            v_r = road_rates_mps(z_r[r, k, 2 * substeps - 2], z_r[r, k, 2 * substeps - 1],
-                                 z_r[r, k, 2 * substeps], 1.0 / h)[2]
-            _evaluate_state(zs[r], vs[r], zu[r], vu[r], cur[r], u[r], z_r[r, k, 2 * substeps], v_r,
-                            p, table_e, table_t, out)
+            lane_end_sample(r, k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h, out)
             for f in range(fields.shape[0]):
                 record[r, f, k] = out[fields[f]]
+
+
+class _AlsoStampsModules:
+    """Mixin of a numba cache locator: the source stamp also covers the modules in ``digests``."""
+
+    digests: tuple[str, ...] = ()
+
+    def get_source_stamp(self):
+        return super().get_source_stamp(), self.digests
+
+
+def jit_stamped_with(*modules):
+    """``njit(nogil=True)`` with numba's disk cache, invalidated by an edit of this file or of ``modules``.
+
+    numba links the machine code of the njit functions a kernel calls into the kernel's cache
+    entry, but its index checks only the source file of the kernel: after an edit of a module
+    called from here the cache would go on serving the old code. The stamp of the index is
+    therefore numba's own (the hash of the kernel's file) paired with the SHA-256 of each of
+    ``modules``' source files, so an edit of either misses the cache. (Compiling the
+    closed-loop kernel once per process without the disk cache instead costs about a minute.)
+    """
+    digests = tuple(hashlib.sha256(Path(inspect.getfile(m)).read_bytes()).hexdigest() for m in modules)
+    locators = [type(cls.__name__, (_AlsoStampsModules, cls), {"digests": digests})
+                for cls in caching.CompileResultCacheImpl._locator_classes]
+    impl = type("StampedCacheImpl", (caching.CompileResultCacheImpl,), {"_locator_classes": locators})
+    cache = type("StampedFunctionCache", (caching.FunctionCache,), {"_impl_class": impl})
+
+    def decorate(py_func):
+        dispatcher = njit(nogil=True, error_model="numpy")(py_func)
+        dispatcher._cache = cache(py_func)      # what Dispatcher.enable_caching does, with the stamped index
+        return dispatcher
+    return decorate
+
+
+#: The sample slot that feeds each signal of a controller's measurement vector (law_kernels.MEAS_FIELDS[1:]).
+MEAS_ROW_SLOTS = np.array([OUT[f] for f in law_kernels.MEAS_FIELDS[1:]], dtype=np.int64)
+
+
+@jit_stamped_with(law_kernels)
+def run_batch_closed_loop(y, samples, law_ids, law_params, law_states, dt_s, true_motion, z_r, p, table_e, table_t,
+                          substeps, h, fields, record, clamps):
+    """:func:`run_batch` with each lane's command from its own controller, evaluated in the loop.
+
+    Each period k, lane r: its controller (:func:`suspension_ctrl.law_kernels.controller_step`
+    with ``law_ids[r]``, ``law_params[r]``, ``law_states[r]``, the state updated in place) reads
+    the measurement vector of the lane's current sample ``samples[r]`` (``dt_s[r]``, the true
+    motion only where ``true_motion[r]``), its current is clamped and held over the period, and
+    the sample at the period's end replaces ``samples[r]``: sample k -> controller -> advance, the
+    order of :func:`suspension_sim.runner.run_offline`, so a lane equals that run bit for bit.
+    ``samples`` (R, N_OUT) holds the samples at rest on entry. The controllers run one lane after
+    another; the plant keeps its SIMD loop over the lanes.
+    """
+    n_runs = y.shape[1]
+    lo, hi = p[P_CURRENT_MIN], p[P_CURRENT_MAX]
+    zs, vs, zu, vu, cur = y[0], y[1], y[2], y[3], y[4]
+    u = np.empty(n_runs)
+    meas = np.empty(law_kernels.N_MEAS)
+    law_out = np.empty(law_kernels.N_OUT_LAW)
+    for k in range(z_r.shape[1]):
+        for r in range(n_runs):
+            law_kernels.fill_measurements(samples[r], MEAS_ROW_SLOTS, dt_s[r], true_motion[r], meas)
+            law_kernels.controller_step(law_ids[r], law_params[r], law_states[r], meas, law_out)
+            u[r], clamped = clamp_command(law_out[law_kernels.OUT_CURRENT], lo, hi)
+            clamps[r] += clamped
+        integrate_lanes(k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h)
+        for r in range(n_runs):
+            lane_end_sample(r, k, u, zs, vs, zu, vu, cur, z_r, p, table_e, table_t, substeps, h, samples[r])
+            for f in range(fields.shape[0]):
+                record[r, f, k] = samples[r, fields[f]]
 
 
 # === FE corner plant (its model is in the module docstring) ===============================
@@ -589,3 +682,237 @@ def fe_step(y, command_a, z_r_rows, stamps, i, A, b_road, BG, P, S, m_row, geo, 
     _fe_evaluate(y, u, z_r_ends[substeps], P, m_row, geo, p, out)
     _write_stamp(out, stamps[i + 1])
     return clamped
+
+
+# === Vehicle: the 7-DOF ride model on four quarter-car corners (docs/vehicle.md) ==========
+#
+# Body heave z (at the CG, up), pitch theta (about the y axis, nose down positive) and roll
+# phi (about the x axis, left side up positive), ISO 8855 axes (x forward, y left, z up), all
+# small and from static equilibrium. Corner c sits at (x_c, y_c) from the CG; its body point
+# moves z - x_c theta + y_c phi. Each corner is the quarter car's corner, evaluated by the very
+# force function :func:`_forces` on the corner's own parameter row (spring, damper, tire,
+# stops, strut), so the code base keeps one force law of each kind. The anti-roll bar of an
+# axle pushes on the body at its left corner with -k (z_def,L - z_def,R) and on the right one
+# with the opposite (k: the bar's rate at one wheel with the other held). Imposed handling
+# accelerations a_x, a_y act on the body as the moments of its inertial force about the
+# ground (roll and pitch axes at ground level): pitch -m a_x h, roll +m a_y h.
+
+# --- slots of the vehicle parameter array ``pv``; the corners' rows are ``pc`` (4, N_PARAMS) ---
+V_BODY_MASS = 0
+V_PITCH_INERTIA = 1
+V_ROLL_INERTIA = 2
+V_CG_HEIGHT = 3
+V_CORNER_X = 4          # 4 slots, FL FR RL RR: corner ahead of the CG [m]
+V_CORNER_Y = 8          # 4 slots: corner left of the CG [m]
+V_ARB_FRONT = 12        # anti-roll bar rates [N/m] (see above)
+V_ARB_REAR = 13
+N_VEHICLE_PARAMS = 14
+N_CORNERS = 4
+#: Generalised coordinates q: heave [m], pitch [rad], roll [rad], the four z_u [m].
+N_VEHICLE_DOF = 7
+#: State y = [q (7), q' (7), effective current of each corner (4)].
+VY_CURRENT = 2 * N_VEHICLE_DOF
+N_VEHICLE_STATE = VY_CURRENT + N_CORNERS
+#: Rows of one period's input block (each 2*substeps+1 stage values): road FL FR RL RR, a_x, a_y.
+VI_AX = 4
+VI_AY = 5
+N_VEHICLE_INPUTS = 6
+#: The body block of a vehicle sample; four corner blocks in the quarter car's OUT_FIELDS layout follow.
+VEHICLE_BODY_FIELDS = (
+    "seq", "t_s", "x_m", "speed_mps", "heave_m", "heave_rate_mps", "heave_acc_mps2", "pitch_rad",
+    "pitch_rate_radps", "pitch_acc_radps2", "roll_rad", "roll_rate_radps", "roll_acc_radps2",
+    "a_x_mps2", "a_y_mps2", "arb_front_n", "arb_rear_n",
+)
+N_VEHICLE_BODY = len(VEHICLE_BODY_FIELDS)
+N_VEHICLE_OUT = N_VEHICLE_BODY + N_CORNERS * N_OUT
+_VB_AX = VEHICLE_BODY_FIELDS.index("a_x_mps2")
+# rows of the work array (vehicle_work): stage q, stage q', accelerations, the RK4 sums, currents
+# (start, middle, end), road heights and rates at the substep's three stage times, applied commands,
+# the current lag's decays over half and whole substeps
+_W_Q, _W_V, _W_ACC, _W_SQ, _W_SV, _W_CUR, _W_ZR, _W_VR, _W_U, _W_DECAY = 0, 1, 2, 3, 4, 5, 8, 11, 14, 15
+N_VEHICLE_WORK = 17
+#: Columns of the per-corner force array: spring, damper, tire, chassis (with the bar), body z, body z'.
+N_CORNER_FORCES = 6
+
+
+def vehicle_work() -> tuple[np.ndarray, np.ndarray]:
+    """Scratch arrays (work, corner forces) for :func:`vehicle_step` / :func:`vehicle_evaluate`."""
+    return np.zeros((N_VEHICLE_WORK, N_VEHICLE_DOF)), np.zeros((N_CORNERS, N_CORNER_FORCES))
+
+
+@_jit()
+def vehicle_accelerations(q, qd, cur, zr, vr, ax, ay, pv, pc, acc, f):
+    """Accelerations of q into ``acc``, corner forces into ``f``; returns the front and rear bar forces.
+
+    A call, not inlined: the RK4 stages and the samples share one compiled copy (inlining it
+    seven times made the first compile minutes long for no measurable speed).
+    Moments sum the left and right corners of an axle first, so a symmetric car on a
+    symmetric input has exactly zero roll moment (y_R = -y_L, F_R = F_L to the bit).
+    """
+    for c in range(N_CORNERS):
+        xc = pv[V_CORNER_X + c]
+        yc = pv[V_CORNER_Y + c]
+        zb = q[0] - xc * q[1] + yc * q[2]
+        vb = qd[0] - xc * qd[1] + yc * qd[2]
+        _, _, spring, damper, tire, chassis = _forces(zb, vb, q[3 + c], qd[3 + c], cur[c], zr[c], vr[c], pc[c],
+                                                      None, None)
+        f[c, 0] = spring
+        f[c, 1] = damper
+        f[c, 2] = tire
+        f[c, 3] = chassis
+        f[c, 4] = zb
+        f[c, 5] = vb
+    bar_front = pv[V_ARB_FRONT] * ((f[0, 4] - q[3]) - (f[1, 4] - q[4]))
+    bar_rear = pv[V_ARB_REAR] * ((f[2, 4] - q[5]) - (f[3, 4] - q[6]))
+    f[0, 3] -= bar_front
+    f[1, 3] += bar_front
+    f[2, 3] -= bar_rear
+    f[3, 3] += bar_rear
+    m = pv[V_BODY_MASS]
+    f0, f1, f2, f3 = f[0, 3], f[1, 3], f[2, 3], f[3, 3]
+    x = V_CORNER_X
+    y = V_CORNER_Y
+    acc[0] = ((f0 + f1) + (f2 + f3)) * (1.0 / m)
+    pitch_moment = -((pv[x] * f0 + pv[x + 1] * f1) + (pv[x + 2] * f2 + pv[x + 3] * f3)) - m * ax * pv[V_CG_HEIGHT]
+    roll_moment = ((pv[y] * f0 + pv[y + 1] * f1) + (pv[y + 2] * f2 + pv[y + 3] * f3)) + m * ay * pv[V_CG_HEIGHT]
+    acc[1] = pitch_moment * (1.0 / pv[V_PITCH_INERTIA])
+    acc[2] = roll_moment * (1.0 / pv[V_ROLL_INERTIA])
+    for c in range(N_CORNERS):
+        acc[3 + c] = (f[c, 2] - f[c, 3]) * (1.0 / pc[c, P_UNSPRUNG_MASS])
+    return bar_front, bar_rear
+
+
+@_inline
+def _vehicle_stage(w, stage, cur_row, ax, ay, pv, pc, f):
+    """Accelerations at the stage state (w rows _W_Q, _W_V) with the inputs of stage time ``stage`` (0, 1, 2)."""
+    vehicle_accelerations(w[_W_Q], w[_W_V], w[cur_row], w[_W_ZR + stage], w[_W_VR + stage], ax, ay, pv, pc,
+                    w[_W_ACC], f)
+
+
+@_inline
+def _vehicle_next_stage(y, w, weight, step):
+    """Add the stage's rates times ``weight`` to the RK4 sums; the next stage's state is y + step * rates."""
+    q, v = y[:N_VEHICLE_DOF], y[N_VEHICLE_DOF:VY_CURRENT]
+    qs, vs, acc, sq, sv = w[_W_Q], w[_W_V], w[_W_ACC], w[_W_SQ], w[_W_SV]
+    for j in range(N_VEHICLE_DOF):
+        sq[j] += weight * vs[j]
+        sv[j] += weight * acc[j]
+        qs[j] = q[j] + step * vs[j]
+        vs[j] = v[j] + step * acc[j]
+
+
+@_inline
+def _vehicle_rk4_substep(y, w, rows, n, h, pv, pc, f):
+    """One classic RK4 step of size h on [q, q'], the same stage formulas as :func:`rk4_substep`.
+
+    The sums start at 0, so 0 + 1 x k1 + 2 x k2 + 2 x k3 adds in the quarter car's order.
+    Road heights, rates and the lagged currents of the substep are in ``w`` already.
+    """
+    q, v = y[:N_VEHICLE_DOF], y[N_VEHICLE_DOF:VY_CURRENT]
+    vs, acc, sq, sv = w[_W_V], w[_W_ACC], w[_W_SQ], w[_W_SV]
+    for j in range(N_VEHICLE_DOF):
+        w[_W_Q, j] = q[j]
+        vs[j] = v[j]
+        sq[j] = 0.0
+        sv[j] = 0.0
+    hh = 0.5 * h
+    _vehicle_stage(w, 0, _W_CUR, rows[VI_AX, 2 * n], rows[VI_AY, 2 * n], pv, pc, f)
+    _vehicle_next_stage(y, w, 1.0, hh)
+    _vehicle_stage(w, 1, _W_CUR + 1, rows[VI_AX, 2 * n + 1], rows[VI_AY, 2 * n + 1], pv, pc, f)
+    _vehicle_next_stage(y, w, 2.0, hh)
+    _vehicle_stage(w, 1, _W_CUR + 1, rows[VI_AX, 2 * n + 1], rows[VI_AY, 2 * n + 1], pv, pc, f)
+    _vehicle_next_stage(y, w, 2.0, h)
+    _vehicle_stage(w, 2, _W_CUR + 2, rows[VI_AX, 2 * n + 2], rows[VI_AY, 2 * n + 2], pv, pc, f)
+    wt = h / 6.0
+    for j in range(N_VEHICLE_DOF):
+        q[j] = q[j] + wt * (sq[j] + vs[j])
+        v[j] = v[j] + wt * (sv[j] + acc[j])
+
+
+@_inline
+def _vehicle_road(w, rows, n, inv_h):
+    """Road heights and rates of every corner at the three stage times of substep n into ``w``."""
+    for c in range(N_CORNERS):
+        zr0, zr_mid, zr1 = rows[c, 2 * n], rows[c, 2 * n + 1], rows[c, 2 * n + 2]
+        vr0, vr_mid, vr1 = road_rates_mps(zr0, zr_mid, zr1, inv_h)
+        w[_W_ZR, c], w[_W_ZR + 1, c], w[_W_ZR + 2, c] = zr0, zr_mid, zr1
+        w[_W_VR, c], w[_W_VR + 1, c], w[_W_VR + 2, c] = vr0, vr_mid, vr1
+
+
+@_jit()
+def vehicle_advance_period(y, rows, pv, pc, substeps, h, w, f):
+    """Integrate one control period in place with the applied commands in w[_W_U].
+
+    ``substeps`` RK4 steps of size h; each corner's current lag solved exactly (its own tau).
+    """
+    inv_h = 1.0 / h
+    cur = y[VY_CURRENT:]
+    for c in range(N_CORNERS):
+        w[_W_DECAY, c], w[_W_DECAY + 1, c] = lag_decays(pc[c], h)
+    for n in range(substeps):
+        for c in range(N_CORNERS):
+            cur_mid, cur_end = lagged_currents(w[_W_U, c], cur[c], w[_W_DECAY, c], w[_W_DECAY + 1, c])
+            w[_W_CUR, c], w[_W_CUR + 1, c], w[_W_CUR + 2, c] = cur[c], cur_mid, cur_end
+        _vehicle_road(w, rows, n, inv_h)
+        _vehicle_rk4_substep(y, w, rows, n, h, pv, pc, f)
+        for c in range(N_CORNERS):
+            cur[c] = w[_W_CUR + 2, c]
+    for j in range(N_VEHICLE_STATE):
+        y[j] = flush_tiny(y[j])
+
+
+@_inline
+def _vehicle_sample(y, rows, col, stage, pv, pc, w, f, stamp, out):
+    """Fill ``out`` (body block, four corner blocks) for state y; road from w's ``stage`` at rows column col."""
+    q, v, cur = y[:N_VEHICLE_DOF], y[N_VEHICLE_DOF:VY_CURRENT], y[VY_CURRENT:]
+    acc = w[_W_ACC]
+    bar_front, bar_rear = vehicle_accelerations(q, v, cur, w[_W_ZR + stage], w[_W_VR + stage], rows[VI_AX, col],
+                                          rows[VI_AY, col], pv, pc, acc, f)
+    for j in range(4):      # seq, t_s, x_m, speed_mps lead the body block (_write_stamp writes the corner layout)
+        out[j] = stamp[j]
+    for j in range(3):
+        out[4 + 3 * j] = q[j]
+        out[5 + 3 * j] = v[j]
+        out[6 + 3 * j] = acc[j]
+    out[_VB_AX] = rows[VI_AX, col]
+    out[_VB_AX + 1] = rows[VI_AY, col]
+    out[_VB_AX + 2] = bar_front
+    out[_VB_AX + 3] = bar_rear
+    for c in range(N_CORNERS):
+        xc = pv[V_CORNER_X + c]
+        yc = pv[V_CORNER_Y + c]
+        block = out[N_VEHICLE_BODY + c * N_OUT:N_VEHICLE_BODY + (c + 1) * N_OUT]
+        zb = f[c, 4]
+        _write_sample(block, zb, f[c, 5], acc[0] - xc * acc[1] + yc * acc[2], q[3 + c], v[3 + c], acc[3 + c],
+                      w[_W_ZR + stage, c], f[c, 0], f[c, 1], f[c, 2], f[c, 3], cur[c], w[_W_U, c],
+                      zb - q[3 + c], pc[c])
+        _write_stamp(block, stamp)
+
+
+@_jit()
+def vehicle_evaluate(y, commands_a, rows_block, stamps, i, pv, pc, substeps, h, w, f, out):
+    """Fill ``out`` with the sample of state y at the start of period i of the block."""
+    rows = rows_block[i]
+    for c in range(N_CORNERS):
+        w[_W_U, c] = commands_a[c]
+    _vehicle_road(w, rows, 0, 1.0 / h)
+    _vehicle_sample(y, rows, 0, 0, pv, pc, w, f, stamps[i], out)
+
+
+@_jit()
+def vehicle_step(y, commands_a, rows_block, stamps, i, pv, pc, substeps, h, w, f, out):
+    """Period i of the block with the four commands (FL FR RL RR), then the sample at its end.
+
+    Returns how many commands had to be clamped (each corner to its own damper's range).
+    """
+    clamped = 0
+    for c in range(N_CORNERS):
+        u, k = clamp_command(commands_a[c], pc[c, P_CURRENT_MIN], pc[c, P_CURRENT_MAX])
+        w[_W_U, c] = u
+        clamped += k
+    rows = rows_block[i]
+    vehicle_advance_period(y, rows, pv, pc, substeps, h, w, f)
+    _vehicle_road(w, rows, substeps - 1, 1.0 / h)
+    _vehicle_sample(y, rows, 2 * substeps, 2, pv, pc, w, f, stamps[i + 1], out)
+    return clamped
+

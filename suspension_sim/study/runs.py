@@ -1,10 +1,12 @@
 """Executing study runs: a chunk of :class:`RunSpec` -> one result row per run.
 
 This is what a Dask task (or the in-process executor) calls; it needs nothing but the
-runs themselves. The passive members (constant currents, linear and valved dampers) of a
-quarter-car plant go through the batched SIMD plant (:func:`simulate_batch`), every other
-run through the stepped loop of :func:`run_offline`; both give the same numbers for the
-same run, bit for bit, so a row never depends on how the runs were chunked.
+runs themselves. Every run of a quarter-car plant goes through the batched SIMD plant
+(:func:`simulate_batch`): the passive members (constant currents, linear and valved
+dampers) as open-loop lanes, the control laws as closed-loop lanes, each lane's compiled
+law evaluated in the loop; the runs of an FE corner go through the stepped loop of
+:func:`run_offline`. Batched and stepped give the same numbers for the same run, bit for
+bit, so a row never depends on how the runs were chunked or grouped.
 """
 from __future__ import annotations
 
@@ -14,18 +16,20 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from suspension_ctrl.failsafe import Controller
 from suspension_ctrl.registry import make_controller
 from ..analysis.equivalent_damping import equivalent_damping_ratio
 from ..analysis.metrics import compute_metrics
 from ..analysis.scenario_matrix import metric_references
 from ..plant import kernel
 from ..plant.batch import MAX_GROUP_RUNS, simulate_batch
+from ..nonfinite import check_finite_record
 from ..plant.quarter_car import QuarterCarParams, road_time_grid
 from ..runner import Trajectory, run_offline
 from ..simulation import Simulation, sample_stamps
 from ..stress.component import load_component
 from ..stress.postprocess import analyse
-from .design import RunSpec, StressSpec, definition_digest
+from .design import ControllerSetting, RunSpec, StressSpec, definition_digest
 
 #: Result columns after the factors: the stress and fatigue summary of the study's component, each the named
 #: attribute of its critical :class:`.stress.postprocess.PointSummary` (damage per km NaN where the run is an event).
@@ -33,6 +37,8 @@ STRESS_COLUMNS = {"peak_von_mises_pa": "peak_von_mises_pa", "safety_factor_yield
                   "dynamic_load_factor": "dynamic_load_factor", "fatigue_damage_per_event": "damage",
                   "fatigue_damage_per_km": "damage_per_km"}
 _STAMP_COLUMNS = [kernel.OUT[f] for f in kernel.STAMP_FIELDS]
+#: ``status`` of a row: the run gave its numbers, or it stopped with a ParameterError (its ``error`` says why).
+STATUS_OK, STATUS_FAILED = "ok", "failed"
 
 
 def plant_of(run: RunSpec):
@@ -58,7 +64,7 @@ def _component(name: str):
 
 
 def batchable(run: RunSpec) -> bool:
-    """A passive member (constant command) on a quarter car: the batched plant can run it.
+    """A run on a quarter car (a passive member or a control law): the batched plant can run it.
 
     Parameters
     ----------
@@ -68,21 +74,28 @@ def batchable(run: RunSpec) -> bool:
     Returns
     -------
     bool
-        Whether :func:`run_constant_group` can run it.
+        Whether :func:`run_group` can run it.
     """
-    return run.controller.is_constant and isinstance(plant_of(run), QuarterCarParams)
+    return isinstance(plant_of(run), QuarterCarParams)
 
 
-def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
-    """Trajectories of passive runs of one quarter-car plant and one timing, as lanes of the batched plant.
+def controller_of(setting: ControllerSetting) -> Controller:
+    """A fresh controller of a law's setting (not a constant one), as both the batch and the stepped loop build it."""
+    return make_controller(setting.strategy, dict(setting.params), setting.control_period_s)
 
-    Lanes on the same road share its heights. The numbers equal those of :func:`run_stepped`, bit for bit.
+
+def run_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
+    """Trajectories of runs of one quarter-car plant and one timing, as lanes of the batched plant.
+
+    Passive members run as open-loop lanes, control laws as closed-loop lanes (their compiled law in
+    the loop); lanes on the same road share its heights. The numbers equal those of
+    :func:`run_stepped`, bit for bit.
 
     Parameters
     ----------
     runs : sequence of RunSpec
         Batchable runs (:func:`batchable`) of one effective plant (damper included), control period,
-        substep count and duration, as :func:`batch_groups` forms them.
+        substep count and duration, all passive or all laws, as :func:`batch_groups` forms them.
 
     Returns
     -------
@@ -108,8 +121,12 @@ def run_constant_group(runs: Sequence[RunSpec]) -> list[Trajectory]:
             cache["key"], cache["z"] = key, sim.road.height_m(sim.speed.distance_m(t))
         return cache["z"]
 
-    out = simulate_batch(params, heights, [run.controller.command_a for run in runs], dt, substeps, n,
-                         fields=kernel.OUT_FIELDS, workers=1)
+    if runs[0].controller.is_constant:
+        commands = {"currents_a": [run.controller.command_a for run in runs]}
+    else:
+        commands = {"currents_a": None, "controllers": [controller_of(run.controller) for run in runs]}
+    out = simulate_batch(params, heights, control_period_s=dt, substeps=substeps, n_steps=n,
+                         fields=kernel.OUT_FIELDS, workers=1, check_finite=False, **commands)
     t_grid = road_time_grid(0, n, dt, substeps)
     trajectories = []
     for lane, (run, sim) in enumerate(zip(runs, lane_sims)):
@@ -140,34 +157,23 @@ def run_stepped(run: RunSpec) -> Trajectory:
         current_a = c.command_a
         controller = lambda sample: current_a      # noqa: E731
     else:
-        controller = make_controller(c.strategy, dict(c.params), c.control_period_s)
+        controller = controller_of(c)
     return run_offline(run.scenario, controller, params=plant_of(run))
 
 
-def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, Any]:
-    """The run's factors, every metric of :func:`compute_metrics`, ``zeta_eq`` and the stress summary.
+def factor_row(run: RunSpec) -> dict[str, Any]:
+    """The run's factor columns: :data:`.store.FACTOR_COLUMNS` and its ``ctrl.*`` and ``scale.*`` factors.
 
     Parameters
     ----------
     run : RunSpec
         The run.
-    traj : Trajectory
-        Its trajectory.
-    stress : StressSpec
-        Component and mode of the stress summary.
 
     Returns
     -------
     dict of str to object
-        One result row: the factor columns of :data:`.store.FACTOR_COLUMNS` (``speed_kph`` in km/h;
-        ``family``, ``family_value``, ``passive`` of a passive member), ``ctrl.*`` and ``scale.*``
-        factors, the metrics of :data:`.metrics.METRIC_INFO`, ``zeta_eq`` (the run's energy-equivalent
-        damping ratio, :func:`.equivalent_damping.equivalent_damping_ratio`; NaN on an FE corner),
-        ``stress_component`` and :data:`STRESS_COLUMNS` (``peak_von_mises_pa`` in Pa,
-        ``fatigue_damage_per_event`` per run, ``fatigue_damage_per_km`` in 1/km where the run stands for a road
-        (:func:`.stress.postprocess.damage_basis_of`, else NaN), the others dimensionless).
+        ``speed_kph`` in km/h; ``family``, ``family_value``, ``passive`` of a passive member.
     """
-    params = plant_of(run)
     sc = run.scenario
     c = run.controller
     row: dict[str, Any] = {
@@ -183,13 +189,67 @@ def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, 
     }
     row.update({f"ctrl.{k}": _scalar(v) for k, v in c.factors})
     row.update({f"scale.{k}": v for k, v in run.plant.scales})
+    return row
+
+
+def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, Any]:
+    """The run's factors, every metric of :func:`compute_metrics`, ``zeta_eq``, the stress summary, status ``ok``.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run.
+    traj : Trajectory
+        Its trajectory.
+    stress : StressSpec
+        Component and mode of the stress summary.
+
+    Returns
+    -------
+    dict of str to object
+        One result row: :func:`factor_row`, the metrics of :data:`.metrics.METRIC_INFO`, ``zeta_eq`` (the run's
+        energy-equivalent damping ratio, :func:`.equivalent_damping.equivalent_damping_ratio`; NaN on an FE
+        corner), ``stress_component`` and :data:`STRESS_COLUMNS` (``peak_von_mises_pa`` in Pa,
+        ``fatigue_damage_per_event`` per run, ``fatigue_damage_per_km`` in 1/km where the run stands for a road
+        (:func:`.stress.postprocess.damage_basis_of`, else NaN), the others dimensionless), ``status`` ``"ok"``
+        and an empty ``error``.
+
+    Raises
+    ------
+    NonFiniteStateError
+        If the trajectory holds a non-finite plant state (whichever path produced it).
+    """
+    params = plant_of(run)
+    sc = run.scenario
+    check_finite_record(np.column_stack([traj[f] for f in kernel.OUT_FIELDS]), kernel.OUT_FIELDS,
+                        f"{run.controller.label} on {run.plant.label}, {sc.name}", sc.control_period_s)
+    row = factor_row(run)
     row.update(compute_metrics(traj.columns, **metric_references(params)))
     row["zeta_eq"] = (equivalent_damping_ratio(traj.columns, params) if isinstance(params, QuarterCarParams)
                       else math.nan)      # defined on the quarter car's body mode
     critical = analyse(_component(stress.component), traj.columns, stress.mode).critical
     row["stress_component"] = stress.component
     row.update({name: float(getattr(critical, attribute)) for name, attribute in STRESS_COLUMNS.items()})
+    row.update(status=STATUS_OK, error="")
     return row
+
+
+def failed_row(run: RunSpec, error: BaseException) -> dict[str, Any]:
+    """The row of a run that stopped with a :class:`ParameterError`: its factors, status ``failed``, the error.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run.
+    error : BaseException
+        What it stopped with (e.g. :class:`~suspension_sim.nonfinite.NonFiniteStateError`).
+
+    Returns
+    -------
+    dict of str to object
+        :func:`factor_row` with ``status`` ``"failed"`` and ``error`` the message on one line; no metric.
+    """
+    return {**factor_row(run), "status": STATUS_FAILED, "error": " ".join(str(error).split())}
 
 
 def _scalar(value: Any) -> Any:
@@ -212,18 +272,30 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
     list of dict
         One :func:`result_row` per run.
     """
-    trajectories: dict[int, Trajectory] = {}
-    constant = [run for run in runs if batchable(run)]
-    for group in batch_groups(constant):
-        trajectories.update(zip((run.index for run in group), run_constant_group(group)))
-    for run in runs:
-        if run.index not in trajectories:
-            trajectories[run.index] = run_stepped(run)
-    return [result_row(run, trajectories.pop(run.index), stress) for run in runs]
+    return [result_row(run, traj, stress) for run, traj in zip(runs, trajectories(runs))]
+
+
+def trajectories(runs: Sequence[RunSpec]) -> list[Trajectory]:
+    """The runs' trajectories, in order: the batchable ones batched (:func:`run_group`), the rest stepped.
+
+    Parameters
+    ----------
+    runs : sequence of RunSpec
+        Any runs (their ``index`` need not be unique, as in a tuning population).
+
+    Returns
+    -------
+    list of Trajectory
+        One per run, the same numbers as :func:`run_stepped` of each, bit for bit.
+    """
+    batched: dict[int, Trajectory] = {}
+    for group in batch_groups(run for run in runs if batchable(run)):
+        batched.update(zip(map(id, group), run_group(group)))
+    return [batched.pop(id(run)) if id(run) in batched else run_stepped(run) for run in runs]
 
 
 def batch_groups(runs: Iterable[RunSpec], size: int = MAX_GROUP_RUNS) -> list[list[RunSpec]]:
-    """Runs that can share one batched call: same effective plant (damper included) and timing, at most ``size``.
+    """Runs that can share one batched call: same effective plant (damper included), timing and kind, at most ``size``.
 
     Parameters
     ----------
@@ -235,11 +307,13 @@ def batch_groups(runs: Iterable[RunSpec], size: int = MAX_GROUP_RUNS) -> list[li
     Returns
     -------
     list of list of RunSpec
-        Groups of one plant definition, control period, substep count and step count, runs in input order.
+        Groups of one plant definition, control period, substep count and step count, either passive (open-loop
+        lanes) or control laws (closed-loop lanes), runs in input order.
     """
     groups: dict[tuple, list[RunSpec]] = {}
     for run in runs:
         sc = run.scenario
-        key = (definition_digest(run.effective_plant.definition()), sc.control_period_s, sc.substeps, sc.n_steps)
+        key = (definition_digest(run.effective_plant.definition()), sc.control_period_s, sc.substeps, sc.n_steps,
+               run.controller.is_constant)
         groups.setdefault(key, []).append(run)
     return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]

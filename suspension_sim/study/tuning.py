@@ -35,7 +35,7 @@ from suspension_ctrl.registry import LAWS, make_controller
 from ..analysis.metrics import compute_metrics
 from ..analysis.scenario_matrix import metric_references
 from .design import ControllerSetting, PlantVariant, RoadCase, RunSpec, TuningSpec
-from .runs import plant_of, run_stepped
+from .runs import plant_of, trajectories
 
 #: Penalty per unit of relative stroke-usage excess: large against costs of order 1.
 STROKE_PENALTY = 10.0
@@ -161,7 +161,7 @@ class Objective:
         """
         runs = [RunSpec(0, "", setting, self.plant, road) for road in self.roads]
         references = metric_references(plant_of(runs[0]))     # one plant for the population
-        rows = [compute_metrics(run_stepped(run).columns, **references) for run in runs]
+        rows = [compute_metrics(t.columns, **references) for t in trajectories(runs)]   # the population batched
         return {m: float(np.mean([r[m] for r in rows])) for m in (*self.spec.weights, "stroke_usage")}
 
     def __call__(self, x: np.ndarray) -> dict[str, float]:
