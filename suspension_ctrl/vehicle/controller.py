@@ -35,6 +35,7 @@ import numpy as np
 from suspension_common.params import (ParameterError, ParamSpec, check_choice, check_positive, flatten,
                                       load_params_file, resolve_config_file, unknown_names_message, validate_all)
 
+from ..body_motion import SPECS as BODY_SPECS
 from ..ecu_model import PRESET, SPECS as ECU_SPECS, corner_model
 from ..failsafe import Controller
 from ..filters import band_limited_integrator
@@ -49,7 +50,6 @@ VEHICLE_STRATEGIES = ("passive", "corner", "modal_skyhook")
 #: What the modal ECU reads: three body accelerometers, four deflection sensors (and rates), a_x and a_y.
 VEHICLE_SIGNALS = (("fl_a_s_mps2", "fr_a_s_mps2", "rl_a_s_mps2") + tuple(f"{c}_z_def_m" for c in CORNERS)
                    + tuple(f"{c}_v_def_mps" for c in CORNERS) + ("a_x_mps2", "a_y_mps2"))
-_ACCELEROMETERS = VEHICLE_SIGNALS[:3]
 
 # Modal gains: defaults are the sedan's per-corner continuous Skyhook at zeta 1 (c = 2 sqrt(k_w m_s) =
 # 8468 N s/m at each corner at (+-1.4, +-0.775) m) seen as modes: 4 c, c sum x^2, c sum y^2.
@@ -64,14 +64,15 @@ MODAL_SPECS = (
               "predicted from a_x_mps2, a_y_mps2, as a fraction of that corner's load change (0: off)", min=0.0,
               max=100.0),
 )
-VEHICLE_NODE_SPECS = (
-    ParamSpec("strategy", "passive", "vehicle control strategy; may be changed while running",
-              choices=VEHICLE_STRATEGIES),
-    ParamSpec("corner_strategy", "continuous_skyhook", "strategy corner: the quarter-car law at every corner",
-              choices=CORNER_STRATEGIES),
-    CORNER_NODE_SPECS[1],
-)
-_OWN = {s.name for s in GEOMETRY_SPECS + MODAL_SPECS} | {"corner_strategy"}
+STRATEGY_SPEC = ParamSpec("strategy", "passive", "vehicle control strategy; may be changed while running",
+                          choices=VEHICLE_STRATEGIES)
+CORNER_STRATEGY_SPEC = ParamSpec("corner_strategy", "continuous_skyhook",
+                                 "strategy corner: the quarter-car law at every corner", choices=CORNER_STRATEGIES)
+_PERIOD_SPEC = next(s for s in CORNER_NODE_SPECS if s.name == "control_period_s")
+#: Node-level parameters of a vehicle preset: the strategy and the control period.
+VEHICLE_NODE_SPECS = (STRATEGY_SPEC, CORNER_STRATEGY_SPEC, _PERIOD_SPEC)
+_OWN_SPECS = GEOMETRY_SPECS + MODAL_SPECS + (CORNER_STRATEGY_SPEC,)
+_OWN = {s.name for s in _OWN_SPECS}
 
 
 def vehicle_controller_specs() -> tuple[ParamSpec, ...]:
@@ -98,14 +99,16 @@ class VehicleController:
         nan_slot = len(field_names)
         columns = np.array([index.get(s, nan_slot) for s in self.signals], dtype=np.intp)
         read = self._reader(dict(zip(self.signals, range(len(self.signals)))))
+        if nan_slot not in columns:
+            return lambda values: read(np.asarray(values, dtype=float)[columns])
 
         def step(values: np.ndarray) -> np.ndarray:
-            x = np.append(np.asarray(values, dtype=float), math.nan)[columns] if columns.size else columns
-            return read(x)
+            return read(np.append(np.asarray(values, dtype=float), math.nan)[columns])
 
         return step
 
     def _reader(self, slot: Mapping[str, int]) -> Callable[[np.ndarray], np.ndarray]:
+        """``read(x) -> currents`` for x the signals in :attr:`signals` order; ``slot``: signal -> its index in x."""
         raise NotImplementedError
 
     def _corner_outputs(self, measurements: Sequence[Measurements]) -> np.ndarray:
@@ -120,8 +123,7 @@ class CornerVehicleController(VehicleController):
     """A quarter-car law at every corner, each on its own corner's signals (``passive`` and ``corner``)."""
 
     def __init__(self, name: str, corners: Sequence[Controller]):
-        c0 = corners[0]
-        fields = _corner_fields(c0)
+        fields = _corner_fields(corners[0])
         super().__init__(name, corners, [f"{c}_{f}" for c in CORNERS for f in fields])
         self._fields = fields
 
@@ -153,7 +155,9 @@ class ModalSkyhookController(VehicleController):
         self._gains = np.array([values["modal_skyhook.heave_n_s_per_m"], values["modal_skyhook.pitch_n_m_s_per_rad"],
                                 values["modal_skyhook.roll_n_m_s_per_rad"]])
         self._feedforward = values["modal_skyhook.feedforward_gain"]
-        cutoff_hz = corner_params.get("integrator_cutoff_hz", 0.1)
+        # the corner laws' integrator settings (as validated there), for the three modal velocities
+        cutoff_hz = validate_all(BODY_SPECS, {k: v for k, v in corner_params.items()
+                                              if k in {b.name for b in BODY_SPECS}})["integrator_cutoff_hz"]
         self.integrators = [band_limited_integrator(1, cutoff_hz, dt_s) for _ in range(3)]
         ranges = sensor_ranges(validate_all(RANGE_SPECS, {k: v for k, v in corner_params.items()
                                                           if k.startswith("sensor_range.")}))
@@ -161,8 +165,8 @@ class ModalSkyhookController(VehicleController):
         # a velocity inside the corner law's plausible v_s range: beyond it would read as a sensor fault
         self._v_limit = 0.999 * min(-ranges["v_s_mps"][0], ranges["v_s_mps"][1])
         self._dt_s = dt_s
-        #: (heave [m/s], pitch [rad/s], roll [rad/s]) velocity estimates of the last period.
-        self.modal_velocities = np.zeros(3)
+        #: [heave [m/s], pitch [rad/s], roll [rad/s]] velocity estimates of the last valid period.
+        self.modal_velocities = [0.0, 0.0, 0.0]
 
     def _reader(self, slot):
         dt_s, c_ref, v_limit = self._dt_s, self._c_ref, self._v_limit
@@ -170,23 +174,29 @@ class ModalSkyhookController(VehicleController):
         z_def = [slot[f"{c}_z_def_m"] for c in CORNERS]
         v_def = [slot[f"{c}_v_def_mps"] for c in CORNERS]
         i_ax, i_ay = slot["a_x_mps2"], slot["a_y_mps2"]
-        geometry, gains, integrators = self.geometry, self._gains, self.integrators
+        geometry, feedforward = self.geometry, self._feedforward
+        steps = [f.step for f in self.integrators]
+        # plain floats: this runs every period, and 3 x 3 / 4 x 3 products are cheaper without numpy
+        modal = np.linalg.inv(geometry.sensor_matrix).tolist()
+        # damper force (tension +) per modal velocity: minus the corner forces of the skyhook wrench -c v
+        to_corner = (np.linalg.pinv(geometry.corner_matrix) * self._gains).tolist()
+        failed = [math.nan] * 4
 
         def read(x: np.ndarray) -> np.ndarray:
-            a = x[:3]
-            if np.all((a >= lo) & (a <= hi)):      # False for NaN too: then hold the integrators, fail safe
-                acc = geometry.modal_accelerations(a)
-                v = np.array([f.step(float(acc[j])) for j, f in enumerate(integrators)])
+            s = x.tolist()
+            a0, a1, a2 = s[0], s[1], s[2]
+            if lo <= a0 <= hi and lo <= a1 <= hi and lo <= a2 <= hi:   # False for NaN too: hold the integrators
+                v = [step(r[0] * a0 + r[1] * a1 + r[2] * a2) for step, r in zip(steps, modal)]
                 self.modal_velocities = v
-                # skyhook: body force / moments -c v; a corner force up on the body is a damper compression
-                force_n = -geometry.corner_forces_n(-gains * v)
-                if self._feedforward:
-                    force_n -= self._feedforward * geometry.load_transfer_n(x[i_ax], x[i_ay])
-                v_eq = np.clip(force_n / c_ref, -v_limit, v_limit)
+                force_n = [g[0] * v[0] + g[1] * v[1] + g[2] * v[2] for g in to_corner]
+                if feedforward:
+                    transfer = geometry.load_transfer_n(s[i_ax], s[i_ay]).tolist()
+                    force_n = [f - feedforward * w for f, w in zip(force_n, transfer)]
+                v_eq = [min(max(f / c_ref, -v_limit), v_limit) for f in force_n]
             else:
-                v_eq = np.full(4, math.nan)
-            return self._corner_outputs([Measurements(dt_s, z_def_m=x[z_def[i]], v_def_mps=x[v_def[i]],
-                                                      v_s_mps=float(v_eq[i])) for i in range(4)])
+                v_eq = failed
+            return self._corner_outputs([Measurements(dt_s, z_def_m=s[z_def[i]], v_def_mps=s[v_def[i]],
+                                                      v_s_mps=v_eq[i]) for i in range(4)])
 
         return read
 
@@ -214,8 +224,7 @@ def make_vehicle_controller(strategy: str, params: Mapping[str, Any] | None = No
     unknown = sorted(set(flat) - known, key=str)
     if unknown:
         raise ParameterError(unknown_names_message(unknown, known, "vehicle controller parameter"))
-    own = validate_all(GEOMETRY_SPECS + MODAL_SPECS + VEHICLE_NODE_SPECS[1:2], {k: v for k, v in flat.items()
-                                                                               if k in _OWN})
+    own = validate_all(_OWN_SPECS, {k: v for k, v in flat.items() if k in _OWN})
     corner_params = {k: v for k, v in flat.items() if k not in _OWN}
     if strategy == "modal_skyhook":
         return ModalSkyhookController(own, corner_params, dt_s)
@@ -225,16 +234,17 @@ def make_vehicle_controller(strategy: str, params: Mapping[str, Any] | None = No
 
 
 def vehicle_preset_path(name: str | Path) -> Path:
-    """A vehicle controller preset: ``vehicle_modal_skyhook`` -> config/controllers/vehicle_modal_skyhook.yaml."""
-    return resolve_config_file("controllers", name, "controller preset")
+    """A vehicle controller preset by name (config/vehicle_controllers/<name>.yaml) or path."""
+    return resolve_config_file("vehicle_controllers", name, "vehicle controller preset")
 
 
 def load_vehicle_controller_preset(name: str | Path) -> tuple[str, float, dict[str, Any]]:
     """``(strategy, control_period_s, params)`` of a vehicle preset (node section ``vehicle_controller``)."""
     params = flatten(load_params_file(vehicle_preset_path(name), node="vehicle_controller"))
-    node = {s.name: params.pop(s.name) for s in (VEHICLE_NODE_SPECS[0], VEHICLE_NODE_SPECS[2]) if s.name in params}
+    node_specs = (STRATEGY_SPEC, _PERIOD_SPEC)
+    node = {s.name: params.pop(s.name) for s in node_specs if s.name in params}
     with params.errors():
-        values = validate_all((VEHICLE_NODE_SPECS[0], VEHICLE_NODE_SPECS[2]), node)
+        values = validate_all(node_specs, node)
     return values["strategy"], values["control_period_s"], params
 
 

@@ -1,9 +1,13 @@
-"""ISO 2631-1:1997 whole-body vibration: the Annex A weighting Wk and the evaluation methods of clause 6.
+"""ISO 2631-1:1997 whole-body vibration: the Annex A weightings Wk and We and the evaluation methods of clause 6.
 
-The weighting is the product of the standard's analog filters: band limiting (2nd-order
+A weighting is the product of the standard's analog filters: band limiting (2nd-order
 Butterworth high-pass at f1 and low-pass at f2), the acceleration-velocity transition Ht and
-the upward step Hs. :func:`wk_gain` evaluates the analog definition; :func:`wk_sos` is its
-bilinear transform for a sample rate, which :func:`weighted_rms` applies to a signal.
+(Wk only) the upward step Hs. :func:`wk_gain` evaluates the analog definition; :func:`wk_sos` is its
+bilinear transform for a sample rate, which :func:`weighted_rms` applies to a signal. We, the
+weighting of rotational acceleration (pitch, roll, yaw on the seat), is :func:`we_gain` /
+:func:`we_sos` / :func:`we_weighted_rms`; its result is multiplied by the axis factor k of
+Table 1 (comfort, seat: :data:`K_ROLL_M_PER_RAD`, :data:`K_PITCH_M_PER_RAD`) before it is
+added to the translational values.
 
 The basic method (6.2, the weighted RMS a_w) understates occasional shocks. The standard
 names the crest factor (6.2.1) and two additional methods (6.3): the running RMS with its
@@ -22,24 +26,49 @@ F1_HZ, F2_HZ = 0.4, 100.0
 Q_BAND = 1.0 / np.sqrt(2.0)
 F3_HZ, F4_HZ, Q4 = 12.5, 12.5, 0.63
 F5_HZ, Q5, F6_HZ, Q6 = 2.37, 0.91, 3.35, 0.91
+# Table A.2 for We: the same band limits, the a-v transition at 1 Hz, no upward step.
+WE_F3_HZ, WE_F4_HZ, WE_Q4 = 1.0, 1.0, 0.63
+#: Table 1 (8.2.3, comfort, seated, seat surface): rotational axis factors [m/rad], rx (roll) and ry (pitch).
+K_ROLL_M_PER_RAD, K_PITCH_M_PER_RAD = 0.63, 0.40
 #: Integration time of the running RMS for the MTVV (6.3.1: tau = 1 s is recommended).
 MTVV_TAU_S = 1.0
 #: Beyond these the basic method may underestimate (6.2.1 crest factor; 6.3.3 MTVV / a_w and VDV / (a_w T^1/4)).
 CREST_FACTOR_LIMIT, MTVV_RATIO_LIMIT, VDV_RATIO_LIMIT = 9.0, 1.5, 1.75
 
 
-def _sections(include_lowpass: bool) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Analog (b, a) polynomials in s of each Wk factor."""
-    w1, w2, w3, w4, w5, w6 = (2.0 * np.pi * f for f in (F1_HZ, F2_HZ, F3_HZ, F4_HZ, F5_HZ, F6_HZ))
+def _sections(include_lowpass: bool, weighting: str = "k") -> list[tuple[np.ndarray, np.ndarray]]:
+    """Analog (b, a) polynomials in s of each factor of Wk (``weighting`` "k") or We ("e")."""
+    f3, f4, q4 = (F3_HZ, F4_HZ, Q4) if weighting == "k" else (WE_F3_HZ, WE_F4_HZ, WE_Q4)
+    w1, w2, w3, w4, w5, w6 = (2.0 * np.pi * f for f in (F1_HZ, F2_HZ, f3, f4, F5_HZ, F6_HZ))
     sections = [
         (np.array([1.0, 0.0, 0.0]), np.array([1.0, w1 / Q_BAND, w1 ** 2])),               # high-pass
-        (np.array([0.0, w4 ** 2 / w3, w4 ** 2]), np.array([1.0, w4 / Q4, w4 ** 2])),       # a-v transition
-        # upward step: the standard's (f5/f6)^2 factor cancels when both polynomials are monic
-        (np.array([1.0, w5 / Q5, w5 ** 2]), np.array([1.0, w6 / Q6, w6 ** 2])),
+        (np.array([0.0, w4 ** 2 / w3, w4 ** 2]), np.array([1.0, w4 / q4, w4 ** 2])),       # a-v transition
     ]
+    if weighting == "k":
+        # upward step: the standard's (f5/f6)^2 factor cancels when both polynomials are monic
+        sections.append((np.array([1.0, w5 / Q5, w5 ** 2]), np.array([1.0, w6 / Q6, w6 ** 2])))
     if include_lowpass:
         sections.append((np.array([0.0, 0.0, w2 ** 2]), np.array([1.0, w2 / Q_BAND, w2 ** 2])))
     return sections
+
+
+def _gain(frequency_hz: np.ndarray | float, weighting: str) -> np.ndarray:
+    """|W| of the analog definition of weighting ``weighting`` (see :func:`_sections`)."""
+    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    h = np.ones_like(s)
+    for b, a in _sections(True, weighting):
+        h = h * np.polyval(b, s) / np.polyval(a, s)
+    return np.abs(h)
+
+
+def _sos(sample_rate_hz: float, weighting: str) -> np.ndarray:
+    """Bilinear-transform second-order sections of weighting ``weighting`` (see :func:`wk_sos`)."""
+    fs = check_positive("sample_rate_hz", sample_rate_hz, "Hz")
+    sos = []
+    for b, a in _sections(F2_HZ < 0.45 * fs, weighting):
+        bz, az = signal.bilinear(b, a, fs=fs)
+        sos.append(np.concatenate([np.pad(bz, (3 - len(bz), 0)), np.pad(az, (3 - len(az), 0))]))
+    return np.array(sos)
 
 
 def wk_gain(frequency_hz: np.ndarray | float) -> np.ndarray:
@@ -62,12 +91,31 @@ def wk_gain(frequency_hz: np.ndarray | float) -> np.ndarray:
     >>> wk_gain([1.0, 4.0, 8.0]).round(3).tolist()
     [0.482, 0.967, 1.036]
     """
-    f = np.asarray(frequency_hz, dtype=float)
-    s = 2j * np.pi * f
-    h = np.ones_like(s)
-    for b, a in _sections(include_lowpass=True):
-        h = h * np.polyval(b, s) / np.polyval(a, s)
-    return np.abs(h)
+    return _gain(frequency_hz, "k")
+
+
+def we_gain(frequency_hz: np.ndarray | float) -> np.ndarray:
+    """|We| (rotational acceleration) of the analog definition at the given frequencies (ISO 2631-1 Table 3).
+
+    Examples
+    --------
+    ISO 2631-1:1997 Table 3 gives We = 0.880 at 1 Hz, 0.253 at 4 Hz and 0.125 at 8 Hz:
+
+    >>> we_gain([1.0, 4.0, 8.0]).round(3).tolist()
+    [0.88, 0.253, 0.125]
+    """
+    return _gain(frequency_hz, "e")
+
+
+def we_sos(sample_rate_hz: float) -> np.ndarray:
+    """Second-order sections of the digital We filter for ``sample_rate_hz`` (as :func:`wk_sos`)."""
+    return _sos(sample_rate_hz, "e")
+
+
+def we_weighted_rms(alpha_radps2: np.ndarray, sample_rate_hz: float) -> float:
+    """We-weighted RMS rotational acceleration [rad/s^2] (multiply by the axis's k for m/s^2)."""
+    aw = signal.sosfilt(we_sos(sample_rate_hz), np.asarray(alpha_radps2, dtype=float))
+    return float(np.sqrt(np.mean(aw ** 2)))
 
 
 def wk_sos(sample_rate_hz: float) -> np.ndarray:
@@ -93,12 +141,7 @@ def wk_sos(sample_rate_hz: float) -> np.ndarray:
     ParameterError
         If ``sample_rate_hz`` is not positive.
     """
-    fs = check_positive("sample_rate_hz", sample_rate_hz, "Hz")
-    sos = []
-    for b, a in _sections(include_lowpass=F2_HZ < 0.45 * fs):
-        bz, az = signal.bilinear(b, a, fs=fs)
-        sos.append(np.concatenate([np.pad(bz, (3 - len(bz), 0)), np.pad(az, (3 - len(az), 0))]))
-    return np.array(sos)
+    return _sos(sample_rate_hz, "k")
 
 
 def sample_rate_of(t_s: np.ndarray) -> float:
