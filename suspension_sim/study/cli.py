@@ -47,8 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=None, help="workers of the embedded LocalCluster "
                     "(default: one per core)")
     ap.add_argument("--chunk-seconds", type=float, default=STEPPED_CHUNK_SIM_S,
-                    help="simulated seconds of closed-loop runs per task (default %(default)g, about a second of "
-                         "work; raise it on a large cluster so the scheduler and this process keep up)")
+                    help="simulated seconds of stepped (FE-corner) runs per task (default %(default)g, about a "
+                         "second of work; raise it on a large cluster so the scheduler and this process keep up)")
     ap.add_argument("--optimize", action="store_true",
                     help="first tune the controller of the study's 'optimize' section (differential evolution)")
     ap.add_argument("--no-report", action="store_true", help="write the results only")

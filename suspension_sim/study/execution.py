@@ -54,12 +54,13 @@ IN_FLIGHT_PER_WORKER = 2
 POLL_S = 0.1
 #: How often [s] the tasks in flight follow the cluster's worker count.
 WORKER_COUNT_S = 5.0
-#: Most runs the command line starts without ``--yes``: about 2 core-hours of 10 s closed-loop runs.
+#: Most runs the command line starts without ``--yes``: about 1 core-hour of 10 s batched closed-loop runs.
 MAX_RUNS_UNCONFIRMED = 100_000
 #: Core seconds per simulated second of each kind of run, from docs/benchmarks.md on this 2-core machine
-#: (a 10 s closed-loop quarter-car run with metrics and stress: about 0.15 s; a batched passive run 0.02 s;
-#: the FE corner's bare core at 47x real time, plus metrics): the basis of the estimate printed at the start.
-CORE_S_PER_SIM_S = {"batched": 0.002, "closed-loop": 0.015, "FE corner": 0.025}
+#: (a batched passive 10 s quarter-car run with metrics and stress: about 0.02 s; a law in the closed-loop batch
+#: 1.1-1.4x that; the FE corner's bare core at 47x real time, plus metrics): the basis of the estimate printed
+#: at the start.
+CORE_S_PER_SIM_S = {"batched": 0.002, "batched closed-loop": 0.003, "FE corner": 0.025}
 
 
 class StudyStopped(SuspensionError):
@@ -373,15 +374,15 @@ def study_work(study: Study) -> dict[str, tuple[int, float]]:
     Returns
     -------
     dict of str to (int, float)
-        Keys of :data:`CORE_S_PER_SIM_S` (passive members of a quarter car are batched, other runs
-        closed-loop, every run of an FE corner stepped) -> (runs, simulated seconds [s]).
+        Keys of :data:`CORE_S_PER_SIM_S` (every quarter-car run is batched, a law's as a closed-loop lane;
+        every run of an FE corner stepped) -> (runs, simulated seconds [s]).
     """
     durations = [road.scenario.duration_s for road in study.distinct_roads]
     work = dict.fromkeys(CORE_S_PER_SIM_S, (0, 0.0))
     for plant, settings in study.plant_settings:
         quarter_car = isinstance(plant.build(), QuarterCarParams)
         for ctrl in settings:
-            kind = "FE corner" if not quarter_car else "batched" if ctrl.is_constant else "closed-loop"
+            kind = "FE corner" if not quarter_car else "batched" if ctrl.is_constant else "batched closed-loop"
             n, sim_s = work[kind]
             work[kind] = (n + len(durations), sim_s + math.fsum(durations))
     return work
