@@ -25,6 +25,8 @@ def tree(folder: str):
 NODES = {
     "simulator": "suspension_sim.nodes.simulator_node:main",
     "controller": "suspension_ctrl.nodes.controller_node:main",
+    "vehicle_simulator": "suspension_sim.nodes.vehicle_simulator_node:main",
+    "vehicle_controller": "suspension_ctrl.nodes.vehicle_controller_node:main",
     "passive_controller": "suspension_ctrl.nodes.controller_node:passive_main",
     "feb_controller": "suspension_ctrl.nodes.controller_node:feb_main",
     "mix1_controller": "suspension_ctrl.nodes.controller_node:mix1_main",

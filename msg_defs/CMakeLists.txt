@@ -23,6 +23,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DamperCommand.msg"
   "msg/SimStatus.msg"
   "msg/ComponentStress.msg"
+  "msg/VehicleState.msg"
+  "msg/VehicleCommand.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -9,3 +9,10 @@ STATUS_TOPIC = "/suspension/status"
 STRESS_TOPIC = "/suspension/stress"
 CLOCK_TOPIC = "/clock"
 RESET_SERVICE = "/suspension/reset"
+# The vehicle loop (suspension_sim.nodes.vehicle_simulator_node): VehicleState, VehicleCommand, SimStatus.
+VEHICLE_STATE_TOPIC = "/vehicle/state"
+VEHICLE_COMMAND_TOPIC = "/vehicle/command"
+VEHICLE_STATUS_TOPIC = "/vehicle/status"
+VEHICLE_RESET_SERVICE = "/vehicle/reset"
+#: The body pose (foxglove.FrameTransform JSON, written by the recorder; see docs/vehicle.md).
+VEHICLE_POSE_TOPIC = "/vehicle/pose"

@@ -58,13 +58,57 @@ def command_value(command_a) -> float:
         return math.nan
 
 
-class Simulation:
-    """The quarter car of a scenario, stepped one control period per :meth:`advance`, checkpointable."""
+class RoadBlocks:
+    """The road input of a stepping plant, computed in blocks of control periods (quarter car and vehicle).
+
+    A subclass gives :meth:`_road_block` (the kernel's input rows and the sample stamps of the
+    block from a period on) and ``_n_steps``; :meth:`_block_index` hands each step its row.
+    """
 
     #: Road heights and sample stamps are computed for this many control periods at a
     #: time, in blocks aligned to multiples of it, so a resumed run sees exactly the same
     #: numbers.
     ROAD_BLOCK_STEPS = 1024
+
+    def _reset_blocks(self) -> None:
+        self._block_start = -self.ROAD_BLOCK_STEPS     # no block yet
+        self._next_block: tuple[int, np.ndarray, np.ndarray] | None = None   # (first, rows, stamps)
+
+    def prefetch_road(self) -> None:
+        """Compute the road block after the current one ahead of time (if not done yet).
+
+        For realtime runs, from another thread than the stepping one: the step that reaches
+        the block takes it instead of computing it on the clock (0.2-2.5 ms every
+        ROAD_BLOCK_STEPS steps, up to ten 5 kHz periods). It is the very block that step
+        would compute, so nothing of the run changes.
+        """
+        first = self._block_start + self.ROAD_BLOCK_STEPS
+        ahead = self._next_block
+        if first < self._n_steps and (ahead is None or ahead[0] != first):
+            self._next_block = (first, *self._road_block(first))
+
+    def _block_index(self, k: int) -> int:
+        """Period k's row in the current block (``_rows``, ``_stamps``), computing the block first if needed."""
+        n = self.ROAD_BLOCK_STEPS
+        i = k - self._block_start
+        if 0 <= i < n:
+            return i
+        first = k - k % n
+        ahead = self._next_block
+        if ahead is not None and ahead[0] == first:
+            _, self._rows, self._stamps = ahead
+        else:
+            self._rows, self._stamps = self._road_block(first)
+        self._block_start = first
+        return k - first
+
+    def _road_block(self, first: int) -> tuple[np.ndarray, np.ndarray]:
+        """The kernel's input rows and the sample stamps of the block of periods from ``first`` (per plant)."""
+        raise NotImplementedError
+
+
+class Simulation(RoadBlocks):
+    """The quarter car of a scenario, stepped one control period per :meth:`advance`, checkpointable."""
 
     def __init__(self, scenario: Scenario, params: QuarterCarParams | None = None):
         self.scenario = scenario
@@ -94,8 +138,7 @@ class Simulation:
         self._out = np.zeros(kernel.N_OUT)
         self._values = self._out.view()
         self._values.flags.writeable = False
-        self._block_start = -self.ROAD_BLOCK_STEPS     # no block yet
-        self._next_block: tuple[int, np.ndarray, np.ndarray] | None = None   # (first, rows, stamps)
+        self._reset_blocks()
         self._evaluate(lo)
 
     def advance(self, command_a: float) -> None:
@@ -107,19 +150,6 @@ class Simulation:
         i = self._block_index(self._k)
         self.clamp_count += self._step_kernel(self._y, command_value(command_a), i, self._out)
         self._k += 1
-
-    def prefetch_road(self) -> None:
-        """Compute the road block after the current one ahead of time (if not done yet).
-
-        For realtime runs, from another thread than the stepping one: the step that reaches
-        the block takes it instead of computing it on the clock (0.2-2.5 ms every
-        ROAD_BLOCK_STEPS steps, up to ten 5 kHz periods). It is the very block that step
-        would compute, so nothing of the run changes.
-        """
-        first = self._block_start + self.ROAD_BLOCK_STEPS
-        ahead = self._next_block
-        if first < self._n_steps and (ahead is None or ahead[0] != first):
-            self._next_block = (first, *self._road_block(first))
 
     def sample(self) -> StateSample:
         """The current sample as a :class:`StateSample` (a copy)."""
@@ -191,21 +221,6 @@ class Simulation:
 
     def _rest_state(self, current_a: float) -> np.ndarray:
         return np.array([0.0, 0.0, 0.0, 0.0, current_a])
-
-    def _block_index(self, k: int) -> int:
-        """Period k's row in the current block (``_rows``, ``_stamps``), computing the block first if needed."""
-        n = self.ROAD_BLOCK_STEPS
-        i = k - self._block_start
-        if 0 <= i < n:
-            return i
-        first = k - k % n
-        ahead = self._next_block
-        if ahead is not None and ahead[0] == first:
-            _, self._rows, self._stamps = ahead
-        else:
-            self._rows, self._stamps = self._road_block(first)
-        self._block_start = first
-        return k - first
 
     def _road_block(self, first: int) -> tuple[np.ndarray, np.ndarray]:
         """Road heights and sample stamps of the block of periods from ``first``."""

@@ -70,11 +70,29 @@ class Verdict(enum.Enum):
 
 @dataclass(frozen=True)
 class Command:
-    """One command as received: the controller's answer to state ``seq``."""
+    """One command as received: the controller's answer to state ``seq``.
+
+    ``current_a`` is one current, or a tuple of one per damper (the vehicle's FL FR RL RR).
+    """
 
     seq: int
-    current_a: float
+    current_a: float | tuple[float, ...]
     controller: str
+
+
+def _currents(current_a: float | tuple[float, ...]) -> tuple[float, ...]:
+    return current_a if isinstance(current_a, tuple) else (current_a,)
+
+
+def _finite(current_a: float | tuple[float, ...]) -> bool:
+    return all(math.isfinite(c) for c in _currents(current_a))
+
+
+def _in_range(current_a: float | tuple[float, ...], lo: float, hi: float) -> bool:
+    """Every current inside [lo, hi] (false for NaN: the range is finite); a single one without a loop."""
+    if isinstance(current_a, tuple):
+        return all(lo <= c <= hi for c in current_a)
+    return lo <= current_a <= hi
 
 
 @dataclass
@@ -95,7 +113,7 @@ class Rejections:
         if not self.invalid or self.last_invalid is None:
             return None
         c, (lo, hi) = self.last_invalid, current_range_a
-        why = ("is not a finite current" if not math.isfinite(c.current_a)
+        why = ("is not a finite current" if not _finite(c.current_a)
                else f"outside the damper's {lo:g}-{hi:g} A of plant '{plant}'")
         return (f"rejected {self.invalid} command(s) with an invalid current, the last from controller "
                 f"'{c.controller}' at seq {c.seq}: {c.current_a!r} A {why}")
@@ -248,7 +266,7 @@ class Supervisor:
                 r.foreign[publisher] = r.foreign.get(publisher, 0) + 1
                 return Verdict.FOREIGN
         lo, hi = self._range_a
-        if not lo <= c.current_a <= hi:           # also false for NaN, and the range is finite
+        if not _in_range(c.current_a, lo, hi):
             counters.rejected_invalid += 1
             r.invalid += 1
             r.last_invalid = c
@@ -277,10 +295,9 @@ class Supervisor:
         True once per run: the controller's current range exceeds the plant's, worth a
         warning at once.
         """
-        if self._range_warned or not math.isfinite(command.current_a):
+        if self._range_warned or not _finite(command.current_a):
             return False
-        lo, hi = self._range_a
-        if lo <= command.current_a <= hi:
+        if _in_range(command.current_a, *self._range_a):
             return False
         self._range_warned = True
         return True

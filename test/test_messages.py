@@ -8,7 +8,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 import suspension_msgs.msg as smsg
 
-MESSAGE_TYPES = [smsg.SuspensionState, smsg.DamperCommand, smsg.SimStatus, smsg.ComponentStress]
+MESSAGE_TYPES = [smsg.SuspensionState, smsg.DamperCommand, smsg.SimStatus, smsg.ComponentStress, smsg.VehicleState,
+                 smsg.VehicleCommand]
 
 
 def filled(msg_type, salt: int = 1):
@@ -18,6 +19,12 @@ def filled(msg_type, salt: int = 1):
         v = i * 7 + salt
         if kind == "std_msgs/Header":
             msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = v, 1000 * v, f"frame{v}"
+        elif kind == "double[4]":                  # the vehicle's corners, FL, FR, RL, RR
+            setattr(msg, name, [v + 0.5, -v - 0.25, v + 0.75, -v - 0.125])
+        elif kind == "uint8[4]":
+            setattr(msg, name, [v % 250, (v + 1) % 250, (v + 2) % 250, (v + 3) % 250])
+        elif kind == "boolean[4]":
+            setattr(msg, name, [bool(v % 2), not v % 2, True, False])
         elif kind in ("double", "float"):
             setattr(msg, name, v + 0.125)
         elif kind.startswith(("uint", "int")):

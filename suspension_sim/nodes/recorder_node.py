@@ -48,6 +48,7 @@ from __future__ import annotations
 import errno
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
@@ -66,7 +67,8 @@ from suspension_common.errors import BagFormatError
 from suspension_common.params import ParameterError, ParamSpec, config_path, load_params_file
 from suspension_common.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
 from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
-from suspension_common.topics import CLOCK_TOPIC, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.topics import (CLOCK_TOPIC, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC,
+                                      VEHICLE_COMMAND_TOPIC, VEHICLE_STATE_TOPIC, VEHICLE_STATUS_TOPIC)
 from suspension_common.ros.parameters import declare_specs
 from suspension_common.ros.spin import run_node
 from suspension_sim.ros.bag_qos import adapted_qos
@@ -81,7 +83,27 @@ END_STATES = {SimStatus.STATE_FINISHED: "FINISHED", SimStatus.STATE_ABORTED: "AB
 
 #: QoS of the suite's own topics, used before their publishers are discovered.
 KNOWN_QOS = {STATE_TOPIC: CONTROL_QOS, COMMAND_TOPIC: CONTROL_QOS, STRESS_TOPIC: CONTROL_QOS,
-             STATUS_TOPIC: STATUS_QOS, CLOCK_TOPIC: CLOCK_QOS}
+             STATUS_TOPIC: STATUS_QOS, CLOCK_TOPIC: CLOCK_QOS, VEHICLE_STATE_TOPIC: CONTROL_QOS,
+             VEHICLE_COMMAND_TOPIC: CONTROL_QOS, VEHICLE_STATUS_TOPIC: STATUS_QOS}
+VEHICLE_STATE_TYPE = "suspension_msgs/msg/VehicleState"
+VEHICLE_COMMAND_TYPE = "suspension_msgs/msg/VehicleCommand"
+
+
+@dataclass(frozen=True)
+class Loop:
+    """The topics and types of one simulator loop the recorder follows."""
+
+    state_topic: str
+    command_topic: str
+    status_topic: str
+    state_type: str
+    command_type: str
+
+
+QUARTER_CAR_LOOP = Loop(STATE_TOPIC, COMMAND_TOPIC, STATUS_TOPIC, STATE_TYPE, COMMAND_TYPE)
+#: Followed when the recorded topics include one of the vehicle loop's (suspension_sim.nodes.vehicle_simulator_node).
+VEHICLE_LOOP = Loop(VEHICLE_STATE_TOPIC, VEHICLE_COMMAND_TOPIC, VEHICLE_STATUS_TOPIC, VEHICLE_STATE_TYPE,
+                    VEHICLE_COMMAND_TYPE)
 
 PARAMETERS = [
     ParamSpec("output", "", "Bag directory to create (missing parent folders are created; an existing folder "
@@ -241,8 +263,12 @@ class RecorderNode(Node):
         self._command_nodes: dict[bytes, str | None] = {}  # node of each command publisher, looked up once
         self._finish_timer = None
         self._lost_since: float | None = None
+        vehicle = {VEHICLE_STATE_TOPIC, VEHICLE_COMMAND_TOPIC, VEHICLE_STATUS_TOPIC} & set(topics)
+        self.loop: Loop = VEHICLE_LOOP if vehicle else QUARTER_CAR_LOOP
+        status_topic = self.loop.status_topic
         self._open_bag(self._output, None)
-        self._watched = [STATUS_TOPIC] + [t for t in topics if t == STATE_TOPIC]  # the simulator's topics
+        # the simulator's topics
+        self._watched = [status_topic] + [t for t in topics if t == self.loop.state_topic]
         self._pending = [t for t in topics if t not in types]  # typed from the graph later
         for topic in topics:
             if topic in types:
@@ -250,8 +276,8 @@ class RecorderNode(Node):
         self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover) if self._pending else None
         self._discover()
         self._flush_timer = self.create_timer(cfg["flush_period_s"], self._flush)
-        if STATUS_TOPIC not in topics:  # the run is followed even when its status is not recorded
-            self.create_subscription(SimStatus, STATUS_TOPIC,
+        if status_topic not in topics:  # the run is followed even when its status is not recorded
+            self.create_subscription(SimStatus, status_topic,
                                      with_message_info(lambda msg, info: self._on_status(msg, info)), STATUS_QOS)
         self._lost_timer = self.create_timer(min(0.25, cfg["simulator_lost_timeout_s"] / 4), self._check_simulator)
         self.get_logger().info(f"recording {', '.join(topics)} to {self.writer.path}")
@@ -277,10 +303,11 @@ class RecorderNode(Node):
     def _subscribe(self, topic: str, msg_type: str) -> None:
         cls = definition.message_class(msg_type)
         qos = self._subscription_qos(topic)
-        tracked = msg_type in SEQ_TYPES
-        simulator_states = msg_type == STATE_TYPE and topic == STATE_TOPIC  # numbered from 0 in every run
-        commands = msg_type == COMMAND_TYPE and topic == COMMAND_TOPIC
-        follows_run = msg_type == STATUS_TYPE and topic == STATUS_TOPIC
+        loop = self.loop
+        tracked = msg_type in SEQ_TYPES or msg_type in (loop.state_type, loop.command_type)
+        simulator_states = msg_type == loop.state_type and topic == loop.state_topic  # numbered from 0 in every run
+        commands = msg_type == loop.command_type and topic == loop.command_topic
+        follows_run = msg_type == STATUS_TYPE and topic == loop.status_topic
 
         def on_message(data: bytes, info: dict) -> None:
             if self.writer is None:
@@ -303,7 +330,7 @@ class RecorderNode(Node):
                         return
                     tracker = self.trackers.setdefault(topic, SeqTracker())
                 gap = tracker.add(seq)
-                if gap is not None and msg_type == STATE_TYPE:
+                if gap is not None and msg_type == loop.state_type:
                     self.get_logger().warning(
                         f"{topic}: seq {gap[0]}-{gap[1]} never arrived ({tracker.missing} missing so far); "
                         "the bag will be marked incomplete", throttle_duration_sec=GAP_LOG_PERIOD_S)
@@ -362,7 +389,7 @@ class RecorderNode(Node):
         if gid not in self._foreign_names:
             self._foreign_names[gid] = describe_publisher(self, topic, gid)
             node = publisher_nodes(self, topic).get(gid)
-            if node is not None and node != self._simulator_node and topic != COMMAND_TOPIC:
+            if node is not None and node != self._simulator_node and topic != self.loop.command_topic:
                 self._foreign_nodes.add(node)
         now = time.monotonic()
         if now - self._foreign_logged_s.get(topic, -FOREIGN_LOG_PERIOD_S) >= FOREIGN_LOG_PERIOD_S:
@@ -378,9 +405,9 @@ class RecorderNode(Node):
         if self.writer is None:
             return False
         gid = gid_bytes(info.get("publisher_gid"))
-        locked = self.locked.get(STATUS_TOPIC)
+        locked = self.locked.get(self.loop.status_topic)
         if locked is not None and gid != locked:
-            return self._foreign(STATUS_TOPIC, gid)
+            return self._foreign(self.loop.status_topic, gid)
         ended = status.state in END_STATES
         if locked is None:
             if not (status.state == SimStatus.STATE_RUNNING or (ended and self._recorded_live_data())):
@@ -407,15 +434,16 @@ class RecorderNode(Node):
 
     def _lock_simulator(self, gid: bytes) -> None:
         """Lock onto the status publisher ``gid``; a state publisher of another node is let go."""
-        self.locked[STATUS_TOPIC] = gid
-        self._simulator_node = publisher_nodes(self, STATUS_TOPIC).get(gid)
-        state_gid = self.locked.get(STATE_TOPIC)
+        status_topic, state_topic = self.loop.status_topic, self.loop.state_topic
+        self.locked[status_topic] = gid
+        self._simulator_node = publisher_nodes(self, status_topic).get(gid)
+        state_gid = self.locked.get(state_topic)
         if state_gid is not None and self._simulator_node is not None \
-                and publisher_nodes(self, STATE_TOPIC).get(state_gid, self._simulator_node) != self._simulator_node:
-            self.get_logger().warning(f"{STATE_TOPIC}: the states recorded so far came from "
-                                      f"{describe_publisher(self, STATE_TOPIC, state_gid)}, not from simulator "
+                and publisher_nodes(self, state_topic).get(state_gid, self._simulator_node) != self._simulator_node:
+            self.get_logger().warning(f"{state_topic}: the states recorded so far came from "
+                                      f"{describe_publisher(self, state_topic, state_gid)}, not from simulator "
                                       f"{self._simulator_node}; following the simulator's from now on")
-            del self.locked[STATE_TOPIC]
+            del self.locked[state_topic]
 
     def _next_run(self, run_id: int | None, reason: str) -> None:
         """Close the bag on a reset; unless the run had ended and ``stop_on_finished``, go on in a new bag."""
@@ -467,7 +495,7 @@ class RecorderNode(Node):
 
     def _recorded_live_data(self) -> bool:
         """True once a topic other than the (latched) status topic has messages."""
-        return any(n for topic, n in self.writer.message_counts.items() if topic != STATUS_TOPIC)
+        return any(n for topic, n in self.writer.message_counts.items() if topic != self.loop.status_topic)
 
     def _flush(self) -> None:
         if self.writer is None:
@@ -513,7 +541,7 @@ class RecorderNode(Node):
         writer.custom_data.update(custom_data(
             self.trackers, self.run_id, self.end_reason,
             {"step": timing.step, **timing.values} if timing and timing.values else None,
-            simulator=simulator if STATUS_TOPIC in self.locked else None,
+            simulator=simulator if self.loop.status_topic in self.locked else None,
             end_status={"run_id": status.run_id, "state": status.state, "step": status.step} if status else None,
             foreign={t: {self._foreign_names[g]: n for g, n in c.items()} for t, c in self.foreign.items()},
             next_bag=self._next_bag.name if self._next_bag else None))
@@ -528,7 +556,7 @@ class RecorderNode(Node):
                                     f"complete chunks; '{RESTORE_COMMAND} {writer.path}' indexes them")
             return
         gaps = [f"{t}: {describe_gaps(k.gaps, k.missing)}" for t, k in self.trackers.items()
-                if k.gaps and t == STATE_TOPIC]
+                if k.gaps and t == self.loop.state_topic]
         self.get_logger().info(f"bag {writer.path} closed ({self.end_reason}): {writer.message_count} messages")
         if gaps:
             self.get_logger().error(f"bag {writer.path} is incomplete: {'; '.join(gaps)}")

@@ -111,7 +111,7 @@ WAIT_LOG_PERIOD_S = 5.0
 STEPPING_WATCH_PERIOD_S = 0.01
 
 #: The status message while other nodes publish states (after the count).
-OTHER_PUBLISHERS_MESSAGE = f"other publisher(s) on {STATE_TOPIC}"
+OTHER_PUBLISHERS_MESSAGE = "other publisher(s) on"
 
 IDLE, RUNNING, FINISHED = SimStatus.STATE_IDLE, SimStatus.STATE_RUNNING, SimStatus.STATE_FINISHED
 ABORTED, FAULT = SimStatus.STATE_ABORTED, SimStatus.STATE_FAULT
@@ -143,37 +143,37 @@ class SimulatorNode(Node):
         not allowed on this OS, at start-up.
     """
 
+    #: What a simulator of another plant (the vehicle's) changes: node name, messages, topics, sample fields.
+    node_name = "simulator"
+    state_type, command_type = SuspensionState, DamperCommand
+    state_topic, command_topic, status_topic, reset_service = STATE_TOPIC, COMMAND_TOPIC, STATUS_TOPIC, RESET_SERVICE
+    field_names = OUT_FIELDS
+    raw_commands = False            # True: _read_command gets each command's CDR bytes
+
     def __init__(self, **kwargs):
-        super().__init__("simulator", **kwargs)
-        scenario_spec = ParamSpec("scenario", "mr_test1_bump",
-                                  "Scenario params file (name under config/scenarios/ or a path) whose values are the "
-                                  "defaults of the scenario parameters below")
-        self.declare_parameter("scenario", scenario_spec.default, descriptor(scenario_spec, read_only=True))
-        base = load_scenario(self.get_parameter("scenario").value).to_params()
-        self._scenario_specs: list[ParamSpec] = [s.with_default(base[s.name]) if s.name in base else s
-                                                 for s in SCENARIO_PARAMETERS]
-        self._scenario_values: dict[str, Any] = declare_specs(self, self._scenario_specs)
+        super().__init__(self.node_name, **kwargs)
+        self._scenario_values: dict[str, Any] = self._declare_scenario()
         self._cfg: dict[str, Any] = declare_specs(self, NODE_PARAMETERS)
-        self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
         self.add_on_set_parameters_callback(validating_callback(NODE_PARAMETERS, self._on_node_change))
 
         self._os_scheduling: tuple[int, tuple[int, ...]] = self._check_os_scheduling(self._cfg)
-        self._sim: Simulation = build_simulation(self._scenario_values)
+        self._sim: Simulation = self._build(self._scenario_values)
         self._timing: TimingStats = TimingStats(self._sim.scenario.control_period_s)
         self._supervisor: Supervisor = Supervisor(
             time.monotonic, command_timeout_s=self._cfg["command_timeout_s"],
             failsafe_wait_s=self._cfg["failsafe_wait_s"], failsafe_current_a=self._cfg["failsafe_current_a"],
             on_failsafe=self._on_failsafe, stats=self._timing)
-        self._state_pub: Publisher = self.create_publisher(SuspensionState, STATE_TOPIC, HISTORY_QOS)
-        self._status_pub: Publisher = self.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
+        self._state_pub: Publisher = self.create_publisher(self.state_type, self.state_topic, HISTORY_QOS)
+        self._status_pub: Publisher = self.create_publisher(SimStatus, self.status_topic, STATUS_QOS)
         self._clock_pub: Publisher = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self._stress_pub: Publisher | None = None
         self._add_stress_publisher()
         self._command_sub: Subscription = self.create_subscription(
-            DamperCommand, COMMAND_TOPIC, with_message_info(self._on_command), HISTORY_QOS)
-        self.create_service(Trigger, RESET_SERVICE, self._on_reset, qos_profile=SERVICE_QOS)
+            self.command_type, self.command_topic, with_message_info(self._on_command), HISTORY_QOS,
+            raw=self.raw_commands)
+        self.create_service(Trigger, self.reset_service, self._on_reset, qos_profile=SERVICE_QOS)
 
-        self._state_msg: SuspensionState = SuspensionState()
+        self._state_msg = self.state_type()
         self._stress_msg: ComponentStress = ComponentStress()
         self._clock_msg: Clock = Clock()
         self._clock_wanted: bool = False
@@ -182,7 +182,7 @@ class SimulatorNode(Node):
         self._status_lock: threading.Lock = threading.Lock()   # status goes out from either thread
         self._failsafe_message: str = ""
         self._run_state: int = IDLE
-        self._current_range_a: tuple[float, float] = self._sim.params.current_range_a
+        self._current_range_a: tuple[float, float] = self._damper_range()
         self._plant_name: str = self._sim.params.name
         self._wall_start: float = time.monotonic()
         self._loop_timer: Timer | None = None
@@ -198,10 +198,49 @@ class SimulatorNode(Node):
         self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_graph)
         self._publish_status()
 
+    # --- the plant (what a simulator of another plant overrides) ------------------------
+    def _declare_scenario(self) -> dict[str, Any]:
+        """Declare ``scenario`` (read-only) and the scenario parameters it gives defaults; their values."""
+        scenario_spec = ParamSpec("scenario", "mr_test1_bump",
+                                  "Scenario params file (name under config/scenarios/ or a path) whose values are the "
+                                  "defaults of the scenario parameters below")
+        self.declare_parameter("scenario", scenario_spec.default, descriptor(scenario_spec, read_only=True))
+        base = load_scenario(self.get_parameter("scenario").value).to_params()
+        specs = [s.with_default(base[s.name]) if s.name in base else s for s in SCENARIO_PARAMETERS]
+        values = declare_specs(self, specs)
+        self.add_on_set_parameters_callback(validating_callback(specs, self._on_scenario_change))
+        return values
+
+    @staticmethod
+    def _build(values: dict[str, Any]) -> Simulation:
+        """The simulation the scenario parameters describe (ParameterError if they describe none)."""
+        return build_simulation(values)
+
+    @staticmethod
+    def _fill_state(msg, values, plant: str) -> bool:
+        """Copy the sample into the state message (at least its seq and stamp); False when it is not finite."""
+        return fill_state(msg, values, plant)
+
+    def _state_payload(self):
+        """What goes out on the state topic: the filled message (or its serialised bytes)."""
+        return self._state_msg
+
+    @staticmethod
+    def _read_command(msg) -> Command:
+        return Command(*_READ_COMMAND(msg))
+
+    def _damper_range(self) -> tuple[float, float]:
+        """The current range [A] a command must keep to."""
+        return self._sim.params.current_range_a
+
+    def _passive_note(self) -> str:
+        """What the run must say when its plant follows no current ('' when it does)."""
+        return passive_note(self._sim.params.damper)
+
     # --- parameters ---------------------------------------------------------------------
     def _on_scenario_change(self, values: dict) -> None:
         """Check scenario parameters now, by building what they describe; they apply at the next reset."""
-        build_simulation({**self._scenario_values, **values})
+        self._build({**self._scenario_values, **values})
         self._scenario_values.update(values)
         self.get_logger().info(f"scenario parameters {sorted(values)} changed: they apply at the next reset")
 
@@ -248,7 +287,7 @@ class SimulatorNode(Node):
         wanted = self._cfg["wait_for_subscribers"]
         subscribers, commanders = self._state_pub.get_subscription_count(), self._command_sub.get_publisher_count()
         waiting_for = [] if wanted == 0 or (subscribers >= wanted and commanders >= 1) else [
-            f"{wanted} subscribers of {STATE_TOPIC} (have {subscribers}) and a publisher of {COMMAND_TOPIC} "
+            f"{wanted} subscribers of {self.state_topic} (have {subscribers}) and a publisher of {self.command_topic} "
             f"(have {commanders})"]
         occupied = self._graph_occupied()
         if occupied:
@@ -272,26 +311,26 @@ class SimulatorNode(Node):
 
         Updates other_state_publishers.
         """
-        others = max(0, self.count_publishers(STATE_TOPIC) - 1)
+        others = max(0, self.count_publishers(self.state_topic) - 1)
         s = self._status
         if others != s.other_state_publishers:
             s.other_state_publishers = others
             if others:
-                nodes = ", ".join(sorted(publisher_nodes(self, STATE_TOPIC).values()))
-                s.message = (f"{others} {OTHER_PUBLISHERS_MESSAGE} (another simulator or a replay?); the nodes "
-                             f"publishing states: {nodes}")
+                nodes = ", ".join(sorted(publisher_nodes(self, self.state_topic).values()))
+                s.message = (f"{others} {OTHER_PUBLISHERS_MESSAGE} {self.state_topic} (another simulator or a "
+                             f"replay?); the nodes publishing states: {nodes}")
                 self.get_logger().warning(s.message)
             elif OTHER_PUBLISHERS_MESSAGE in s.message:
                 s.message = ""           # the condition has ended
             self._publish_status()
         if not others or self._cfg["allow_shared_graph"]:
             return ""
-        return (f"the graph to itself: {others} other node(s) publish on {STATE_TOPIC} "
+        return (f"the graph to itself: {others} other node(s) publish on {self.state_topic} "
                 "(set allow_shared_graph:=true to run anyway)")
 
     def _start(self) -> None:
         self._sim.reset()
-        self._current_range_a = self._sim.params.current_range_a
+        self._current_range_a = self._damper_range()
         self._plant_name = self._sim.params.name
         self._status.message = ""
         self._timing.reset(self._sim.scenario.control_period_s)
@@ -301,7 +340,7 @@ class SimulatorNode(Node):
         sc = self._sim.scenario
         self.get_logger().info(f"run {self._status.run_id}: scenario '{sc.name}' on plant '{sc.plant}', "
                                f"{self._cfg['mode']} mode, {sc.duration_s:g} s at dt {sc.control_period_s:g} s")
-        passive = passive_note(self._sim.params.damper)   # its commands are still checked and counted
+        passive = self._passive_note()   # its commands are still checked and counted
         if passive:
             self.get_logger().warning(f"run {self._status.run_id}: {passive}")
         self._publish_status()
@@ -394,7 +433,7 @@ class SimulatorNode(Node):
         s.message = message or s.message
         summary = "; ".join(filter(None, (
             f"{self._sim.step_index} steps, {self._sim.t_s:g} s simulated, RTF {self._rtf():.2f}, "
-            f"{self._supervisor.counters.summary()}", passive_note(self._sim.params.damper))))
+            f"{self._supervisor.counters.summary()}", self._passive_note())))
         if state == FINISHED:
             self.get_logger().info(f"run {s.run_id} finished: {summary}")
         else:
@@ -408,7 +447,7 @@ class SimulatorNode(Node):
         self._end_run(FINISHED, "")
 
     def _fault(self) -> None:
-        bad = [f"{name} = {value!r}" for name, value in zip(OUT_FIELDS, self._sim.values.tolist())
+        bad = [f"{name} = {value!r}" for name, value in zip(self.field_names, self._sim.values.tolist())
                if not math.isfinite(value)]
         self._end_run(FAULT, f"plant state went non-finite at seq {self._sim.step_index} "
                              f"(t = {self._sim.t_s:g} s): {', '.join(bad)}; the run is stopped")
@@ -453,7 +492,7 @@ class SimulatorNode(Node):
             occupied = self._graph_occupied()
             if occupied:
                 raise ParameterError(f"reset refused: this simulator needs {occupied}")
-            sim = build_simulation(self._scenario_values)
+            sim = self._build(self._scenario_values)
         except ParameterError as exc:
             self.get_logger().error(str(exc))
             response.success, response.message = False, str(exc)
@@ -468,10 +507,10 @@ class SimulatorNode(Node):
         return response
 
     # --- commands -----------------------------------------------------------------------
-    def _on_command(self, msg: DamperCommand, message_info: dict) -> None:
+    def _on_command(self, msg, message_info: dict) -> None:
         if self._run_state != RUNNING:
             return
-        command = Command(*_READ_COMMAND(msg))
+        command = self._read_command(msg)
         gid = gid_bytes(message_info["publisher_gid"])
         sup = self._supervisor
         locked = sup.locked_publisher
@@ -497,23 +536,23 @@ class SimulatorNode(Node):
 
     def _log_lock(self, gid: bytes, controller: str, previous: bytes | None) -> None:
         log = self.get_logger()
-        new = f"controller '{controller}', {describe_publisher(self, COMMAND_TOPIC, gid)}"
+        new = f"controller '{controller}', {describe_publisher(self, self.command_topic, gid)}"
         if previous is not None:
-            old = describe_publisher(self, COMMAND_TOPIC, previous)
+            old = describe_publisher(self, self.command_topic, previous)
             log.warning(f"run {self._status.run_id}: {new} took over from {old}, silent for command_timeout_s "
                         f"({self._cfg['command_timeout_s']:g} s)")
             return
         log.info(f"run {self._status.run_id} locked onto {new}")
-        publishers = publisher_nodes(self, COMMAND_TOPIC)
+        publishers = publisher_nodes(self, self.command_topic)
         if len(publishers) > 1:
             nodes = ", ".join(sorted(publishers.values()))
-            log.warning(f"{len(publishers)} publishers on {COMMAND_TOPIC} (nodes {nodes}): the others' commands "
+            log.warning(f"{len(publishers)} publishers on {self.command_topic} (nodes {nodes}): the others' commands "
                         "are rejected in this run")
 
     def _release_lock_if_gone(self) -> None:
         """The locked controller has left the graph: the next valid command's publisher is locked onto."""
         locked = self._supervisor.locked_publisher
-        if locked is not None and locked not in publisher_nodes(self, COMMAND_TOPIC):
+        if locked is not None and locked not in publisher_nodes(self, self.command_topic):
             self._supervisor.release_lock()
             self.get_logger().warning(f"the controller this run locked onto (publisher {gid_text(locked)}) has "
                                       "left the graph: the next valid command's publisher takes over")
@@ -529,10 +568,10 @@ class SimulatorNode(Node):
         if wrong_seq is not None:
             log.warning(wrong_seq)
         if r.foreign:
-            locked = describe_publisher(self, COMMAND_TOPIC, self._supervisor.locked_publisher or b"")
+            locked = describe_publisher(self, self.command_topic, self._supervisor.locked_publisher or b"")
             for gid, n in r.foreign.items():
-                s.message = (f"rejected {n} command(s) from {describe_publisher(self, COMMAND_TOPIC, gid)}: not the "
-                             f"controller this run locked onto ({locked})")
+                s.message = (f"rejected {n} command(s) from {describe_publisher(self, self.command_topic, gid)}: "
+                             f"not the controller this run locked onto ({locked})")
                 log.warning(s.message)
 
     def _check_graph(self) -> None:
@@ -659,9 +698,9 @@ class SimulatorNode(Node):
 
         A non-finite one is published too: the recording shows the blow-up.
         """
-        finite = fill_state(self._state_msg, self._sim.values, self._plant_name)
+        finite = self._fill_state(self._state_msg, self._sim.values, self._plant_name)
         self._supervisor.state_published(self._state_msg.seq)   # before: the answer may come at once
-        self._state_pub.publish(self._state_msg)
+        self._state_pub.publish(self._state_payload())
         stresses = self._sim.stresses() if self._stress_pub is not None else None
         if stresses is not None:
             m = self._stress_msg

@@ -21,7 +21,7 @@ from ..plant import kernel
 from ..plant.quarter_car import road_time_grid
 from ..road.speed import SpeedProfile
 from ..nonfinite import check_finite_record
-from ..simulation import sample_stamps
+from ..simulation import RoadBlocks, sample_stamps
 from .handling import HandlingInput
 from .params import CORNERS, VehicleParams
 from .road import TwoTrackRoad, make_two_track_road
@@ -92,10 +92,8 @@ class VehicleRun:
                    check_int("substeps", d.get("substeps", 10), 1, 1000))
 
 
-class VehicleSimulation:
+class VehicleSimulation(RoadBlocks):
     """The 7-DOF vehicle of a :class:`VehicleRun`, stepped one control period per :meth:`advance`."""
-
-    ROAD_BLOCK_STEPS = 1024
 
     def __init__(self, params: VehicleParams, run: VehicleRun):
         self.params = params
@@ -119,7 +117,7 @@ class VehicleSimulation:
         self._out = np.zeros(kernel.N_VEHICLE_OUT)
         self._values = self._out.view()
         self._values.flags.writeable = False
-        self._block_start = -self.ROAD_BLOCK_STEPS
+        self._reset_blocks()
         self._commands = np.empty(kernel.N_CORNERS)
         i = self._block_index(0)
         kernel.vehicle_evaluate(self._y, lo, self._rows, self._stamps, i, self._pv, self._pc, self._n_sub, self._h,
@@ -172,21 +170,15 @@ class VehicleSimulation:
                             self._block_index(self._k), self._pv, self._pc, self._n_sub, self._h, work, forces,
                             self._out.copy())
 
-    def _block_index(self, k: int) -> int:
-        """Period k's row in the current input block, computing the block first if needed."""
+    def _road_block(self, first: int) -> tuple[np.ndarray, np.ndarray]:
+        """Kernel input rows (four corner road heights, a_x, a_y) and sample stamps of the block from ``first``."""
         n = self.ROAD_BLOCK_STEPS
-        i = k - self._block_start
-        if 0 <= i < n:
-            return i
-        first = k - k % n
         t = road_time_grid(first, n, self._dt, self._n_sub)
         x = self.run.speed.distance_m(t)
         rows = np.empty((n, kernel.N_VEHICLE_INPUTS, t.shape[1]))
         rows[:, :kernel.N_CORNERS] = np.moveaxis(self.run.road.corner_heights_m(x), 0, 1)
         rows[:, kernel.VI_AX], rows[:, kernel.VI_AY] = self.run.handling.accelerations_mps2(t)
-        self._rows, self._stamps = rows, sample_stamps(first, t, x, self.run.speed)
-        self._block_start = first
-        return k - first
+        return rows, sample_stamps(first, t, x, self.run.speed)
 
 
 #: What the offline run steps with: sample values -> four commands [A] (or one for all four).

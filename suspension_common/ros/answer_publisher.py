@@ -1,0 +1,63 @@
+"""A controller's command publisher whose first answer of a run waits until the command path is matched.
+
+A DDS writer drops what it publishes before it has matched a reader: a simulator's first
+command was lost (a fail-safe engagement in a lockstep run). :class:`AnswerPublisher` holds
+an answer (and then the latest one) until the writer has matched the command reader of
+every node that publishes states, polled every MATCH_POLL_PERIOD_S and at most MATCH_HOLD_S
+(a state source without a command reader, e.g. a replay). Graph queries happen once a run,
+then only while an answer is held.
+"""
+from __future__ import annotations
+
+import time
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.timer import Timer
+
+MATCH_POLL_PERIOD_S = 0.005
+MATCH_HOLD_S = 2.0
+
+
+class AnswerPublisher:
+    """Publishes ``node``'s answers on ``command_topic`` to the simulators publishing on ``state_topic``."""
+
+    def __init__(self, node: Node, msg_type, command_topic: str, state_topic: str, qos: QoSProfile):
+        self._node = node
+        self._state_topic, self._command_topic = state_topic, command_topic
+        self.publisher = node.create_publisher(msg_type, command_topic, qos)
+        self.matched = False                     # the command path of this run is matched
+        self._timer: Timer | None = None         # polls while an answer is held
+        self._held = None
+        self._held_since = 0.0
+
+    def new_run(self) -> None:
+        """A new run (maybe another simulator, whose reader may be new): match again before answering."""
+        self.matched = False
+
+    def publish(self, msg) -> None:
+        """Publish ``msg`` now, or hold it (a message object rewritten per state: its latest content goes)."""
+        if self.matched or (self._timer is None and self.path_matched()):
+            self.publisher.publish(msg)
+        elif self._timer is None:
+            self._held, self._held_since = msg, time.monotonic()
+            self._timer = self._node.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
+        else:
+            self._held = msg
+
+    def path_matched(self) -> bool:
+        """Whether each node publishing states has a command reader this writer matched (graph queries)."""
+        node = self._node
+        state_nodes = {(i.node_namespace, i.node_name) for i in node.get_publishers_info_by_topic(self._state_topic)}
+        readers = node.get_subscriptions_info_by_topic(self._command_topic)
+        self.matched = (state_nodes <= {(i.node_namespace, i.node_name) for i in readers}
+                        and self.publisher.get_subscription_count() >= len(readers))
+        return self.matched
+
+    def _publish_when_matched(self) -> None:
+        if not self.path_matched() and time.monotonic() - self._held_since < MATCH_HOLD_S:
+            return
+        self.matched = True
+        self._node.destroy_timer(self._timer)
+        self._timer = None
+        self.publisher.publish(self._held)
