@@ -82,13 +82,17 @@ class PingNode(Node):
 
 
 class PongNode(Node):
-    """Answers every state at once with a DamperCommand carrying its header and seq."""
+    """Answers every state at once with a DamperCommand carrying its header and seq.
 
-    def __init__(self, **kwargs):
+    On the loop's own topics (``state_topic``, ``command_topic``) it is the floor of a
+    controller node (bench_controllers.py).
+    """
+
+    def __init__(self, state_topic: str = PING_TOPIC, command_topic: str = PONG_TOPIC, **kwargs):
         super().__init__("bench_pong", **kwargs)
         self._command = DamperCommand(controller="pingpong", current_a=1.0)
-        self._pub = self.create_publisher(DamperCommand, PONG_TOPIC, HISTORY_QOS)
-        self.create_subscription(SuspensionState, PING_TOPIC, self._on_state, CONTROL_QOS)
+        self._pub = self.create_publisher(DamperCommand, command_topic, HISTORY_QOS)
+        self.create_subscription(SuspensionState, state_topic, self._on_state, CONTROL_QOS)
 
     def _on_state(self, state: SuspensionState) -> None:
         self._command.header = state.header

@@ -86,6 +86,7 @@ class Controller:
         self._buffer = np.concatenate((params, state, np.zeros(lk.N_MEAS + lk.N_OUT_LAW)))
         self._n_params, self._n_state = params.size, state.size
         self._params, self._state = self._buffer[:params.size], self._buffer[params.size:params.size + state.size]
+        self._count = memoryview(self._state)[lk.S_INVALID_COUNT:lk.S_INVALID_COUNT + 1]   # a cheap read per period
         for block, _, so in placed:    # the blocks now show this controller's running state (pool handover)
             block.state = self._state[so:so + block.state.size]
         self._step_signals = _step_signals()
@@ -93,19 +94,28 @@ class Controller:
     @property
     def invalid_input_count(self) -> int:
         """Steps answered with the fail-safe current (this controller's and the ones it replaced)."""
-        return int(self._state[lk.S_INVALID_COUNT])
+        return int(self._count[0])
 
     def pack(self) -> tuple[int, np.ndarray, np.ndarray]:
         """``(law_id, params, state)`` for :func:`~suspension_ctrl.law_kernels.controller_step`: copies, as now."""
         return self._law_id, self._params.copy(), self._state.copy()
 
+    def answer(self, dt_s: float, a_s_mps2: float, z_def_m: float, v_def_mps: float, a_u_mps2: float,
+               v_s_mps: float = _NAN, v_u_mps: float = _NAN, z_s_m: float = _NAN) -> tuple:
+        """:meth:`step` on the Measurements fields as arguments: the ControlOutput fields as a tuple.
+
+        The one Python call per period of both :meth:`step` and the controller node (no object per period).
+        """
+        current_a, mode, frequency_hz, v_s, switching = self._step_signals(
+            self._law_id, self._buffer, self._n_params, self._n_state, dt_s, a_s_mps2, z_def_m, v_def_mps, a_u_mps2,
+            v_s_mps, v_u_mps, z_s_m)
+        # NaN as the one math.nan object, as the defaults: outputs then compare equal as before (identity first)
+        return (current_a, int(mode), frequency_hz if frequency_hz == frequency_hz else _NAN,
+                v_s if v_s == v_s else _NAN, switching if switching == switching else _NAN)
+
     def step(self, m: Measurements) -> ControlOutput:
         """The law's output, or the fail-safe current (counted) if a checked field is implausible."""
-        current_a, mode, frequency_hz, v_s, switching = self._step_signals(
-            self._law_id, self._buffer, self._n_params, self._n_state, *_READ_MEASUREMENTS(m))
-        # NaN as the one math.nan object, as the defaults: outputs then compare equal as before (identity first)
-        return ControlOutput(current_a, int(mode), frequency_hz if frequency_hz == frequency_hz else _NAN,
-                             v_s if v_s == v_s else _NAN, switching if switching == switching else _NAN)
+        return ControlOutput(*self.answer(*_READ_MEASUREMENTS(m)))
 
     def implausible(self, m: Measurements) -> str:
         """What is wrong with ``m`` ("a_s_mps2 = 1000.0 outside [-156.9, 156.9]"), for a log line."""

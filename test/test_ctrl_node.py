@@ -2,6 +2,7 @@
 strategy change and refused parameters through the real SetParameters service; fail-safe.
 """
 import math
+import struct
 import time
 
 import pytest
@@ -11,17 +12,22 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.duration import Duration
+from rclpy.serialization import deserialize_message, serialize_message
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, signal_fields
+from suspension_ctrl.nodes import controller_node
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import STRATEGIES, make_controller
 from suspension_common.params import ParameterError
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
+from suspension_common.ros import loop_wire
+from suspension_common.ros.loop_wire import STATE_FLOAT_FIELDS
 from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS
 
 pytestmark = pytest.mark.ros
 TIMEOUT_S = 5.0
+FRAME_ID = "sedan_mr_wheel"     # the states' header frame, which each command copies
 
 
 class Rig:
@@ -66,8 +72,9 @@ class Rig:
     def step(self, **fields):
         """Publish one state (seq counting up, stamp = t_s) and return the command answering it."""
         fields.setdefault("t_s", self.seq * 0.001)
-        msg = SuspensionState(seq=self.seq, **fields)
+        msg = SuspensionState(seq=self.seq, plant="sedan_mr", **fields)
         msg.header.stamp.sec, msg.header.stamp.nanosec = 0, self.seq * 1_000_000
+        msg.header.frame_id = FRAME_ID
         self.seq += 1
         n = len(self.commands)
         self.publisher.publish(msg)
@@ -106,18 +113,70 @@ def sinusoid_fields(k):
                 z_def_m=0.0, a_u_mps2=5.0 * math.sin(2 * math.pi * 9.0 * t))
 
 
+def _bits(*values: float) -> bytes:
+    """The float64 bit patterns of ``values`` (NaN payloads and signed zeros compared too)."""
+    return struct.pack(f"<{len(values)}d", *values)
+
+
 @pytest.mark.parametrize("strategy", STRATEGIES)
 def test_node_answers_each_state_like_the_core_law(rig, started, strategy):
+    """Every field of every command is the core controller's answer bit for bit, with the state's header."""
     started(strategy)
     reference = make_controller(strategy, None, 0.001)
     for k in range(40):
         fields = sinusoid_fields(k)
         cmd = rig.step(**fields)
         expected = reference.step_state(type("S", (), fields)())
-        assert (cmd.seq, cmd.header.stamp.nanosec) == (k, k * 1_000_000)
-        assert (cmd.controller, cmd.current_a, cmd.mode) == (strategy, expected.current_a, expected.mode)
-        assert cmd.invalid_input_count == 0
+        assert (cmd.seq, cmd.header.stamp.sec, cmd.header.stamp.nanosec, cmd.header.frame_id) == (
+            k, 0, k * 1_000_000, FRAME_ID)
+        assert (cmd.controller, cmd.mode, cmd.invalid_input_count) == (strategy, expected.mode, 0)
+        assert _bits(cmd.current_a, cmd.estimated_frequency_hz, cmd.body_velocity_estimate_mps,
+                     cmd.switching_function) == _bits(expected.current_a, expected.estimated_frequency_hz,
+                                                      expected.body_velocity_estimate_mps, expected.switching_function)
     assert len(rig.commands) == 40
+
+
+_TEXT = st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=20)
+_ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([math.nan, -math.nan, -0.0, 5e-324])
+
+
+@settings(max_examples=200, deadline=None, database=None)
+@given(frame_id=_TEXT, plant=_TEXT, controller=st.sampled_from(STRATEGIES) | _TEXT, sec=st.integers(-2**31, 2**31 - 1),
+       nanosec=st.integers(0, 2**32 - 1), seq=st.integers(0, 2**64 - 1),
+       floats=st.lists(_ANY_FLOAT, min_size=len(STATE_FLOAT_FIELDS), max_size=len(STATE_FLOAT_FIELDS)),
+       answer=st.tuples(_ANY_FLOAT, st.integers(0, 255), _ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT, st.integers(0, 2**32 - 1)))
+def test_state_read_and_command_written_on_the_wire_as_rclpy_serialises_them(frame_id, plant, controller, sec,
+                                                                            nanosec, seq, floats, answer):
+    """The truth is rclpy's own serialisation: a state it serialised reads back field for field (bit for
+    bit), and the command bytes written for it deserialise to the DamperCommand object of the same values,
+    at the size rclpy's serialisation of that object has, for any strings (lengths and so the padding vary).
+    """
+    state = SuspensionState(seq=seq, t_s=floats[0], plant=plant, end_stop_active=True)
+    state.header.frame_id, state.header.stamp.sec, state.header.stamp.nanosec = frame_id, sec, nanosec
+    for name, value in zip(STATE_FLOAT_FIELDS, floats):
+        setattr(state, name, value)
+    head, read_seq, t_s, *read_floats = loop_wire.read_state(serialize_message(state))
+    assert read_seq == seq and _bits(t_s, *read_floats) == _bits(floats[0], *floats)
+    current_a, mode, frequency_hz, v_s, switching, count = answer
+    written = loop_wire.CommandWriter(controller).serialize(head, seq, current_a, mode, frequency_hz, v_s, switching,
+                                                            count)
+    expected = DamperCommand(header=state.header, seq=seq, current_a=current_a, controller=controller, mode=mode,
+                             estimated_frequency_hz=frequency_hz, body_velocity_estimate_mps=v_s,
+                             switching_function=switching, invalid_input_count=count)
+    back = deserialize_message(written, DamperCommand)
+    assert len(written) == len(serialize_message(expected))
+    assert (back.header, back.seq, back.controller, back.mode, back.invalid_input_count) == (
+        state.header, seq, controller, mode, count)
+    assert _bits(back.current_a, back.estimated_frequency_hz, back.body_velocity_estimate_mps,
+                 back.switching_function) == _bits(current_a, frequency_hz, v_s, switching)
+
+
+def test_wire_layout_check_refuses_another_layout(monkeypatch):
+    """check_layout (run by each CommandWriter for a new header size) fails for a layout rclpy does not read back."""
+    loop_wire.check_layout()
+    monkeypatch.setattr(loop_wire, "_pad8", lambda offset: 0)     # a packed layout: no alignment
+    with pytest.raises(RuntimeError, match="CDR layout differs"):
+        loop_wire.check_layout()
 
 
 def test_strategy_switch_through_parameter_service(rig, started, monkeypatch):
@@ -330,3 +389,33 @@ def test_per_law_executables_select_their_law(monkeypatch):
     for strategy in STRATEGIES:
         assert getattr(controller_node, f"{strategy}_main")() == strategy
     assert controller_node.main() == "passive"
+
+
+def test_a_source_without_command_reader_gets_the_latest_answer_after_the_hold(rig, started, monkeypatch):
+    """States from a node without a command reader (a replay): the answers are held, at most MATCH_HOLD_S,
+    then only the latest one goes out, and from then on every state is answered at once.
+    """
+    monkeypatch.setattr(controller_node, "MATCH_HOLD_S", 0.3)
+    node = started("skyhook")
+    source = rclpy.create_node("ctrl_test_readerless_source", context=rig.context)
+    try:
+        publisher = source.create_publisher(SuspensionState, STATE_TOPIC, CONTROL_QOS)
+        rig.executor.add_node(source)
+        rig._spin_until(lambda: publisher.get_subscription_count() > 0)
+        rig.commands.clear()
+        states = [SuspensionState(seq=seq, t_s=seq * 0.001, a_s_mps2=0.5 * seq, v_def_mps=0.1) for seq in range(3)]
+        for state in states:
+            publisher.publish(state)
+            rig._spin_until(lambda s=state.seq: node._last_seq == s)
+        assert rig.commands == []                      # held
+        rig._spin_until(lambda: rig.commands)
+        reference = make_controller("skyhook", None, 0.001)
+        latest = [reference.step_state(state) for state in states][-1]
+        assert [(c.seq, c.current_a, c.body_velocity_estimate_mps) for c in rig.commands] == [
+            (2, latest.current_a, latest.body_velocity_estimate_mps)]
+        publisher.publish(SuspensionState(seq=3, t_s=0.003))
+        rig._spin_until(lambda: len(rig.commands) == 2)
+        assert rig.commands[-1].seq == 3
+    finally:
+        rig.executor.remove_node(source)
+        source.destroy_node()

@@ -23,19 +23,26 @@ each state's callback drains the queue (a deep one, so that a foreign stream can
 the live state out) and answers only the newest state of the followed publisher; the
 states a newer one overtook (realtime on a loaded machine) are skipped, counted, and logged
 per run (at the followed simulator's end status, at a new run and at shutdown).
+
+No object per state: the node takes each state's CDR bytes, reads the fields it needs
+from them, calls the law's compiled step (:meth:`~suspension_ctrl.failsafe.Controller.answer`,
+the call offline runs make too) and publishes the command's CDR bytes, with the state's
+header bytes copied (:mod:`suspension_common.ros.loop_wire`; rclpy's conversion of message
+objects cost most of the node's time per state).
 """
 from __future__ import annotations
 
 import math
 import time
+from operator import itemgetter
 
 from rclpy.node import Node
 from rclpy.timer import Timer
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_common.params import ParamSpec
-from suspension_common.ros.fields import field_reader, field_writer
 from suspension_common.ros.graph import describe_publisher, gid_bytes, publisher_nodes, with_message_info
+from suspension_common.ros.loop_wire import STATE_FLOAT_FIELDS, STATE_FLOATS_AT, CommandWriter, read_state
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
 from suspension_common.ros.qos import HISTORY_QOS, STATUS_QOS
 from suspension_common.ros.parameters import declare_specs, validating_callback
@@ -58,14 +65,11 @@ _RUN_ENDS = {SimStatus.STATE_FINISHED: "FINISHED", SimStatus.STATE_ABORTED: "ABO
 #: often, and at most MATCH_HOLD_S for a state source without a command reader.
 MATCH_POLL_PERIOD_S = 0.005
 MATCH_HOLD_S = 2.0
-#: The message fields of each step, read and filled in one call each (see suspension_sim.ros.convert).
-_READ_HEAD = field_reader(SuspensionState, ("seq", "t_s", "header"))
-#: Measurements' signals of a state, by whether the law reads the true motion.
-_READ_SIGNALS = {true_motion: field_reader(SuspensionState, signal_fields(true_motion))
+#: Measurements' signals (after dt_s) from what loop_wire.read_state gives, by whether the law reads the true motion.
+_READ_SIGNALS = {true_motion: itemgetter(*(STATE_FLOATS_AT + STATE_FLOAT_FIELDS.index(f)
+                                           for f in signal_fields(true_motion)))
                  for true_motion in (False, True)}
-_WRITE_COMMAND = field_writer(DamperCommand, (
-    "header", "seq", "current_a", "mode", "estimated_frequency_hz", "body_velocity_estimate_mps",
-    "switching_function", "invalid_input_count"))
+_READ_HEAD = itemgetter(0, 1, 2)
 
 
 def node_specs(default_strategy: str) -> tuple[ParamSpec, ...]:
@@ -115,13 +119,15 @@ class ControllerNode(Node):
         check_params(self._controller_values(self._values), self._dt_s)  # a bad preset fails at start, for any law
         self._controller = self._build(self._values)
         self.add_on_set_parameters_callback(validating_callback(self._specs, self._on_change))
-        self._command = DamperCommand()
-        self._command.controller = self._controller.strategy
+        self._writer = CommandWriter(self._controller.strategy)
+        self._held = b""                               # the answer held until the command path is matched
         self._last_seq = -1
         self._last_t_s = math.nan
         self._failsafe_logged = False
         self._period_warned = False
         self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
+        # CDR bytes straight to the handle (Publisher.publish adds a type check and a lock: 0.5 us a state)
+        self._publish_raw = self._publisher.handle.publish_raw
         self._matched = False                          # the command path of this run is matched
         self._match_timer: Timer | None = None         # polls while an answer is held
         self._held_since = 0.0
@@ -130,8 +136,8 @@ class ControllerNode(Node):
         self._new_source = False                       # followed since the last answer, after another
         self._ignored: dict[bytes, int] = {}           # states of other publishers since the last report
         self._answered = self._skipped = self._longest_skip = 0   # this run's states of the source
-        self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC,
-                                                      with_message_info(self._on_state), HISTORY_QOS)
+        self._subscription = self.create_subscription(SuspensionState, STATE_TOPIC, with_message_info(self._on_state),
+                                                      HISTORY_QOS, raw=True)
         self.create_subscription(SimStatus, STATUS_TOPIC, with_message_info(self._on_status), STATUS_QOS)
         self._state_publishers = 1
         self.create_timer(GRAPH_CHECK_PERIOD_S, self._check_state_publishers)
@@ -154,7 +160,8 @@ class ControllerNode(Node):
         new = self._build(values, old)
         self._controller, self._values = new, values
         self._set_period(values["control_period_s"])
-        self._command.controller = new.strategy
+        if new.strategy != old.strategy:
+            self._writer = CommandWriter(new.strategy)
         if new.strategy != old.strategy:
             self.get_logger().info(f"strategy switched: {old.strategy} -> {new.strategy} (from the next state)")
         else:
@@ -227,17 +234,17 @@ class ControllerNode(Node):
         self._matched = True
         self.destroy_timer(self._match_timer)
         self._match_timer = None
-        self._publisher.publish(self._command)
+        self._publisher.publish(self._held)
 
     def _set_period(self, dt_s: float) -> None:
         self._dt_s = dt_s
         self._period_tolerance_s = PERIOD_TOLERANCE * dt_s
 
-    def _take_state(self) -> tuple[SuspensionState, dict] | None:
-        """The next queued state and its message info (None: the queue is empty; about 3 us)."""
-        return self._subscription.handle.take_message(SuspensionState, False)
+    def _take_state(self) -> tuple[bytes, dict] | None:
+        """The next queued state's CDR bytes and its message info (None: the queue is empty; about 1 us)."""
+        return self._subscription.handle.take_message(SuspensionState, True)
 
-    def _from_source(self, state: SuspensionState, message_info: dict) -> SuspensionState | None:
+    def _from_source(self, state: bytes, message_info: dict) -> bytes | None:
         """``state`` if the followed publisher sent it (the first to publish is followed), else None (counted)."""
         gid = gid_bytes(message_info["publisher_gid"])
         if gid == self._source:
@@ -248,7 +255,7 @@ class ControllerNode(Node):
         self._follow(gid)
         return state
 
-    def _on_state(self, state: SuspensionState, message_info: dict) -> None:
+    def _on_state(self, state: bytes, message_info: dict) -> None:
         """Answer the newest queued state of the followed publisher (the older ones are skipped)."""
         newest = self._from_source(state, message_info)
         for queued in iter(self._take_state, None):
@@ -258,8 +265,9 @@ class ControllerNode(Node):
         if newest is not None:
             self._answer(newest)
 
-    def _answer(self, state: SuspensionState) -> None:
-        seq, t_s, header = _READ_HEAD(state)
+    def _answer(self, state: bytes) -> None:
+        fields = read_state(state)
+        head, seq, t_s = _READ_HEAD(fields)
         controller = self._controller
         new_source, self._new_source = self._new_source, False
         if new_source or seq <= self._last_seq:
@@ -279,23 +287,23 @@ class ControllerNode(Node):
                                       f"{self._dt_s} s; set control_period_s to the simulator's control period")
         self._last_seq, self._last_t_s = seq, t_s
         self._answered += 1
-        # Measurements.from_state's fields, read in one call (the message type is known here)
-        m = Measurements(self._dt_s, *_READ_SIGNALS[controller.true_motion](state))
-        out = controller.step(m)
-        command = self._command
-        _WRITE_COMMAND(command, (header, seq, out.current_a, out.mode, out.estimated_frequency_hz,
-                                 out.body_velocity_estimate_mps, out.switching_function,
-                                 controller.invalid_input_count))
+        # Measurements.from_state's signals, the ControlOutput fields back (Controller.step without its objects)
+        signals = _READ_SIGNALS[controller.true_motion](fields)
+        current_a, mode, frequency_hz, v_s, switching = controller.answer(self._dt_s, *signals)
+        command = self._writer.serialize(head, seq, current_a, mode, frequency_hz, v_s, switching,
+                                         controller.invalid_input_count)
         if self._matched or (self._match_timer is None and self._command_path_matched()):
-            self._publisher.publish(command)
-        elif self._match_timer is None:      # hold it (and then the latest answer) until matched
-            self._held_since = time.monotonic()
-            self._match_timer = self.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
-        if out.mode == MODE_FAILSAFE and not self._failsafe_logged:
+            self._publish_raw(command)
+        else:                                # hold it (and then the latest answer) until matched
+            self._held = command
+            if self._match_timer is None:
+                self._held_since = time.monotonic()
+                self._match_timer = self.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
+        if mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True
             self.get_logger().warning(
-                f"invalid measurements at seq {seq} ({controller.implausible(m)}): "
-                f"fail-safe current {out.current_a} A; further invalid samples are only counted "
+                f"invalid measurements at seq {seq} ({controller.implausible(Measurements(self._dt_s, *signals))}): "
+                f"fail-safe current {current_a} A; further invalid samples are only counted "
                 "(invalid_input_count in the commands)")
 
 

@@ -206,9 +206,9 @@ class SimulatorNode(Node):
                                   "defaults of the scenario parameters below")
         self.declare_parameter("scenario", scenario_spec.default, descriptor(scenario_spec, read_only=True))
         base = load_scenario(self.get_parameter("scenario").value).to_params()
-        specs = [s.with_default(base[s.name]) if s.name in base else s for s in SCENARIO_PARAMETERS]
-        values = declare_specs(self, specs)
-        self.add_on_set_parameters_callback(validating_callback(specs, self._on_scenario_change))
+        self._scenario_specs = [s.with_default(base[s.name]) if s.name in base else s for s in SCENARIO_PARAMETERS]
+        values = declare_specs(self, self._scenario_specs)
+        self.add_on_set_parameters_callback(validating_callback(self._scenario_specs, self._on_scenario_change))
         return values
 
     @staticmethod
