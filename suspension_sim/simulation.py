@@ -58,17 +58,47 @@ def command_value(command_a) -> float:
         return math.nan
 
 
-class RoadBlocks:
-    """The road input of a stepping plant, computed in blocks of control periods (quarter car and vehicle).
+class SteppedPlant:
+    """What every stepping plant shares (quarter car, FE corner, vehicle): its step count and road blocks.
 
-    A subclass gives :meth:`_road_block` (the kernel's input rows and the sample stamps of the
-    block from a period on) and ``_n_steps``; :meth:`_block_index` hands each step its row.
+    A subclass sets ``_k`` (periods run), ``_n_steps``, ``_dt`` and ``_values`` (the read-only
+    sample) and gives :meth:`_road_block` (the kernel's input rows and the sample stamps of the
+    block from a period on); :meth:`_block_index` hands each step its row. The road input is
+    computed in blocks of control periods.
     """
 
     #: Road heights and sample stamps are computed for this many control periods at a
     #: time, in blocks aligned to multiples of it, so a resumed run sees exactly the same
     #: numbers.
     ROAD_BLOCK_STEPS = 1024
+
+    @property
+    def values(self) -> np.ndarray:
+        """The current sample as a read-only float vector (the kernel's sample order).
+
+        Cheap; valid until the next advance/reset/restore.
+        """
+        return self._values
+
+    @property
+    def step_index(self) -> int:
+        """Control periods run so far (the seq of the current sample)."""
+        return self._k
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time of the current sample [s]."""
+        return self._k * self._dt
+
+    @property
+    def n_steps(self) -> int:
+        """Control periods of the run's duration."""
+        return self._n_steps
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run's duration has been run."""
+        return self._k >= self._n_steps
 
     def _reset_blocks(self) -> None:
         self._block_start = -self.ROAD_BLOCK_STEPS     # no block yet
@@ -107,7 +137,7 @@ class RoadBlocks:
         raise NotImplementedError
 
 
-class Simulation(RoadBlocks):
+class Simulation(SteppedPlant):
     """The quarter car of a scenario, stepped one control period per :meth:`advance`, checkpointable."""
 
     def __init__(self, scenario: Scenario, params: QuarterCarParams | None = None):
@@ -158,34 +188,6 @@ class Simulation(RoadBlocks):
     def stresses(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """Component stresses of the current sample; the quarter car has none."""
         return None
-
-    @property
-    def values(self) -> np.ndarray:
-        """The current sample as a read-only float vector in kernel.OUT_FIELDS order.
-
-        Cheap; valid until the next advance/reset/restore.
-        """
-        return self._values
-
-    @property
-    def step_index(self) -> int:
-        """Control periods run so far (the seq of the current sample)."""
-        return self._k
-
-    @property
-    def t_s(self) -> float:
-        """Simulated time of the current sample [s]."""
-        return self._k * self._dt
-
-    @property
-    def n_steps(self) -> int:
-        """Control periods of the scenario's duration."""
-        return self._n_steps
-
-    @property
-    def finished(self) -> bool:
-        """Whether the scenario's duration has been run."""
-        return self._k >= self._n_steps
 
     # --- checkpoints ------------------------------------------------------------------
     def checkpoint(self) -> dict[str, Any]:

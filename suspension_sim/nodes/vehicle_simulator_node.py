@@ -57,11 +57,6 @@ class VehicleLoopSimulation(VehicleSimulation):
         self.scenario = LoopScenario(scenario.name, scenario.params.name, scenario.duration_s,
                                      scenario.control_period_s)
 
-    @property
-    def t_s(self) -> float:
-        """Simulated time of the current sample [s]."""
-        return self.step_index * self.run.control_period_s
-
     def stresses(self) -> None:
         """The vehicle publishes no component stresses."""
         return None

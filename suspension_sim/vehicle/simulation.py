@@ -21,7 +21,7 @@ from ..plant import kernel
 from ..plant.quarter_car import road_time_grid
 from ..road.speed import SpeedProfile
 from ..nonfinite import check_finite_record
-from ..simulation import RoadBlocks, sample_stamps
+from ..simulation import SteppedPlant, sample_stamps
 from .handling import HandlingInput
 from .params import CORNERS, VehicleParams
 from .road import TwoTrackRoad, make_two_track_road
@@ -92,7 +92,7 @@ class VehicleRun:
                    check_int("substeps", d.get("substeps", 10), 1, 1000))
 
 
-class VehicleSimulation(RoadBlocks):
+class VehicleSimulation(SteppedPlant):
     """The 7-DOF vehicle of a :class:`VehicleRun`, stepped one control period per :meth:`advance`."""
 
     def __init__(self, params: VehicleParams, run: VehicleRun):
@@ -135,29 +135,9 @@ class VehicleSimulation(RoadBlocks):
                                                 self._n_sub, self._h, self._work, self._forces, self._out)
         self._k += 1
 
-    @property
-    def values(self) -> np.ndarray:
-        """The current sample, read-only, in VEHICLE_FIELDS order; valid until the next advance/reset."""
-        return self._values
-
     def sample(self) -> dict[str, float]:
         """The current sample as ``{field: value}`` in VEHICLE_FIELDS order (a copy)."""
         return dict(zip(VEHICLE_FIELDS, self._out.tolist()))
-
-    @property
-    def step_index(self) -> int:
-        """Control periods run so far."""
-        return self._k
-
-    @property
-    def n_steps(self) -> int:
-        """Control periods of the run's duration."""
-        return self._n_steps
-
-    @property
-    def finished(self) -> bool:
-        """Whether the run's duration has been run."""
-        return self._k >= self._n_steps
 
     def _compile_step(self) -> None:
         """Compile (or load from numba's cache) the step kernel now, not on a run's first advance.
