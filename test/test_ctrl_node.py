@@ -16,12 +16,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, MODE_SOFT, signal_fields
-from suspension_ctrl.nodes import controller_node
 from suspension_ctrl.nodes.controller_node import ControllerNode
 from suspension_ctrl.registry import STRATEGIES, make_controller
 from suspension_common.params import ParameterError
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
-from suspension_common.ros import loop_wire
+from suspension_common.ros import answer_publisher, loop_wire
 from suspension_common.ros.loop_wire import STATE_FLOAT_FIELDS
 from suspension_common.ros.qos import CONTROL_QOS, STATUS_QOS
 
@@ -54,7 +53,7 @@ class Rig:
         self.seq = 0
         self.commands.clear()
         self._spin_until(lambda: self.publisher.get_subscription_count() > 0
-                         and self.node._publisher.get_subscription_count() > 0)
+                         and self.node._answers.publisher.get_subscription_count() > 0)
         assert self.client.wait_for_services(TIMEOUT_S)
         return self.node
 
@@ -395,7 +394,7 @@ def test_a_source_without_command_reader_gets_the_latest_answer_after_the_hold(r
     """States from a node without a command reader (a replay): the answers are held, at most MATCH_HOLD_S,
     then only the latest one goes out, and from then on every state is answered at once.
     """
-    monkeypatch.setattr(controller_node, "MATCH_HOLD_S", 0.3)
+    monkeypatch.setattr(answer_publisher, "MATCH_HOLD_S", 0.3)
     node = started("skyhook")
     source = rclpy.create_node("ctrl_test_readerless_source", context=rig.context)
     try:

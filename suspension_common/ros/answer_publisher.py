@@ -5,7 +5,9 @@ command was lost (a fail-safe engagement in a lockstep run). :class:`AnswerPubli
 an answer (and then the latest one) until the writer has matched the command reader of
 every node that publishes states, polled every MATCH_POLL_PERIOD_S and at most MATCH_HOLD_S
 (a state source without a command reader, e.g. a replay). Graph queries happen once a run,
-then only while an answer is held.
+then only while an answer is held. Answers are message objects, or their CDR bytes with
+``raw=True`` (sent straight to the writer's handle: Publisher.publish adds a type check and
+a lock, 0.5 us a state).
 """
 from __future__ import annotations
 
@@ -22,10 +24,12 @@ MATCH_HOLD_S = 2.0
 class AnswerPublisher:
     """Publishes ``node``'s answers on ``command_topic`` to the simulators publishing on ``state_topic``."""
 
-    def __init__(self, node: Node, msg_type, command_topic: str, state_topic: str, qos: QoSProfile):
+    def __init__(self, node: Node, msg_type, command_topic: str, state_topic: str, qos: QoSProfile,
+                 raw: bool = False):
         self._node = node
         self._state_topic, self._command_topic = state_topic, command_topic
         self.publisher = node.create_publisher(msg_type, command_topic, qos)
+        self._send = self.publisher.handle.publish_raw if raw else self.publisher.publish
         self.matched = False                     # the command path of this run is matched
         self._timer: Timer | None = None         # polls while an answer is held
         self._held = None
@@ -36,9 +40,9 @@ class AnswerPublisher:
         self.matched = False
 
     def publish(self, msg) -> None:
-        """Publish ``msg`` now, or hold it (a message object rewritten per state: its latest content goes)."""
+        """Publish ``msg`` now, or hold it (the latest answer held goes out once matched)."""
         if self.matched or (self._timer is None and self.path_matched()):
-            self.publisher.publish(msg)
+            self._send(msg)
         elif self._timer is None:
             self._held, self._held_since = msg, time.monotonic()
             self._timer = self._node.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
@@ -60,4 +64,4 @@ class AnswerPublisher:
         self.matched = True
         self._node.destroy_timer(self._timer)
         self._timer = None
-        self.publisher.publish(self._held)
+        self._send(self._held)

@@ -33,14 +33,13 @@ objects cost most of the node's time per state).
 from __future__ import annotations
 
 import math
-import time
 from operator import itemgetter
 
 from rclpy.node import Node
-from rclpy.timer import Timer
 from suspension_msgs.msg import DamperCommand, SimStatus, SuspensionState
 
 from suspension_common.params import ParamSpec
+from suspension_common.ros.answer_publisher import AnswerPublisher
 from suspension_common.ros.graph import describe_publisher, gid_bytes, publisher_nodes, with_message_info
 from suspension_common.ros.loop_wire import STATE_FLOAT_FIELDS, STATE_FLOATS_AT, CommandWriter, read_state
 from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC
@@ -59,12 +58,6 @@ GRAPH_CHECK_PERIOD_S = 2.0
 #: SimStatus states that end a run (the skip count of the run is logged then).
 _RUN_ENDS = {SimStatus.STATE_FINISHED: "FINISHED", SimStatus.STATE_ABORTED: "ABORTED",
              SimStatus.STATE_FAULT: "FAULT"}
-#: A run's first answer waits until this controller's command writer has matched the
-#: command reader of every node that publishes states (a writer drops what it publishes
-#: before it matched a reader: the simulator's first command was lost); checked this
-#: often, and at most MATCH_HOLD_S for a state source without a command reader.
-MATCH_POLL_PERIOD_S = 0.005
-MATCH_HOLD_S = 2.0
 #: Measurements' signals (after dt_s) from what loop_wire.read_state gives, by whether the law reads the true motion.
 _READ_SIGNALS = {true_motion: itemgetter(*(STATE_FLOATS_AT + STATE_FLOAT_FIELDS.index(f)
                                            for f in signal_fields(true_motion)))
@@ -120,17 +113,12 @@ class ControllerNode(Node):
         self._controller = self._build(self._values)
         self.add_on_set_parameters_callback(validating_callback(self._specs, self._on_change))
         self._writer = CommandWriter(self._controller.strategy)
-        self._held = b""                               # the answer held until the command path is matched
         self._last_seq = -1
         self._last_t_s = math.nan
         self._failsafe_logged = False
         self._period_warned = False
-        self._publisher = self.create_publisher(DamperCommand, COMMAND_TOPIC, HISTORY_QOS)
-        # CDR bytes straight to the handle (Publisher.publish adds a type check and a lock: 0.5 us a state)
-        self._publish_raw = self._publisher.handle.publish_raw
-        self._matched = False                          # the command path of this run is matched
-        self._match_timer: Timer | None = None         # polls while an answer is held
-        self._held_since = 0.0
+        # a run's first answer waits until the command path is matched (the writer would drop it)
+        self._answers = AnswerPublisher(self, DamperCommand, COMMAND_TOPIC, STATE_TOPIC, HISTORY_QOS, raw=True)
         self._source: bytes | None = None             # GID of the state publisher followed
         self._source_on_graph = False                  # seen on the graph since followed
         self._new_source = False                       # followed since the last answer, after another
@@ -216,26 +204,6 @@ class ControllerNode(Node):
         """Log the current run's answered and skipped states (run_node calls this at exit)."""
         self._report_answers(f"at {reason}")
 
-    def _command_path_matched(self) -> bool:
-        """Tell whether each node publishing states has a command reader this writer matched.
-
-        Graph queries: once per run, then only while an answer is held.
-        """
-        state_nodes = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(STATE_TOPIC)}
-        readers = self.get_subscriptions_info_by_topic(COMMAND_TOPIC)
-        self._matched = (state_nodes <= {(i.node_namespace, i.node_name) for i in readers}
-                         and self._publisher.get_subscription_count() >= len(readers))
-        return self._matched
-
-    def _publish_when_matched(self) -> None:
-        """Publish the held answer once the command path is matched (or MATCH_HOLD_S passed)."""
-        if not self._command_path_matched() and time.monotonic() - self._held_since < MATCH_HOLD_S:
-            return
-        self._matched = True
-        self.destroy_timer(self._match_timer)
-        self._match_timer = None
-        self._publisher.publish(self._held)
-
     def _set_period(self, dt_s: float) -> None:
         self._dt_s = dt_s
         self._period_tolerance_s = PERIOD_TOLERANCE * dt_s
@@ -275,7 +243,7 @@ class ControllerNode(Node):
             self.get_logger().info(f"new run (state seq {seq}{' of a new publisher' if new_source else ' went back'}"
                                    "): estimators restarted")
             controller = self._controller = self._build(self._values)
-            self._matched = False      # maybe another simulator: its reader may be new
+            self._answers.new_run()    # maybe another simulator: its reader may be new
         elif seq > self._last_seq + 1 >= 1:    # a newer state replaced these before they were read
             gap = seq - self._last_seq - 1
             self._skipped += gap
@@ -292,13 +260,7 @@ class ControllerNode(Node):
         current_a, mode, frequency_hz, v_s, switching = controller.answer(self._dt_s, *signals)
         command = self._writer.serialize(head, seq, current_a, mode, frequency_hz, v_s, switching,
                                          controller.invalid_input_count)
-        if self._matched or (self._match_timer is None and self._command_path_matched()):
-            self._publish_raw(command)
-        else:                                # hold it (and then the latest answer) until matched
-            self._held = command
-            if self._match_timer is None:
-                self._held_since = time.monotonic()
-                self._match_timer = self.create_timer(MATCH_POLL_PERIOD_S, self._publish_when_matched)
+        self._answers.publish(command)
         if mode == MODE_FAILSAFE and not self._failsafe_logged:
             self._failsafe_logged = True
             self.get_logger().warning(
