@@ -13,12 +13,16 @@ from typing import Callable, Sequence
 
 from suspension_common.tool import tool_main
 from suspension_ctrl.registry import load_controller_preset
+from suspension_common.topics import STATE_TOPIC, STATUS_TOPIC, VEHICLE_STATE_TOPIC, VEHICLE_STATUS_TOPIC
 from ..bag.completeness import add_allow_incomplete_option, require_complete
+from ..bag.reader import read_bag
 from ..plant.presets import load_plant_preset
+from ..vehicle.params import load_vehicle_preset
 from .frequency_response import DEFAULT_GRID_FILE, controller_map, current_map, load_grid
 from .metrics import METRIC_INFO, compute_metrics, read_state
 from .report import Report, frequency_report, matrix_report
 from .run_timing import TIMING_INFO, read_run_timing
+from .vehicle_metrics import VEHICLE_METRIC_INFO, vehicle_metrics
 from .scenario_matrix import DEFAULT_MATRIX_FILE, SAVE_FORMATS, load_matrix, metric_references, run_matrix
 
 
@@ -29,6 +33,21 @@ def _run(main: Callable[[argparse.Namespace], int], parser: argparse.ArgumentPar
 
 
 # --- metrics ----------------------------------------------------------------------------
+def _read_run(source: str, plant: str | None, t_start_s: float) -> tuple[str, dict[str, float], dict, str]:
+    """(plant, metrics, their METRIC_INFO, status topic) of one input: a quarter-car run, or a vehicle bag's."""
+    if Path(source).is_dir():   # a bag: the quarter car's state topic, else the vehicle's
+        topics = read_bag(source)
+        if STATE_TOPIC not in topics and VEHICLE_STATE_TOPIC in topics:
+            state = topics[VEHICLE_STATE_TOPIC]
+            name = plant or str(state["plant"][0])
+            return (name, vehicle_metrics(state, load_vehicle_preset(name), t_start_s), VEHICLE_METRIC_INFO,
+                    VEHICLE_STATUS_TOPIC)
+    state = read_state(source)
+    name = plant or str(state["plant"][0])
+    return (name, compute_metrics(state, **metric_references(load_plant_preset(name)), t_start_s=t_start_s),
+            METRIC_INFO, STATUS_TOPIC)
+
+
 def _metrics(args: argparse.Namespace) -> int:
     rows, incomplete, timings, loops = [], [], [], []
     for source in args.inputs:
@@ -36,34 +55,34 @@ def _metrics(args: argparse.Namespace) -> int:
         if not verdict.complete:
             print(f"warning: {verdict.text()}", file=sys.stderr)
             incomplete.append(verdict.text())
-        state = read_state(source)
-        plant = args.plant or str(state["plant"][0])
-        rows.append((verdict.mark(Path(source).name), plant,
-                     compute_metrics(state, **metric_references(load_plant_preset(plant)), t_start_s=args.t_start)))
-        timings.append(read_run_timing(source))
+        plant, metrics, info, status_topic = _read_run(source, args.plant, args.t_start)
+        rows.append((verdict.mark(Path(source).name), plant, metrics, info))
+        timings.append(read_run_timing(source, status_topic))
         loops.append(verdict.loop)
-    for (name, plant, m), timing, loop in zip(rows, timings, loops):
+    for (name, plant, m, info), timing, loop in zip(rows, timings, loops):
         print(f"{name} ({plant})")
         if loop is not None:
             print(f"  {loop.text()}")
-        for key, (unit, meaning) in METRIC_INFO.items():
-            print(f"  {key:22s} {m[key]:12.5g} {unit:6s} {meaning}")
+        for key, (unit, meaning) in info.items():
+            print(f"  {key:28s} {m[key]:12.5g} {unit:7s} {meaning}")
         if timing is not None:
             print(f"  timing: {timing.text()}")
             for key, value in timing.values.items():
                 unit, meaning = TIMING_INFO[key]
-                print(f"  {key:22s} {value:12.5g} {unit:6s} {meaning}")
+                print(f"  {key:28s} {value:12.5g} {unit:7s} {meaning}")
     if args.out:
         rep = Report("Ride and handling metrics")
         for text in incomplete:
             rep.paragraph(f"**Warning: {text}.** Its metrics describe only what was recorded.")
-        for (name, _, _), loop in zip(rows, loops):
+        for (name, *_), loop in zip(rows, loops):
             if loop is not None and loop.unanswered:
                 rep.paragraph(f"**{name}**: {loop.text()} (not a recording loss: the controller skipped "
                               "them and the plant kept its previous command).")
-        rep.heading("Metrics")
-        rep.table(["run", "plant", *METRIC_INFO],
-                  [[name, plant, *(m[k] for k in METRIC_INFO)] for name, plant, m in rows])
+        for heading, info in (("Metrics", METRIC_INFO), ("Vehicle metrics", VEHICLE_METRIC_INFO)):
+            table = [[name, plant, *(m[k] for k in info)] for name, plant, m, kind in rows if kind is info]
+            if table:
+                rep.heading(heading)
+                rep.table(["run", "plant", *info], table)
         realtime = [(row[0], t) for row, t in zip(rows, timings) if t is not None and t.values]
         if realtime:
             rep.heading("Realtime timing")
@@ -91,10 +110,13 @@ def metrics_main(argv: Sequence[str] | None = None) -> int:
     """
     p = argparse.ArgumentParser(prog="suspension_metrics", description=(
         "Ride and handling metrics (SPEC sec. 7) of recorded runs: a rosbag2 folder with "
-        "/suspension/state, or a trajectory .npz/.csv written by the offline runner. For a bag of a realtime run "
-        "also its timing (step lateness, deadline misses, command age) from its last /suspension/status."))
+        "/suspension/state, or a trajectory .npz/.csv written by the offline runner; a vehicle bag (/vehicle/state) "
+        "gets the vehicle metrics (body heave, pitch, roll, per-corner road holding, load transfer; docs/vehicle.md). "
+        "For a bag of a realtime run also its timing (step lateness, deadline misses, command age) from its last "
+        "status."))
     p.add_argument("inputs", nargs="+", help="bag folders or trajectory files")
-    p.add_argument("--plant", help="plant preset (static load, stroke); default: the run's plant field")
+    p.add_argument("--plant", help="plant preset (static load, stroke), or vehicle preset of a vehicle bag; "
+                   "default: the run's plant field")
     p.add_argument("--t-start", type=float, default=0.0, help="ignore samples before this time [s]")
     p.add_argument("--out", type=Path, help="also write metrics.md/.html into this folder")
     add_allow_incomplete_option(p)

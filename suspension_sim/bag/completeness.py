@@ -41,11 +41,12 @@ from pathlib import Path
 import numpy as np
 
 from suspension_common.errors import BagFormatError
-from suspension_sim.bag.reader import COMMAND_TYPE, STATE_TYPE, STATUS_TYPE, BagSource, RawMessage, header_seq
+from suspension_sim.bag.reader import COMMAND_TYPE, STATE_TYPE  # noqa: F401 (the recorder's and live view's names)
+from suspension_sim.bag.reader import COMMAND_TYPES, STATE_TYPES, STATUS_TYPE, BagSource, RawMessage, header_seq
 from suspension_sim.bag.metadata import METADATA_FILE, read_metadata
 
-#: Message types whose ``seq`` (right after the header) must count up without gaps.
-SEQ_TYPES = (STATE_TYPE, COMMAND_TYPE)
+#: Message types whose ``seq`` (right after the header) must count up without gaps: the quarter car's and the vehicle's.
+SEQ_TYPES = STATE_TYPES + COMMAND_TYPES
 ALLOW_OPTION = "--allow-incomplete"
 INCOMPLETE_LABEL = "INCOMPLETE RUN"
 
@@ -378,7 +379,7 @@ def check_bag(path: str | Path) -> Completeness:
         if msg_type in SEQ_TYPES:
             seq = header_seq(msg.data)
             trackers.setdefault(msg.topic, SeqTracker()).add(seq)
-            seqs.setdefault(msg_type, []).append(seq)
+            seqs.setdefault("state" if msg_type in STATE_TYPES else "command", []).append(seq)
         elif msg_type == STATUS_TYPE:
             statuses.append(msg)
     if not source.complete:
@@ -388,16 +389,16 @@ def check_bag(path: str | Path) -> Completeness:
     last = decoded[-1] if decoded else None
     for topic, tracker in trackers.items():
         # a command gap is an unanswered state (loop completeness) once the status counts say none was lost
-        if tracker.gaps and (source.topics[topic].type == STATE_TYPE or last is None):
+        if tracker.gaps and (source.topics[topic].type in STATE_TYPES or last is None):
             verdict.reasons.append(f"{topic}: {describe_gaps(tracker.gaps, tracker.missing)}")
-    states = [t for topic, t in trackers.items() if source.topics[topic].type == STATE_TYPE]
+    states = [t for topic, t in trackers.items() if source.topics[topic].type in STATE_TYPES]
     custom = _recorder_custom_data(source)
     verdict.reasons.extend(_run_reasons(decoded, states, str(custom.get(END_KEY, ""))))
     if last is not None:
-        verdict.reasons.extend(_recording_reasons(last, len(seqs.get(COMMAND_TYPE, ())), custom))
-    if STATE_TYPE in seqs and COMMAND_TYPE in seqs:
+        verdict.reasons.extend(_recording_reasons(last, len(seqs.get("command", ())), custom))
+    if "state" in seqs and "command" in seqs:
         period = last.t_s / last.step if last is not None and last.step > 0 else None
-        verdict.loop = loop_completeness(seqs[STATE_TYPE], seqs[COMMAND_TYPE], period)
+        verdict.loop = loop_completeness(seqs["state"], seqs["command"], period)
     return verdict
 
 

@@ -11,7 +11,9 @@ Field flattening in :func:`read_bag`: nested messages join their names with ``_`
 ``builtin_interfaces/Time`` or ``Duration`` becomes one int64 ``<name>_ns``
 (``header.stamp`` -> ``stamp_ns``, Clock's ``clock`` -> ``clock_ns``). Numbers keep their
 ROS width, bools are bool, strings object arrays, sequences/arrays object arrays of
-per-message arrays. Every topic also gets ``log_time_ns`` and ``publish_time_ns``.
+per-message arrays. Every topic also gets ``log_time_ns`` and ``publish_time_ns``. A VehicleState's
+per-corner arrays become the columns of its plant sample, named as ``VEHICLE_FIELDS``
+(``fl_z_s_m`` ... ``rr_wheel_contact``, as the offline :class:`~suspension_sim.vehicle.VehicleTrajectory`).
 """
 from __future__ import annotations
 
@@ -36,6 +38,11 @@ from suspension_common.params import ParameterError
 STATE_TYPE = "suspension_msgs/msg/SuspensionState"
 STATUS_TYPE = "suspension_msgs/msg/SimStatus"
 COMMAND_TYPE = "suspension_msgs/msg/DamperCommand"
+VEHICLE_STATE_TYPE = "suspension_msgs/msg/VehicleState"
+VEHICLE_COMMAND_TYPE = "suspension_msgs/msg/VehicleCommand"
+#: The loops' states and commands (quarter car, vehicle): each starts ``Header header; uint64 seq``.
+STATE_TYPES = (STATE_TYPE, VEHICLE_STATE_TYPE)
+COMMAND_TYPES = (COMMAND_TYPE, VEHICLE_COMMAND_TYPE)
 
 
 class DamagedBagError(BagFormatError):
@@ -131,7 +138,7 @@ def header_seq(cdr: bytes) -> int:
     Parameters
     ----------
     cdr : bytes
-        The serialized message (SuspensionState or DamperCommand), as stored in the bag.
+        The serialized message (a type of :data:`STATE_TYPES` or :data:`COMMAND_TYPES`), as stored in the bag.
 
     Returns
     -------
@@ -418,7 +425,7 @@ class _FileSpan:
         if not self.log_ns:
             self.log_ns = [rec.log_time, rec.log_time]
         self.log_ns = [min(self.log_ns[0], rec.log_time), max(self.log_ns[1], rec.log_time)]
-        if msg_type == STATE_TYPE:
+        if msg_type in STATE_TYPES:
             seq = header_seq(rec.data)
             self.seqs = [seq, seq] if not self.seqs else [self.seqs[0], seq]
         elif msg_type == STATUS_TYPE and self.run is None:
@@ -543,7 +550,19 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str,
         items = raw.get(topic, [])
         decoded = [deserialize_message(m.data, cls) for m in items]
         columns = {name: convert([get(m) for m in decoded]) for name, get, convert in _column_plan(cls)}
+        if info.type == VEHICLE_STATE_TYPE:
+            columns = _vehicle_columns(columns, decoded)
         columns["log_time_ns"] = np.array([m.log_time_ns for m in items], dtype=np.int64)
         columns["publish_time_ns"] = np.array([m.publish_time_ns for m in items], dtype=np.int64)
         result[topic] = columns
     return result
+
+
+def _vehicle_columns(columns: dict[str, np.ndarray], decoded: list) -> dict[str, np.ndarray]:
+    """A VehicleState topic's columns: its scalar fields, then every VEHICLE_FIELDS column of the plant sample."""
+    from suspension_sim.ros.vehicle_convert import vehicle_values   # on use: it needs the generated messages
+    from suspension_sim.vehicle import VEHICLE_FIELDS
+
+    values = np.array([vehicle_values(m) for m in decoded]).reshape(len(decoded), len(VEHICLE_FIELDS))
+    kept = {name: a for name, a in columns.items() if a.dtype != object or name in ("frame_id", "plant")}
+    return {**kept, **{name: values[:, j] for j, name in enumerate(VEHICLE_FIELDS)}}

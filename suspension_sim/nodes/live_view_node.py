@@ -14,6 +14,12 @@ goes through. It may be changed while running (``ros2 param set /live_view decim
 The subscriptions are best effort: a viewer never makes the simulator re-send, and a slow
 Foxglove client loses view samples (the SDK drops the oldest of its backlog), never loop data.
 
+``vehicle`` true serves the vehicle loop instead (/vehicle/state, command, status), and with
+each forwarded state the body pose on ``/vehicle/pose`` as a ``foxglove.FrameTransform``
+(road -> body, as the recorder's pose file, :func:`suspension_sim.ros.vehicle_convert.write_pose_mcap`),
+so Foxglove's 3-D panel shows the body heaving, pitching and rolling live. The pose is read from
+the state's CDR bytes at fixed offsets (:mod:`suspension_common.ros.vehicle_wire`), not decoded.
+
 The SDK's server speaks the subprotocol ``foxglove.sdk.v1`` only. It listens on a private
 loopback port behind a :class:`~suspension_sim.ros.subprotocol_gate.SubprotocolGate` on the
 public address, which answers a client offering only the older ``foxglove.websocket.v1`` with
@@ -21,9 +27,12 @@ an HTTP 400 that names the subprotocol to request (the SDK's own answer does not
 """
 from __future__ import annotations
 
+import time
 from urllib.parse import urlencode
 
 import foxglove
+from foxglove.channels import FrameTransformChannel
+from foxglove.messages import FrameTransform, Quaternion, Timestamp, Vector3
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -31,7 +40,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from suspension_sim.bag import definition
 from suspension_sim.bag.completeness import COMMAND_TYPE, STATE_TYPE, STATUS_TYPE, header_seq
 from suspension_common.params import ParameterError, ParamSpec
-from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC
+from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, STRESS_TOPIC, VEHICLE_COMMAND_TOPIC, \
+    VEHICLE_POSE_TOPIC, VEHICLE_STATE_TOPIC, VEHICLE_STATUS_TOPIC
+from suspension_common.ros.vehicle_wire import float_index, read_state
+from suspension_sim.bag.reader import VEHICLE_COMMAND_TYPE, VEHICLE_STATE_TYPE
+from suspension_sim.ros.vehicle_convert import BODY_FRAME, ROAD_FRAME, body_quaternion
 from suspension_common.ros.qos import STATUS_QOS
 from suspension_common.ros.parameters import declare_specs, validating_callback
 from suspension_common.ros.spin import run_node
@@ -42,6 +55,10 @@ STRESS_TYPE = "suspension_msgs/msg/ComponentStress"
 #: Topic -> type; the per-step ones are decimated by seq.
 STEP_TOPICS = {STATE_TOPIC: STATE_TYPE, COMMAND_TOPIC: COMMAND_TYPE, STRESS_TOPIC: STRESS_TYPE}
 TOPICS = {**STEP_TOPICS, STATUS_TOPIC: STATUS_TYPE}
+VEHICLE_STEP_TOPICS = {VEHICLE_STATE_TOPIC: VEHICLE_STATE_TYPE, VEHICLE_COMMAND_TOPIC: VEHICLE_COMMAND_TYPE}
+VEHICLE_TOPICS = {**VEHICLE_STEP_TOPICS, VEHICLE_STATUS_TOPIC: STATUS_TYPE}
+#: Slots of the body pose in a VehicleState's float block.
+_POSE_SLOTS = tuple(float_index(f) for f in ("x_m", "heave_m", "pitch_rad", "roll_rad"))
 # Deep enough to ride out an executor pause at 1 kHz without losing view samples.
 VIEW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
@@ -52,6 +69,8 @@ STATUS_VIEW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliabil
 PARAMETERS = [
     ParamSpec("host", "127.0.0.1", "Address the WebSocket server binds to (0.0.0.0: every interface)"),
     ParamSpec("port", 8765, "WebSocket port (0: a free port, logged at start)", min=0, max=65535),
+    ParamSpec("vehicle", False, "Serve the vehicle loop (/vehicle/*) and the body pose on /vehicle/pose instead of "
+              "the quarter car's topics"),
 ]
 DECIMATION = ParamSpec("decimation", 1, "Forward the state, command and stress of every N-th step (seq % N == 0); "
                        "the status always", min=1, max=1_000_000)
@@ -76,8 +95,12 @@ class LiveViewNode(Node):
         The running server, on a private loopback port.
     gate : SubprotocolGate
         The public address: passes clients that offer ``foxglove.sdk.v1`` to the server, tells the others.
+    topics : dict of str to str
+        The served topics and their types: :data:`TOPICS`, or :data:`VEHICLE_TOPICS` with ``vehicle``.
     channels : dict of str to foxglove.Channel
-        One channel per topic of :data:`TOPICS`.
+        One channel per topic of :attr:`topics`.
+    pose : FrameTransformChannel or None
+        The body pose channel (``vehicle`` only).
 
     Raises
     ------
@@ -101,13 +124,17 @@ class LiveViewNode(Node):
             super().destroy_node()           # nothing else of ours to stop yet
             raise ParameterError(f"host = {cfg['host']!r}, port = {cfg['port']}: cannot serve there "
                                  f"({type(exc).__name__}: {exc})") from None
-        self.channels = {topic: self._channel(topic, msg_type) for topic, msg_type in TOPICS.items()}
+        self.topics, self._step_topics = (VEHICLE_TOPICS, VEHICLE_STEP_TOPICS) if cfg["vehicle"] else (TOPICS,
+                                                                                                       STEP_TOPICS)
+        self.channels = {topic: self._channel(topic, msg_type) for topic, msg_type in self.topics.items()}
+        self.pose = FrameTransformChannel(VEHICLE_POSE_TOPIC, context=self._foxglove) if cfg["vehicle"] else None
         self.subscriptions_by_topic = {
             topic: self.create_subscription(definition.message_class(msg_type), topic, self._forwarder(topic),
-                                            VIEW_QOS if topic in STEP_TOPICS else STATUS_VIEW_QOS, raw=True)
-            for topic, msg_type in TOPICS.items()}
+                                            VIEW_QOS if topic in self._step_topics else STATUS_VIEW_QOS, raw=True)
+            for topic, msg_type in self.topics.items()}
         url = f"ws://{cfg['host']}:{self.port}"
-        self.get_logger().info(f"serving {', '.join(TOPICS)} on {url} (subprotocol {SUBPROTOCOL}, decimation "
+        served = [*self.topics, *([VEHICLE_POSE_TOPIC] if self.pose else [])]
+        self.get_logger().info(f"serving {', '.join(served)} on {url} (subprotocol {SUBPROTOCOL}, decimation "
                                f"{self.decimation}); open https://app.foxglove.dev?"
                                + urlencode({"ds": "foxglove-websocket", "ds.url": url}))
 
@@ -123,14 +150,32 @@ class LiveViewNode(Node):
 
     def _forwarder(self, topic: str):
         log = self.channels[topic].log
-        if topic not in STEP_TOPICS:
+        if topic not in self._step_topics:
             return log
+        if topic == VEHICLE_STATE_TOPIC:
+            log = self._with_pose(log)
 
         def forward(data: bytes) -> None:
             if self.decimation == 1 or header_seq(data) % self.decimation == 0:
                 log(data)
 
         return forward
+
+    def _with_pose(self, log):
+        """``log`` of a VehicleState that also logs its body pose, both at the same receive time."""
+        pose = self.pose
+
+        def log_with_pose(data: bytes) -> None:
+            ns = time.time_ns()
+            log(data, log_time=ns)
+            x, z, pitch, roll = (float(v) for v in read_state(data)[3][list(_POSE_SLOTS)])
+            q = body_quaternion(pitch, roll)
+            pose.log(FrameTransform(
+                timestamp=Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000), parent_frame_id=ROAD_FRAME,
+                child_frame_id=BODY_FRAME, translation=Vector3(x=x, y=0.0, z=z),
+                rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))), log_time=ns)
+
+        return log_with_pose
 
     def _on_change(self, values: dict) -> None:
         self.decimation = values[DECIMATION.name]
@@ -140,7 +185,7 @@ class LiveViewNode(Node):
         """Stop the gate and the server and close the channels, then destroy the node."""
         self.gate.stop()
         self.server.stop()
-        for channel in self.channels.values():
+        for channel in [*self.channels.values(), *([self.pose] if self.pose else [])]:
             channel.close()
         super().destroy_node()
 

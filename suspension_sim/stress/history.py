@@ -1,4 +1,4 @@
-"""Load a recorded run as a mapping of numpy arrays by SuspensionState field name.
+"""Load a recorded run as a mapping of numpy arrays by SuspensionState field name (a vehicle bag: VEHICLE_FIELDS).
 
 .npz (e.g. a saved Trajectory) and .csv (header row of field names) are read here; a
 bag directory or .mcap goes through suspension_sim.bag.reader, imported only then.
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from suspension_common.params import CSV_SEPARATORS, ParameterError, read_text_file
-from suspension_common.topics import STATE_TOPIC
+from suspension_common.topics import STATE_TOPIC, VEHICLE_STATE_TOPIC
 from ..bag.reader import read_bag
 
 CSV_FORM = ("a CSV with a header row of SuspensionState field names (t_s, chassis_force_n, ...) and "
@@ -24,7 +24,7 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
     if not path.exists():
         raise ParameterError(f"history {path} does not exist")
     if path.is_dir() or path.suffix == ".mcap":
-        return {k: np.asarray(v) for k, v in read_bag(path, [STATE_TOPIC])[STATE_TOPIC].items()}
+        return {k: np.asarray(v) for k, v in _bag_state(path).items()}
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:
             data = {k: np.asarray(z[k]) for k in z.files}
@@ -47,3 +47,14 @@ def load_history(path: str | Path) -> dict[str, np.ndarray]:
     if "t_s" not in data:
         raise ParameterError(f"history {path} has no 't_s' column; fields: {', '.join(sorted(data))}")
     return data
+
+
+def _bag_state(path: Path) -> dict[str, np.ndarray]:
+    """The state columns of a quarter-car bag, else of a vehicle bag (its four corners, :mod:`.corners`)."""
+    try:
+        return read_bag(path, [STATE_TOPIC])[STATE_TOPIC]
+    except ParameterError as quarter_car:
+        try:
+            return read_bag(path, [VEHICLE_STATE_TOPIC])[VEHICLE_STATE_TOPIC]
+        except ParameterError:
+            raise quarter_car from None

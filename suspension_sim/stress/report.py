@@ -15,7 +15,9 @@ import numpy as np
 
 from ..bag.completeness import add_allow_incomplete_option, require_complete
 from suspension_common.tool import tool_main
+from ..vehicle.params import load_vehicle_preset
 from .component import ComponentModel, load_component
+from .corners import analyse_corners, is_vehicle_history
 from .history import load_history
 from .postprocess import (MODES, PER_KM_CYCLE_FRACTION, PER_KM_MIN_CYCLES, PER_KM_MIN_DISTANCE_KM, StressResult,
                           analyse)
@@ -145,7 +147,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "sweeper_frame_member) or a path to its YAML")
     ap.add_argument("--run", action="append", type=_parse_run, required=True, metavar="NAME=PATH",
                     help="a recorded run: .npz or .csv with SuspensionState field columns, or a bag "
-                         "directory / .mcap; repeat once per controller")
+                         "directory / .mcap (a vehicle bag: one row per corner, NAME FL ... NAME RR); repeat once "
+                         "per controller")
     ap.add_argument("--mode", choices=MODES, default="quasi_static",
                     help="quasi_static: influence coefficients (fast); transient: Newmark on the component")
     ap.add_argument("--material", help="override the component's material (a key of config/materials.yaml)")
@@ -153,14 +156,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_allow_incomplete_option(ap)
     args = ap.parse_args(argv)
     component = load_component(args.component, material=args.material)
-    runs, warnings = {}, []
+    results, warnings = {}, []
     for name, path in args.run:
         verdict = require_complete(path, args.allow_incomplete)
         if not verdict.complete:
             print(f"warning: {verdict.text()}", file=sys.stderr)
             warnings.append(verdict.text())
-        runs[verdict.mark(name)] = load_history(path)
-    path = write_report(component, compare_runs(component, runs, args.mode), args.out, warnings)
+        history = load_history(path)
+        if is_vehicle_history(history):    # a vehicle bag: the part at each corner, one row per corner
+            car = load_vehicle_preset(str(history["plant"][0]))
+            results.update({verdict.mark(f"{name} {c.upper()}"): r
+                            for c, r in analyse_corners(component, history, car, args.mode).items()})
+        else:
+            results[verdict.mark(name)] = analyse(component, history, args.mode)
+    path = write_report(component, results, args.out, warnings)
     print(path)
     return 0
 
