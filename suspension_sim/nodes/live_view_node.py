@@ -32,7 +32,6 @@ from urllib.parse import urlencode
 
 import foxglove
 from foxglove.channels import FrameTransformChannel
-from foxglove.messages import FrameTransform, Quaternion, Timestamp, Vector3
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -44,7 +43,7 @@ from suspension_common.topics import COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, S
     VEHICLE_POSE_TOPIC, VEHICLE_STATE_TOPIC, VEHICLE_STATUS_TOPIC
 from suspension_common.ros.vehicle_wire import float_index, read_state
 from suspension_sim.bag.reader import VEHICLE_COMMAND_TYPE, VEHICLE_STATE_TYPE
-from suspension_sim.ros.vehicle_convert import BODY_FRAME, ROAD_FRAME, body_quaternion
+from suspension_sim.ros.vehicle_convert import body_transform
 from suspension_common.ros.qos import STATUS_QOS
 from suspension_common.ros.parameters import declare_specs, validating_callback
 from suspension_common.ros.spin import run_node
@@ -168,12 +167,7 @@ class LiveViewNode(Node):
         def log_with_pose(data: bytes) -> None:
             ns = time.time_ns()
             log(data, log_time=ns)
-            x, z, pitch, roll = (float(v) for v in read_state(data)[3][list(_POSE_SLOTS)])
-            q = body_quaternion(pitch, roll)
-            pose.log(FrameTransform(
-                timestamp=Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000), parent_frame_id=ROAD_FRAME,
-                child_frame_id=BODY_FRAME, translation=Vector3(x=x, y=0.0, z=z),
-                rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))), log_time=ns)
+            pose.log(body_transform(ns, *read_state(data)[3][list(_POSE_SLOTS)]), log_time=ns)
 
         return log_with_pose
 

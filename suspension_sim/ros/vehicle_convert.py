@@ -87,12 +87,27 @@ def body_quaternion(pitch_rad, roll_rad) -> np.ndarray:
 
     Examples
     --------
-    >>> body_quaternion(0.0, 0.0).tolist()
-    [0.0, 0.0, 0.0, 1.0]
+    Level body: the identity rotation (z is -0.0 there, equal to 0.0); a pure roll of 90 deg:
+
+    >>> body_quaternion(0.0, 0.0).tolist() == [0.0, 0.0, 0.0, 1.0]
+    True
+    >>> np.round(body_quaternion(0.0, np.pi / 2), 12).tolist()
+    [0.707106781187, 0.0, -0.0, 0.707106781187]
     """
     hp, hr = np.asarray(pitch_rad) / 2.0, np.asarray(roll_rad) / 2.0
     cp, sp, cr, sr = np.cos(hp), np.sin(hp), np.cos(hr), np.sin(hr)
     return np.stack((sr * cp, cr * sp, -sr * sp, cr * cp), axis=-1)
+
+
+def body_transform(ns: int, x_m: float, heave_m: float, pitch_rad: float, roll_rad: float):
+    """The body pose at ``ns`` (ns since the epoch) as a ``foxglove.FrameTransform`` from the road frame."""
+    from foxglove.messages import FrameTransform, Quaternion, Timestamp, Vector3
+
+    q = body_quaternion(pitch_rad, roll_rad)
+    return FrameTransform(
+        timestamp=Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000), parent_frame_id=ROAD_FRAME,
+        child_frame_id=BODY_FRAME, translation=Vector3(x=float(x_m), y=0.0, z=float(heave_m)),
+        rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
 
 
 def write_pose_mcap(states: np.ndarray, log_times_ns, path, *, allow_overwrite: bool = False) -> int:
@@ -106,22 +121,15 @@ def write_pose_mcap(states: np.ndarray, log_times_ns, path, *, allow_overwrite: 
     """
     import foxglove
     from foxglove.channels import FrameTransformChannel
-    from foxglove.messages import FrameTransform, Quaternion, Timestamp, Vector3
 
     from suspension_common.topics import VEHICLE_POSE_TOPIC
 
-    col = {f: VEHICLE_BODY_FIELDS.index(f) for f in ("x_m", "heave_m", "pitch_rad", "roll_rad")}
-    x, z = states[:, col["x_m"]], states[:, col["heave_m"]]
-    q = body_quaternion(states[:, col["pitch_rad"]], states[:, col["roll_rad"]])
+    pose = states[:, [VEHICLE_BODY_FIELDS.index(f) for f in ("x_m", "heave_m", "pitch_rad", "roll_rad")]]
     context = foxglove.Context()
     channel = FrameTransformChannel(VEHICLE_POSE_TOPIC, context=context)
     with foxglove.open_mcap(str(path), allow_overwrite=allow_overwrite, context=context):
-        for k, ns in enumerate(int(t) for t in log_times_ns):
-            channel.log(FrameTransform(
-                timestamp=Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000), parent_frame_id=ROAD_FRAME,
-                child_frame_id=BODY_FRAME, translation=Vector3(x=float(x[k]), y=0.0, z=float(z[k])),
-                rotation=Quaternion(x=float(q[k, 0]), y=float(q[k, 1]), z=float(q[k, 2]), w=float(q[k, 3]))),
-                log_time=ns)
+        for ns, row in zip((int(t) for t in log_times_ns), pose):
+            channel.log(body_transform(ns, *row), log_time=ns)
     return len(states)
 
 
