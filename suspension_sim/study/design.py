@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
 
 import numpy as np
 from scipy.stats import qmc
@@ -44,11 +44,16 @@ from ..road.factory import ROAD_PARAMETERS
 from ..scenario import Scenario, load_scenario
 from ..stress.component import load_component
 
+if TYPE_CHECKING:
+    from .vehicle import VehicleStudy
+
 DESIGNS = ("factorial", "lhs", "sobol")
 KPH = 1.0 / 3.6
 #: Keys a study file may have at each level; anything else is a typo and is refused.
 STUDY_KEYS = ("name", "description", "design", "samples", "sample_seed", "controllers", "plants", "roads",
-              "stress", "optimize")
+              "stress", "optimize", "vehicles")
+#: Keys of a vehicle study (a ``vehicles`` section: :mod:`.vehicle`).
+VEHICLE_STUDY_KEYS = ("name", "description", "vehicles")
 CONTROLLER_KEYS = ("presets", "grids", "ranges", "passive_currents_a", "passive_families", "feb")
 FEB_KEYS = ("derive_for_plant",)
 #: Laws that are by definition a constant current: strategy -> the parameter holding it.
@@ -278,6 +283,11 @@ class RunSpec:
     controller: ControllerSetting
     plant: PlantVariant
     road: RoadCase
+
+    @property
+    def duration_s(self) -> float:
+        """Planned simulated time [s]."""
+        return self.road.scenario.duration_s
 
     @property
     def scenario(self) -> Scenario:
@@ -947,7 +957,7 @@ def parse_optimize(d: Any, controllers: Sequence[ControllerSetting], where: str,
                       check_int(f"{where}.seed", d.get("seed", 0), 0, 2 ** 31 - 1), roads)
 
 
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path) -> "Study | VehicleStudy":
     """A study file by path or by name (``config/studies/<name>.yaml``).
 
     Validates the whole file (every preset loaded, every plant variant and road built) so a
@@ -960,8 +970,9 @@ def load_study(path: str | Path) -> Study:
 
     Returns
     -------
-    Study
-        The study with its runs expanded.
+    Study or VehicleStudy
+        The study with its runs expanded; a file with a ``vehicles`` section is a vehicle study
+        (:func:`.vehicle.load_vehicle_study`).
 
     Raises
     ------
@@ -972,6 +983,10 @@ def load_study(path: str | Path) -> Study:
     d = load_params_file(path, node="study")
     where = path.name
     check_keys(d, STUDY_KEYS, where)
+    if "vehicles" in d:
+        from .vehicle import load_vehicle_study      # builds on this module
+        check_keys(d, VEHICLE_STUDY_KEYS, f"{where} (a vehicle study)")
+        return load_vehicle_study(d, path, where)
     design = check_choice(f"{where}: design", d.get("design", "factorial"), DESIGNS)
     samples = check_int(f"{where}: samples", d.get("samples", 8 if design != "factorial" else 1), 1, 100000)
     seed = check_int(f"{where}: sample_seed", d.get("sample_seed", 0), 0, 2 ** 31 - 1)

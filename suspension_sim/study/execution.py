@@ -36,6 +36,7 @@ from .runs import STATUS_OK, batch_groups, batchable, failed_row, run_chunk
 from .report import write_report
 from .store import ResultStore
 from .tuning import tune
+from .vehicle import VehicleStudy, work_of
 
 #: ``--scheduler`` values that are not an address.
 LOCAL, IN_PROCESS = "local", "inprocess"
@@ -60,7 +61,9 @@ MAX_RUNS_UNCONFIRMED = 100_000
 #: (a batched passive 10 s quarter-car run with metrics and stress: about 0.02 s; a law in the closed-loop batch
 #: 1.1-1.4x that; the FE corner's bare core at 47x real time, plus metrics): the basis of the estimate printed
 #: at the start.
-CORE_S_PER_SIM_S = {"batched": 0.002, "batched closed-loop": 0.003, "FE corner": 0.025}
+CORE_S_PER_SIM_S = {"batched": 0.002, "batched closed-loop": 0.003, "FE corner": 0.025,
+                    # a 2 s vehicle run with metrics here: 0.09 s at constant currents, 0.15-0.23 s with a law
+                    "vehicle": 0.08}
 
 
 class StudyStopped(SuspensionError):
@@ -356,7 +359,7 @@ def plan_chunks(runs: Sequence[RunSpec], n_workers: int,
     tasks = TASKS_PER_WORKER * n_workers
     chunks = batch_groups(constant, max(MIN_BATCH_RUNS, min(MAX_GROUP_RUNS, math.ceil(len(constant) / tasks))))
     if stepped:
-        mean_s = math.fsum(r.scenario.duration_s for r in stepped) / len(stepped)
+        mean_s = math.fsum(r.duration_s for r in stepped) / len(stepped)
         size = max(1, min(math.ceil(len(stepped) / tasks),
                           math.floor(chunk_sim_s / mean_s)))
         chunks += [stepped[i:i + size] for i in range(0, len(stepped), size)]
@@ -375,10 +378,13 @@ def study_work(study: Study) -> dict[str, tuple[int, float]]:
     -------
     dict of str to (int, float)
         Keys of :data:`CORE_S_PER_SIM_S` (every quarter-car run is batched, a law's as a closed-loop lane;
-        every run of an FE corner stepped) -> (runs, simulated seconds [s]).
+        every run of an FE corner and of a vehicle stepped) -> (runs, simulated seconds [s]).
     """
-    durations = [road.scenario.duration_s for road in study.distinct_roads]
     work = dict.fromkeys(CORE_S_PER_SIM_S, (0, 0.0))
+    if isinstance(study, VehicleStudy):
+        work["vehicle"] = work_of(study)
+        return work
+    durations = [road.scenario.duration_s for road in study.distinct_roads]
     for plant, settings in study.plant_settings:
         quarter_car = isinstance(plant.build(), QuarterCarParams)
         for ctrl in settings:
@@ -403,10 +409,10 @@ def estimate_core_s(work: dict[str, tuple[int, float]]) -> float:
 
     Examples
     --------
-    100 closed-loop runs of 10 s at 0.015 core s per simulated second:
+    100 FE-corner runs of 10 s at 0.025 core s per simulated second:
 
-    >>> estimate_core_s({"closed-loop": (100, 1000.0)})
-    15.0
+    >>> estimate_core_s({"FE corner": (100, 1000.0)})
+    25.0
     """
     return math.fsum(CORE_S_PER_SIM_S[kind] * sim_s for kind, (_, sim_s) in work.items())
 

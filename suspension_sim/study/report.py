@@ -18,10 +18,15 @@ from .runs import STATUS_OK
 from .statistics import POOLED, paired_statistics, standing_significance
 from .tradeoff import (COMFORT, END_STOP_SHARE, HOLDING, PLANES, STROKE, classify, passive_families,
                        population_means)
+from .vehicle import VehicleStudy, tradeoff_view
+from ..analysis.vehicle_metrics import VEHICLE_METRIC_INFO
 
 plt = plots.plt
 AXIS = {COMFORT: "Wk-weighted RMS body acceleration [m/s^2]", HOLDING: "RMS dynamic tire load / static [-]",
         STROKE: "stroke usage (peak |z_def| / stroke) [-]"}
+#: Axis labels of a vehicle study's trade-off (the objectives of :func:`.vehicle.tradeoff_view`).
+VEHICLE_AXIS = {COMFORT: "a_v, ISO 2631-1 8.2.3 (heave Wk, roll and pitch We) [m/s^2]",
+                HOLDING: "worst corner: RMS dynamic tire load / static [-]", STROKE: "worst corner: stroke usage [-]"}
 #: The laws the MR study compares, reported at their preset values.
 FOCUS_LAWS = ("feb", "mix1")
 
@@ -76,7 +81,7 @@ def end_stop_note(group: pd.DataFrame) -> str:
             "compares end-stop penetrations, not stroke used")
 
 
-def tradeoff_figure(group: pd.DataFrame, title: str):
+def tradeoff_figure(group: pd.DataFrame, title: str, axis: dict = AXIS):
     """Comfort vs road holding and vs stroke usage: each passive family a curve, each setting a point, Pareto fronts.
 
     Every family member is labelled with its value; settings that would cover one another get
@@ -89,6 +94,8 @@ def tradeoff_figure(group: pd.DataFrame, title: str):
         Standing of one (plant, road group) (:func:`.tradeoff.classify`).
     title : str
         Figure title.
+    axis : dict, optional
+        Objective -> axis label (a vehicle study's: :data:`VEHICLE_AXIS`).
 
     Returns
     -------
@@ -116,8 +123,8 @@ def tradeoff_figure(group: pd.DataFrame, title: str):
         front = group[group["pareto" + suffix]].sort_values(COMFORT)
         ax.plot(front[COMFORT], front[y], "--o", drawstyle="steps-post", color="crimson", lw=1, mfc="none",
                 mec="crimson", ms=15, label="Pareto front (ring: on it; dashed: its steps)", zorder=2)
-        ax.set_xlabel(AXIS[COMFORT])
-        ax.set_ylabel(AXIS[y])
+        ax.set_xlabel(axis[COMFORT])
+        ax.set_ylabel(axis[y])
         ax.grid(alpha=0.3)
     if note:
         axes[1].set_title(note, fontsize=8, color="darkred", wrap=True)
@@ -128,7 +135,7 @@ def tradeoff_figure(group: pd.DataFrame, title: str):
     return fig
 
 
-def plot_tradeoff(group: pd.DataFrame, title: str, path: Path) -> Path:
+def plot_tradeoff(group: pd.DataFrame, title: str, path: Path, axis: dict = AXIS) -> Path:
     """:func:`tradeoff_figure` written as a PNG.
 
     Parameters
@@ -139,13 +146,15 @@ def plot_tradeoff(group: pd.DataFrame, title: str, path: Path) -> Path:
         Figure title.
     path : pathlib.Path
         PNG file to write.
+    axis : dict, optional
+        As in :func:`tradeoff_figure`.
 
     Returns
     -------
     pathlib.Path
         The trade-off figure.
     """
-    return plots._save(tradeoff_figure(group, title), path)
+    return plots._save(tradeoff_figure(group, title, axis), path)
 
 
 def plot_population(table: pd.DataFrame, plant: str, group: str, metric: str, path: Path) -> Path:
@@ -281,7 +290,7 @@ SHOWN = {("best", COMFORT, ""): "Wk RMS - best passive", ("best", HOLDING, ""): 
          ("envelope", COMFORT, STROKE): "Wk RMS - envelope at matched stroke usage"}
 
 
-def _paired_tables(rep: Report, paired: pd.DataFrame, plant: str, group: str) -> None:
+def _paired_tables(rep: Report, paired: pd.DataFrame, plant: str, group: str, shown: dict = SHOWN) -> None:
     rows = paired[(paired["plant"] == plant) & (paired["road_group"] == group) & ~paired["passive"]]
     if rows.empty:
         return
@@ -289,12 +298,12 @@ def _paired_tables(rep: Report, paired: pd.DataFrame, plant: str, group: str) ->
     pooled = rows[rows["speed"] == POOLED]
     best = {objective: pooled.loc[(pooled["reference"] == "best") & (pooled["objective"] == objective),
                                   "reference_setting"].iloc[0] for objective in (COMFORT, HOLDING)}
-    header = ["setting"] + [f"{text} ({best[key[1]]})" if key[0] == "best" else text for key, text in SHOWN.items()]
+    header = ["setting"] + [f"{text} ({best[key[1]]})" if key[0] == "best" else text for key, text in shown.items()]
     header.insert(4, "envelope reference (tire load)")
     header.append("envelope reference (stroke)")
     table = []
     for law in dict.fromkeys(pooled["controller"]):
-        cells = [_interval(index.loc[(POOLED, law, *key)]) for key in SHOWN]
+        cells = [_interval(index.loc[(POOLED, law, *key)]) for key in shown]
         refs = [index.loc[(POOLED, law, "envelope", COMFORT, y), "reference_setting"] for y in (HOLDING, STROKE)]
         table.append([law, *cells[:3], refs[0], cells[3], refs[1]])
     rep.paragraph(f"Paired differences over {_roads(int(pooled['roads'].iloc[0]))} (setting minus reference, per road; "
@@ -302,8 +311,8 @@ def _paired_tables(rep: Report, paired: pd.DataFrame, plant: str, group: str) ->
     rep.table(header, table)
     speeds = [s for s in dict.fromkeys(rows["speed"]) if s != POOLED]
     if speeds:
-        rep.paragraph("Per speed, Wk RMS - envelope at matched tire load (each speed's roads alone, its own envelope):")
         key = ("envelope", COMFORT, HOLDING)
+        rep.paragraph(f"Per speed, {shown[key]} (each speed's roads alone, its own envelope):")
         rep.table(["setting"] + speeds, [[law] + [_interval(index.loc[(s, law, *key)]) for s in speeds]
                                          for law in dict.fromkeys(pooled["controller"])])
 
@@ -368,20 +377,12 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     ok = table["status"] == STATUS_OK if "status" in table.columns else pd.Series(True, index=table.index)
     failed, table = table[~ok], table[ok]
     out.mkdir(parents=True, exist_ok=True)
-    rep = Report(f"Study {study.name}: controllers against the passive families")
-    if not failed.empty:
-        rep.heading("Failed runs")
-        rep.paragraph(f"{len(failed)} of {len(failed) + len(table)} runs stopped with an error and are left out of "
-                      "every mean, verdict, statistic and figure below (rows with status 'failed' in results.parquet):")
-        rep.table(["controller", "plant", "road", "error"],
-                  failed[["controller", "plant", "road", "error"]].values.tolist())
-    if table.empty:
-        rep.paragraph("No run gave results: nothing to compare.")
-        pd.DataFrame().to_csv(out / "statistics.csv", index=False)
+    if isinstance(study, VehicleStudy):
+        return _write_vehicle_report(study, failed, table, out)
+    rep, standing, paired = _opening(f"Study {study.name}: controllers against the passive families", failed, table,
+                                     out, report_tables)
+    if standing is None:
         return rep.write(out, "report")[0]
-    standing, paired = report_tables(table)
-    paired.to_csv(out / "statistics.csv", index=False)
-    rep.heading("What ran")
     plants = ", ".join(dict.fromkeys(table["plant"]))
     roads_per_group = table.groupby("road_group", sort=False)["road"].nunique()
     groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads_per_group.items())
@@ -437,4 +438,84 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
               f"{study.stress.component}: Miner damage per km, mean per road group")
     rep.heading("Columns of results.parquet")
     rep.table(["metric", "unit", "meaning"], [[m, u, d] for m, (u, d) in METRIC_INFO.items()])
+    return rep.write(out, "report")[0]
+
+
+def _opening(title: str, failed: pd.DataFrame, table: pd.DataFrame, out: Path, tables) -> tuple:
+    """``(report, standing, paired)``: a report's opening and the tables it is made of.
+
+    The report titled ``title`` with its "Failed runs" section where some run failed, then the
+    "What ran" heading; ``tables(table)`` with statistics.csv written. Standing and paired are
+    None, the report saying so, where no run gave results.
+    """
+    rep = Report(title)
+    if not failed.empty:
+        rep.heading("Failed runs")
+        rep.paragraph(f"{len(failed)} of {len(failed) + len(table)} runs stopped with an error and are left out of "
+                      "every mean, verdict, statistic and figure below (rows with status 'failed' in results.parquet):")
+        rep.table(["controller", "plant", "road", "error"],
+                  failed[["controller", "plant", "road", "error"]].values.tolist())
+    if table.empty:
+        rep.paragraph("No run gave results: nothing to compare.")
+        pd.DataFrame().to_csv(out / "statistics.csv", index=False)
+        return rep, None, None
+    standing, paired = tables(table)
+    paired.to_csv(out / "statistics.csv", index=False)
+    rep.heading("What ran")
+    return rep, standing, paired
+
+
+#: The paired comparisons a vehicle report shows (the objectives of :func:`.vehicle.tradeoff_view`).
+VEHICLE_SHOWN = {("best", COMFORT, ""): "a_v - best passive", ("best", HOLDING, ""): "worst-corner tire load - best "
+                 "passive", ("envelope", COMFORT, HOLDING): "a_v - envelope at matched worst-corner tire load",
+                 ("envelope", COMFORT, STROKE): "a_v - envelope at matched worst-corner stroke usage"}
+#: Vehicle metrics shown beside the trade-off objectives, as population means.
+VEHICLE_SHOWN_METRICS = ("heave_a_w_rms_mps2", "pitch_a_w_rms_radps2", "roll_a_w_rms_radps2", "roll_peak_rad",
+                         "lateral_transfer_peak_n")
+
+
+def vehicle_report_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """:func:`report_tables` of a vehicle results table (:func:`.vehicle.tradeoff_view`).
+
+    The means of :data:`VEHICLE_SHOWN_METRICS` are joined to the standings.
+    """
+    standing, paired = report_tables(tradeoff_view(table))
+    keys = ["plant", "road_group", "controller"]
+    extra = table.groupby(keys, sort=False)[list(VEHICLE_SHOWN_METRICS)].mean().reset_index()
+    return standing.merge(extra, on=keys, how="left"), paired
+
+
+def _write_vehicle_report(study: VehicleStudy, failed: pd.DataFrame, table: pd.DataFrame, out: Path) -> Path:
+    """The report of a vehicle study: per group the standing against the constant-current family, paired tables."""
+    rep, standing, paired = _opening(f"Vehicle study {study.name}: vehicle laws against constant currents", failed,
+                                     table, out, vehicle_report_tables)
+    if standing is None:
+        return rep.write(out, "report")[0]
+    roads = table.groupby("road_group", sort=False)["road"].nunique()
+    groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads.items())
+    rep.paragraph(f"{len(table)} vehicle runs: {table['controller'].nunique()} controller settings x "
+                  f"{table['plant'].nunique()} vehicle(s) ({', '.join(dict.fromkeys(table['plant']))}) x roads: "
+                  f"{groups}. {study.description} Comfort is a_v (ISO 2631-1 8.2.3: heave Wk with roll and pitch "
+                  "We at the seat factors), road holding the worst corner's RMS dynamic tire load / static load, "
+                  "stroke usage the worst corner's. The passive reference is the family of constant currents at all "
+                  "four corners; the verdicts and paired statistics are those of the quarter-car studies "
+                  "(docs/studies.md), on these objectives.")
+    yes = {True: "yes", False: "no"}
+    header = ["setting", "value [A]", "a_v [m/s^2]", "worst tire load ratio", "worst stroke usage",
+              *VEHICLE_SHOWN_METRICS, "beyond passive curve", "dominates every passive",
+              "nearest passive (rel. distance)", "Pareto", "beyond passive curve (a_v vs stroke)",
+              "Pareto (a_v vs stroke)"]
+    for (plant, group), g in standing.groupby(["plant", "road_group"], sort=False):
+        rep.heading(f"{group} — {plant}")
+        rep.image(plot_tradeoff(g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
+                                out / "figures" / f"tradeoff_{_slug(plant)}_{_slug(group)}.png", VEHICLE_AXIS),
+                  f"{group}: a_v vs worst-corner road holding (left) and vs worst-corner stroke usage (right)")
+        rep.table(header, [[r["controller"], r["family_value"] if r["passive"] else "", r[COMFORT], r[HOLDING],
+                            r[STROKE], *r[list(VEHICLE_SHOWN_METRICS)], r["beyond_passive_curve_ci"],
+                            r["dominates_every_passive_ci"], _nearest(r, ""), yes[r["pareto"]],
+                            r["beyond_passive_curve_ci_stroke"], yes[r["pareto_stroke"]]]
+                           for _, r in pd.concat([g[~g["passive"]], g[g["passive"]]]).iterrows()])
+        _paired_tables(rep, paired, plant, group, VEHICLE_SHOWN)
+    rep.heading("Columns of results.parquet")
+    rep.table(["metric", "unit", "meaning"], [[m, u, d] for m, (u, d) in VEHICLE_METRIC_INFO.items()])
     return rep.write(out, "report")[0]

@@ -30,6 +30,7 @@ from ..simulation import Simulation, sample_stamps
 from ..stress.component import load_component
 from ..stress.postprocess import analyse
 from .design import ControllerSetting, RunSpec, StressSpec, definition_digest
+from .vehicle import VehicleRunSpec, vehicle_factor_row, vehicle_result_row
 
 #: Result columns after the factors: the stress and fatigue summary of the study's component, each the named
 #: attribute of its critical :class:`.stress.postprocess.PointSummary` (damage per km NaN where the run is an event).
@@ -74,9 +75,9 @@ def batchable(run: RunSpec) -> bool:
     Returns
     -------
     bool
-        Whether :func:`run_group` can run it.
+        Whether :func:`run_group` can run it (never a vehicle run: those are stepped).
     """
-    return isinstance(plant_of(run), QuarterCarParams)
+    return isinstance(run, RunSpec) and isinstance(plant_of(run), QuarterCarParams)
 
 
 def controller_of(setting: ControllerSetting) -> Controller:
@@ -247,9 +248,11 @@ def failed_row(run: RunSpec, error: BaseException) -> dict[str, Any]:
     Returns
     -------
     dict of str to object
-        :func:`factor_row` with ``status`` ``"failed"`` and ``error`` the message on one line; no metric.
+        :func:`factor_row` (:func:`.vehicle.vehicle_factor_row` of a vehicle run) with ``status`` ``"failed"`` and
+        ``error`` the message on one line; no metric.
     """
-    return {**factor_row(run), "status": STATUS_FAILED, "error": " ".join(str(error).split())}
+    factors = vehicle_factor_row(run) if isinstance(run, VehicleRunSpec) else factor_row(run)
+    return {**factors, "status": STATUS_FAILED, "error": " ".join(str(error).split())}
 
 
 def _scalar(value: Any) -> Any:
@@ -262,16 +265,19 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
 
     Parameters
     ----------
-    runs : sequence of RunSpec
-        The chunk; its batchable runs go through the batched plant, the others through the stepped loop.
-    stress : StressSpec
-        Component and mode of the stress summary.
+    runs : sequence of RunSpec or VehicleRunSpec
+        The chunk; its batchable runs go through the batched plant, the others through the stepped loop. A chunk
+        of vehicle runs (:mod:`.vehicle`, all of them) goes through :func:`.vehicle.vehicle_result_row`.
+    stress : StressSpec or None
+        Component and mode of the stress summary (None for vehicle runs).
 
     Returns
     -------
     list of dict
         One :func:`result_row` per run.
     """
+    if runs and isinstance(runs[0], VehicleRunSpec):
+        return [{**vehicle_result_row(run), "status": STATUS_OK, "error": ""} for run in runs]
     return [result_row(run, traj, stress) for run, traj in zip(runs, trajectories(runs))]
 
 

@@ -22,6 +22,7 @@ from ..analysis.metrics import METRIC_INFO
 from suspension_common.params import ParameterError
 from .design import Study
 from .runs import STATUS_OK, STRESS_COLUMNS
+from .vehicle import VEHICLE_RESULT_COLUMNS, VehicleStudy
 
 #: Factor columns every study has, in table order; ``ctrl.*`` and ``scale.*`` follow.
 FACTOR_COLUMNS = ("run_key", "run_index", "controller", "strategy", "controller_preset", "current_a", "family",
@@ -36,13 +37,15 @@ DAMAGED_DIR = "damaged"
 _READ_ERRORS = (OSError, ValueError, KeyError, IndexError, TypeError)
 
 
-def column_order(columns: Sequence[str]) -> list[str]:
+def column_order(columns: Sequence[str], results: Sequence[str] = RESULT_COLUMNS) -> list[str]:
     """Table column order: :data:`FACTOR_COLUMNS`, the ``ctrl.*``/``scale.*`` columns of ``columns`` sorted, results.
 
     Parameters
     ----------
     columns : sequence of str
         Columns of the table (only the varied-factor ones are taken from it).
+    results : sequence of str, optional
+        The result columns (a vehicle study's: :data:`.vehicle.VEHICLE_RESULT_COLUMNS`).
 
     Returns
     -------
@@ -50,7 +53,7 @@ def column_order(columns: Sequence[str]) -> list[str]:
         Every column of a results table, in order.
     """
     varied = sorted(c for c in columns if c.startswith(("ctrl.", "scale.")))
-    return [*FACTOR_COLUMNS, *varied, *RESULT_COLUMNS]
+    return [*FACTOR_COLUMNS, *varied, *results]
 
 
 class ResultStore:
@@ -178,7 +181,8 @@ class ResultStore:
                                  "run the study again to finish it")
         table["run_index"] = table["run_key"].map(index)
         table = table.sort_values("run_index").reset_index(drop=True)
-        table = table.reindex(columns=column_order(table.columns))
+        results = VEHICLE_RESULT_COLUMNS if isinstance(study, VehicleStudy) else RESULT_COLUMNS
+        table = table.reindex(columns=column_order(table.columns, results))
         write_table(table, self.dir / "results")
         return load_results(self.dir)     # as every later reader sees it (Parquet's column types)
 
