@@ -117,11 +117,12 @@ def test_a_replay_of_old_states_beside_a_live_run_is_ignored_by_the_controller(g
     old = SuspensionState(plant="old_bag")
     replayed = []
 
-    def play():
-        old.seq = len(replayed) % 200
-        old.t_s = old.seq * 0.001
-        old_states.publish(old)
-        replayed.append(old.seq)
+    def play():     # 4 old states a millisecond: faster than the live lockstep loop runs, even on a quiet machine
+        for _ in range(4):
+            old.seq = len(replayed) % 200
+            old.t_s = old.seq * 0.001
+            old_states.publish(old)
+            replayed.append(old.seq)
 
     replay.create_timer(0.001, play)
     assert spin_until(executor, lambda: sim.run_state == SimStatus.STATE_FINISHED, HANG_S)
