@@ -94,7 +94,13 @@ def test_every_law_survives_any_input(strategy):
            samples=st.lists(st.fixed_dictionaries({f: DT_VALUES if f == "dt_s" else VALUES for f in FIELDS}),
                             min_size=1, max_size=60))
     def check(params, samples):
-        controller = make_controller(strategy, params, DT)
+        try:
+            controller = make_controller(strategy, params, DT)
+        except ParameterError as exc:
+            # the one combination refused by name although each value is in range: LQR weights whose
+            # Riccati problem is too ill-conditioned to solve (e.g. a 10 um tire-deflection scale beside a 2 m one)
+            assert strategy == "clipped_lqr" and "no stabilising Riccati solution" in str(exc), exc
+            assume(False)
         uses = controller.law.uses
         expected_count = 0
         for sample in samples:
