@@ -87,7 +87,7 @@ def test_messages_import_with_clean_environment():
 
 def test_every_offline_tool_answers_help():
     """The README promises --help on every tool (the node executables take ROS arguments)."""
-    nodes = {"simulator", "recorder", "replay", "live_view"} | {
+    nodes = {"simulator", "vehicle_simulator", "recorder", "replay", "live_view"} | {
         n for n in console_scripts() if n.endswith("controller")}
     tools = sorted(set(console_scripts()) - nodes)
     assert "suspension_demo" in tools
