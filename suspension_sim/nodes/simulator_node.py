@@ -92,8 +92,10 @@ NODE_PARAMETERS = [
               "the process may not use is refused)", min=-1, max=4095),
 ]
 
-#: Wall time the graph must stay matched before a run starts (discovery of the other side).
-STARTUP_SETTLE_S = 0.25
+#: Wall time the graph must stay matched before a run starts: discovery of the other side,
+#: and between the others (the controller's command writer and the recorder's reader, which
+#: this node cannot see: at 0.25 s a clean-clone launch test once recorded none of 500 commands).
+STARTUP_SETTLE_S = 1.0
 #: shutdown_on_finish: longest wait for subscribers to acknowledge the last samples.
 SHUTDOWN_ACK_TIMEOUT_S = 5.0
 #: Shutdown (signal): longest wait for subscribers to acknowledge the ABORTED status.
