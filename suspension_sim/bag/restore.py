@@ -20,7 +20,7 @@ from pathlib import Path
 from suspension_sim.bag.metadata import METADATA_FILE, RESTORE_COMMAND
 from suspension_sim.bag.reader import BagSource, check_mcap_file, ends_with_footer
 from suspension_sim.bag.writer import BagWriter, bag_file_name, full_disk_hint
-from suspension_common.errors import BagWriteError
+from suspension_common.errors import BagFormatError, BagWriteError
 from suspension_common.params import ParameterError
 from suspension_common.tool import tool_main
 
@@ -56,6 +56,29 @@ def restore_bag(path: str | Path) -> tuple[Path, int, bool]:
     return _restore(path)[:3]
 
 
+def restorable(path: str | Path) -> int:
+    """Messages in the complete chunks of a bag (what restore indexes); 0 if not even the file's header is readable.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The bag directory (one without a footer: a recorder that could not close it).
+
+    Returns
+    -------
+    int
+        The count.
+    """
+    try:
+        return _restorable_count(BagSource(path))
+    except (BagFormatError, ParameterError):
+        return 0
+
+
+def _restorable_count(source: BagSource) -> int:
+    return sum(1 for _ in source.messages(salvage=True))
+
+
 def _restore(path: str | Path) -> tuple[Path, int, bool, BagSource]:
     """:func:`restore_bag`, and the source read (its damage, the messages lost)."""
     path = Path(path)
@@ -66,7 +89,7 @@ def _restore(path: str | Path) -> tuple[Path, int, bool, BagSource]:
     if len(source.files) != 1:
         raise ParameterError(f"bag path = '{bag_dir}' holds {len(source.files)} .mcap files; restore handles one")
     original = source.files[0]
-    count = sum(1 for _ in source.messages(salvage=True))
+    count = _restorable_count(source)
     if ends_with_footer(original) and (bag_dir / METADATA_FILE).is_file() and not source.damage:
         return bag_dir, count, False, source
     staging = bag_dir / ".restore" / bag_dir.name

@@ -61,9 +61,8 @@ from suspension_sim.bag import definition
 from suspension_sim.bag.completeness import COMMAND_TYPE, SEQ_TYPES, STATE_TYPE, STATUS_TYPE, SeqTracker, \
     custom_data, describe_gaps, header_seq
 from suspension_sim.bag.metadata import RESTORE_COMMAND
-from suspension_sim.bag.reader import BagSource
+from suspension_sim.bag.restore import restorable
 from suspension_sim.bag.writer import COMPRESSIONS, BagWriteError, BagWriter, full_disk_hint
-from suspension_common.errors import BagFormatError
 from suspension_common.params import ParameterError, ParamSpec, config_path, load_params_file
 from suspension_common.ros.graph import describe_publisher, gid_bytes, gid_text, publisher_nodes, with_message_info
 from suspension_common.ros.qos import CLOCK_QOS, CONTROL_QOS, STATUS_QOS
@@ -560,25 +559,6 @@ class RecorderNode(Node):
         self.get_logger().info(f"bag {writer.path} closed ({self.end_reason}): {writer.message_count} messages")
         if gaps:
             self.get_logger().error(f"bag {writer.path} is incomplete: {'; '.join(gaps)}")
-
-
-def restorable(path: Path) -> int:
-    """Messages in the complete chunks of a bag that has no footer (what restore can index).
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The bag directory.
-
-    Returns
-    -------
-    int
-        The count; 0 if not even the file's header is readable.
-    """
-    try:
-        return sum(1 for _ in BagSource(path).messages(salvage=True))
-    except (BagFormatError, ParameterError):
-        return 0
 
 
 def main(args=None) -> int:
