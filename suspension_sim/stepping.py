@@ -155,6 +155,7 @@ class SteppingThread:
         # daemon: a node that dies without stop() must not keep the interpreter from exiting
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self.error: BaseException | None = None
+        self.ended_itself = False        # step returned None or raised: not ended by stop()
         self.os_warnings: list[str] = []
         self.steps_run: int = 0
 
@@ -202,6 +203,7 @@ class SteppingThread:
                 self._loop()
         except BaseException as exc:   # noqa: BLE001 (kept and reported, never swallowed)
             self.error = exc
+            self.ended_itself = True
             if self._on_error is not None:
                 self._on_error(exc)
         finally:
@@ -218,6 +220,7 @@ class SteppingThread:
             following = self._step()
             self.steps_run += 1
             if following is None:
+                self.ended_itself = True
                 return
             if following != step + 1:    # renumbered (a reset): the deadlines go on unchanged
                 schedule.reanchor(schedule.real_time_factor, schedule.due_s(step + 1), following)

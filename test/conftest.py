@@ -17,6 +17,11 @@ os.environ["ROS_DOMAIN_ID"] = str(claim_domain_id(1, 100))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_LOG_DIR"] = _LOG_DIR
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+# Tests SIGKILL and SIGSTOP node processes. With Fast DDS's shared-memory transport a writer killed
+# mid-write can leave its readers' ports blocked for the rest of the session (eProsima/Fast-DDS#5469:
+# later processes then discover each other but no data flows), so the suite's cross-process
+# traffic goes over UDP loopback. Set FASTDDS_BUILTIN_TRANSPORTS yourself to test another transport.
+os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 
 
 # Skip policy: a skipped test is a hidden failure (the message package, rclpy and every

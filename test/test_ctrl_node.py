@@ -418,3 +418,37 @@ def test_a_source_without_command_reader_gets_the_latest_answer_after_the_hold(r
     finally:
         rig.executor.remove_node(source)
         source.destroy_node()
+
+
+def test_the_first_answer_waits_for_the_command_readers_the_simulator_counted(rig, started):
+    """A reader the simulator saw but this controller has not discovered yet (a recorder in another process)
+    still gets the run's first answer: the simulator's RUNNING status counts the command readers on its graph
+    (``command_readers``), and the answer is held until the writer has matched as many.
+    """
+    node = started("skyhook")
+    simulator = rclpy.create_node("ctrl_test_status_source", context=rig.context)
+    recorder = None
+    try:
+        status_pub = simulator.create_publisher(SimStatus, STATUS_TOPIC, STATUS_QOS)
+        rig.executor.add_node(simulator)
+        rig._spin_until(lambda: status_pub.get_subscription_count() >= 2)   # the controller's two status readers
+        # the driver's command reader and the recorder's, which does not exist yet
+        status_pub.publish(SimStatus(state=SimStatus.STATE_RUNNING, command_readers=2))
+        rig._spin_until(lambda: node._answers.readers_expected == 2)
+        rig.commands.clear()
+        rig.publisher.publish(SuspensionState(seq=0, t_s=0.0, a_s_mps2=0.5))
+        rig._spin_until(lambda: node._last_seq == 0)
+        for _ in range(10):
+            rig.executor.spin_once(timeout_sec=0.01)
+        assert rig.commands == []                      # held: one of the two readers is not matched
+        recorded = []
+        recorder = rclpy.create_node("ctrl_test_late_recorder", context=rig.context)
+        recorder.create_subscription(DamperCommand, COMMAND_TOPIC, recorded.append, CONTROL_QOS)
+        rig.executor.add_node(recorder)
+        rig._spin_until(lambda: recorded and rig.commands)
+        assert [c.seq for c in recorded] == [c.seq for c in rig.commands] == [0]
+    finally:
+        for extra in (simulator, recorder):
+            if extra is not None:
+                rig.executor.remove_node(extra)
+                extra.destroy_node()

@@ -162,6 +162,28 @@ def test_mode_changes_while_running_realtime_lockstep_free_and_back(graph):
     assert final.mode == "lockstep" and final.command_timeouts == 0
 
 
+@pytest.mark.parametrize("mode", ["lockstep", "free"])
+def test_a_mode_change_after_the_stepping_thread_ran_the_last_step_ends_the_run_there(graph, mode):
+    """The stepping thread has run the last step; the executor has not seen it yet (no spin).
+
+    A mode change then must end the run at its duration, not step it on in the new mode.
+    """
+    executor, add, probe, states, statuses = graph
+    dt_s, n = 0.001, 300
+    sim = add(simulator(duration_s=n * dt_s, mode="realtime", real_time_factor=20.0, command_timeout_s=5.0))
+    add(ControllerNode(strategy="skyhook"))
+    assert spin_until(executor, lambda: sim.simulation.step_index > 0, HANG_S, step_s=0.001)
+    deadline = time.monotonic() + HANG_S
+    while not sim.simulation.finished and time.monotonic() < deadline:   # the executor does not spin
+        time.sleep(0.001)
+    assert sim.set_parameters([Parameter("mode", value=mode)])[0].successful
+    assert spin_until(executor, lambda: sim.run_state == FINISHED, HANG_S)
+    final = final_status(executor, statuses)
+    spin_until(executor, lambda: False, 0.5)     # a step past the end would have published its state
+    assert final.step == n and sim.simulation.step_index == n
+    assert_every_state_once_in_order(states, n, dt_s)
+
+
 # --- lateness statistics ------------------------------------------------------------------
 def test_lateness_statistics_agree_with_a_listeners_receive_times(graph):
     """Lateness statistics within the bounds a stall and the listener's receive times set.

@@ -38,4 +38,6 @@ float64 command_age_p99_s          # 99th percentile age of the applied command,
 float64 command_age_max_s          # oldest command applied, simulated [s] (exact)
 float64 real_time_factor           # simulated seconds per wall second so far
 uint32 other_state_publishers      # state-topic publishers on the graph besides this simulator (0 = graph to itself)
+uint32 command_readers             # readers of the command topic on this simulator's graph when the run started, its own
+                                   # included: a controller holds its first answer until its writer has matched as many
 string message                     # human-readable note (last fault, reason for ABORTED)

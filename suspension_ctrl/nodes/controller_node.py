@@ -118,7 +118,8 @@ class ControllerNode(Node):
         self._failsafe_logged = False
         self._period_warned = False
         # a run's first answer waits until the command path is matched (the writer would drop it)
-        self._answers = AnswerPublisher(self, DamperCommand, COMMAND_TOPIC, STATE_TOPIC, HISTORY_QOS, raw=True)
+        self._answers = AnswerPublisher(self, DamperCommand, COMMAND_TOPIC, STATE_TOPIC, STATUS_TOPIC, HISTORY_QOS,
+                                       raw=True)
         self._source: bytes | None = None             # GID of the state publisher followed
         self._source_on_graph = False                  # seen on the graph since followed
         self._new_source = False                       # followed since the last answer, after another

@@ -92,9 +92,10 @@ NODE_PARAMETERS = [
               "the process may not use is refused)", min=-1, max=4095),
 ]
 
-#: Wall time the graph must stay matched before a run starts: discovery of the other side,
-#: and between the others (the controller's command writer and the recorder's reader, which
-#: this node cannot see: at 0.25 s a clean-clone launch test once recorded none of 500 commands).
+#: Wall time the graph must stay matched before a run starts: this node's own discovery of the
+#: other side, with a margin for the others' (the controller's command writer and a recorder's
+#: reader: the controller waits for that match itself, SimStatus.command_readers; 1.0 s since a
+#: clean-clone launch test at 0.25 s recorded none of 500 commands, before that wait existed).
 STARTUP_SETTLE_S = 1.0
 #: shutdown_on_finish: longest wait for subscribers to acknowledge the last samples.
 SHUTDOWN_ACK_TIMEOUT_S = 5.0
@@ -258,13 +259,16 @@ class SimulatorNode(Node):
         self._os_scheduling = self._check_os_scheduling(cfg)   # a refused CPU refuses the set
         mode_changed = cfg["mode"] != self._cfg["mode"]
         running = self._run_state == RUNNING
-        if running and mode_changed:
-            self._stop_stepping()        # before the mode changes under the stepping thread
+        # before the mode changes under the stepping thread
+        stepper = self._stop_stepping() if running and mode_changed else None
         self._cfg = cfg
         sup = self._supervisor
         sup.command_timeout_s, sup.failsafe_wait_s = cfg["command_timeout_s"], cfg["failsafe_wait_s"]
         sup.failsafe_current_a = cfg["failsafe_current_a"]
         if not running:
+            return
+        if stepper is not None and stepper.ended_itself:
+            self._conclude_stepping(stepper)   # it ran the last step (or failed) before the executor saw it
             return
         if mode_changed:
             self.get_logger().info(f"mode -> {cfg['mode']}")
@@ -335,6 +339,8 @@ class SimulatorNode(Node):
         self._current_range_a = self._damper_range()
         self._plant_name = self._sim.params.name
         self._status.message = ""
+        # the controller cannot see the readers it has not discovered yet (a recorder's): it waits for this many
+        self._status.command_readers = self.count_subscribers(self.command_topic)
         self._timing.reset(self._sim.scenario.control_period_s)
         self._supervisor.start_run(self._cfg["mode"], self._current_range_a, self._sim.step_index)
         self._wall_start = time.monotonic()
@@ -405,13 +411,17 @@ class SimulatorNode(Node):
         for warning in self._stepper.os_warnings:
             self.get_logger().warning(warning)
 
-    def _stop_stepping(self) -> None:
-        """Stop and join the stepping thread (executor thread only); the step in flight completes."""
+    def _stop_stepping(self) -> SteppingThread | None:
+        """Stop and join the stepping thread (executor thread only); the step in flight completes.
+
+        The thread stopped (None: there was none).
+        """
         stepper, self._stepper = self._stepper, None
         if stepper is not None and not stepper.stop(timeout_s=SHUTDOWN_ACK_TIMEOUT_S):
             self.get_logger().error(f"the stepping thread did not stop within {SHUTDOWN_ACK_TIMEOUT_S:g} s")
         self._executor_priority_undo()
         self._executor_priority_undo = _priority_unchanged
+        return stepper
 
     def _arm_status_timer(self) -> None:
         """Run the periodic status on the wall clock, not per step.
@@ -679,6 +689,10 @@ class SimulatorNode(Node):
             self._sim.prefetch_road()     # the next road block, off the stepping thread's clock
             return
         self._stepper = None
+        self._conclude_stepping(stepper)
+
+    def _conclude_stepping(self, stepper: SteppingThread) -> None:
+        """Executor thread: end the run as the stepping thread, which has ended, ended it."""
         if stepper.error is not None:
             exc = stepper.error
             self._end_run(FAULT, f"the stepping thread failed at seq {self._sim.step_index}: "

@@ -250,8 +250,8 @@ def test_a_bag_recorded_with_an_older_sim_status_is_refused_by_its_readers_befor
     old = write_bag(tmp_path / "old", run, status_text=schema)
     refusal = (f"bag '{old}': topic {STATUS_TOPIC} was recorded with another definition of {STATUS_TYPE} than the "
                "installed one (schema differs: the installed one has fields commands_previous_run, lateness_p50_s, "
-               "lateness_p99_s, lateness_max_s, command_age_p99_s that the bag's lacks); read it with the version "
-               "of the suite that recorded it")
+               "lateness_p99_s, lateness_max_s, command_age_p99_s, command_readers that the bag's lacks); read it "
+               "with the version of the suite that recorded it")
     for read in (read_bag, check_bag, read_run_timing):
         with pytest.raises(BagFormatError) as refused:
             read(old)
