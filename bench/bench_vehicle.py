@@ -2,7 +2,7 @@
 
 The lockstep vehicle loop over ROS against the quarter-car loop at the same rate: goal >= 0.8 of its steps per second.
 
-    .venv/bin/python bench/bench_vehicle.py [--seconds 10] [--rounds 7] [--loop-rounds 3] [--pairs passive:passive]
+    .venv/bin/python bench/bench_vehicle.py [--seconds 10] [--rounds 7] [--loop-rounds 5] [--pairs passive:passive]
 
 The vehicle_sedan on a coherent ISO 8608 class D two-track road at 60 km/h, and the
 sedan_mr quarter car (its corner) on the class D road of the same seed, 1 kHz control
@@ -172,7 +172,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per measurement")
     ap.add_argument("--rounds", type=int, default=7, help="interleaved rounds")
-    ap.add_argument("--loop-rounds", type=int, default=3, help="interleaved lockstep runs per pair (0: none)")
+    ap.add_argument("--loop-rounds", type=int, default=5, help="interleaved lockstep runs per pair (0: none)")
     ap.add_argument("--pairs", default="passive:passive,continuous_skyhook:modal_skyhook",
                     help="lockstep law pairs quarter_car_strategy:vehicle_strategy, comma-separated")
     args = ap.parse_args()

@@ -58,6 +58,15 @@ from suspension_sim.plant.batch import harmonic_road, simulate_batch
 from suspension_sim.plant.quarter_car import QuarterCarParams
 from suspension_sim.plant_factory import make_simulation
 warm_up()   # every control law's kernel (one signature serves them all)
+from suspension_sim.stress.fatigue import rainflow_cycles
+rainflow_cycles([0.0, 1.0, -1.0, 2.0])      # the fatigue count of every stress summary
+from suspension_ctrl.vehicle import make_vehicle_controller
+from suspension_sim.road import FlatRoad
+from suspension_sim.vehicle import TwoTrackRoad, VehicleRun, load_vehicle_preset, run_vehicle_offline
+from suspension_sim.vehicle.simulation import VEHICLE_FIELDS
+# the vehicle run loop with a law inside (studies, demo; one signature serves every law and constant currents)
+run_vehicle_offline(load_vehicle_preset("vehicle_sedan"), VehicleRun(TwoTrackRoad(FlatRoad(), FlatRoad(), 2.8),
+                    duration_s=0.002), make_vehicle_controller("passive", {}, 1e-3).bind(VEHICLE_FIELDS))
 road = harmonic_road([0.01], [1.0])
 for scenario in scenarios:
     run_offline(scenario, lambda state: 0.0, duration_s=scenario.control_period_s)

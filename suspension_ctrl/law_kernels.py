@@ -392,3 +392,151 @@ def warm_up() -> None:
     dissipative(0.0, 0.0)
     step_stream(0, params, state, meas.reshape(1, N_MEAS), out.reshape(1, N_OUT_LAW))
     fill_measurements(meas, np.zeros(N_MEAS - 1, dtype=np.int64), 0.001, True, meas)
+    _warm_up_vehicle(params)
+
+
+# --- the vehicle laws (issue 30): four quarter-car corner controllers and what feeds them -------
+# One period of a vehicle law is vehicle_controller_step: the signals read from a sample vector
+# by column, modal Skyhook's solve, integrators, share-out and feed-forward, then controller_step
+# once per corner (FL FR RL RR) on that corner's own packed arrays (Controller.pack). Arrays of one
+# vehicle controller (suspension_ctrl.vehicle.VehicleController.pack):
+#
+# * ``params``: the header below, then each corner's params and modal Skyhook's integrators;
+# * ``state``: the modal velocities (VS_MODAL), then the integrators' and each corner's state;
+# * ``values``: a sample vector; ``columns`` (int64): signal i's index in it, -1 (or past its end) = absent (NaN);
+# * ``out`` (N_VEHICLE_OUT): currents, modes, each corner's output row and measurement vector.
+VLAW_IDS = {"corner": 0, "modal_skyhook": 1}
+_V_CORNER, _V_MODAL = range(2)
+N_CORNERS = 4
+
+VP_DT_S = 0
+VP_CORNERS = 1                                   # corner c: law id, params offset, state offset
+VP_SIGNALS = VP_CORNERS + 3 * N_CORNERS          # corner c, meas slot j >= 1: its signal index (-1: NaN)
+VM_ACCEL = VP_SIGNALS + (N_MEAS - 1) * N_CORNERS  # modal Skyhook: the three accelerometers' signal indices,
+VM_A_RANGE = VM_ACCEL + 3                        # their plausible range (lo, hi),
+VM_INTEGRATORS = VM_A_RANGE + 2                  # each mode's integrator (po, so),
+VM_SOLVE = VM_INTEGRATORS + 6                    # modal accelerations per accelerometer (3 x 3, rows),
+VM_SHARE = VM_SOLVE + 9                          # corner damper force per modal velocity (4 x 3, rows),
+VM_C_REF = VM_SHARE + 12                         # the corner law's sky gain (force -> velocity),
+VM_V_LIMIT = VM_C_REF + 1                        # the velocity asked at most (inside the corners' range),
+VM_FEEDFORWARD = VM_V_LIMIT + 1                  # the feed-forward gain,
+VM_AX, VM_AY = VM_FEEDFORWARD + 1, VM_FEEDFORWARD + 2   # a_x, a_y signal indices,
+VM_TRANSFER = VM_AY + 1                          # the load-transfer block (suspension_load_transfer_n)
+N_TRANSFER = 11
+N_VEHICLE_HEADER = VM_TRANSFER + N_TRANSFER
+VS_MODAL = 0                                     # heave [m/s], pitch, roll [rad/s] of the last valid period
+S_VEHICLE_BLOCKS = 3
+VO_CURRENT = 0
+VO_MODE = VO_CURRENT + N_CORNERS
+VO_CORNER = VO_MODE + N_CORNERS                  # corner c's output row (OUT_*) at VO_CORNER + N_OUT_LAW c
+VO_MEAS = VO_CORNER + N_OUT_LAW * N_CORNERS      # corner c's measurement vector at VO_MEAS + N_MEAS c
+N_VEHICLE_OUT = VO_MEAS + N_MEAS * N_CORNERS
+
+
+@_jit
+def suspension_load_transfer_n(p, po, a_x_mps2, a_y_mps2, corner):
+    """Steady-state load change of ``corner``'s suspension [N] for a_x, a_y (suspension_ctrl.vehicle.geometry).
+
+    Block ``p[po:]``: ``-m h / 2``, ``m (h - h_rc)``, wheelbase, front and rear roll share,
+    front and rear track, the front and rear anti fractions braking, then driving.
+    """
+    axle = corner // 2
+    anti = p[po + 7 + axle] if a_x_mps2 < 0.0 else p[po + 9 + axle]
+    longitudinal = (1.0 - anti) * (p[po] * a_x_mps2 / p[po + 2])
+    lateral = p[po + 1] * a_y_mps2 * p[po + 3 + axle] / p[po + 5 + axle]
+    if axle == 1:
+        longitudinal = -longitudinal
+    return longitudinal - lateral if corner % 2 == 0 else longitudinal + lateral
+
+
+@_jit
+def _signal(values, columns, i):
+    """Signal ``i`` from ``values`` by ``columns``; NaN for no signal (-1) or a column beyond the vector."""
+    if i < 0:
+        return math.nan
+    column = columns[i]
+    return values[column] if 0 <= column < values.shape[0] else math.nan     # numba checks no bounds
+
+
+@_jit
+def _modal_skyhook(p, s, values, columns, out):
+    """Each corner's sky velocity whose force is its share of the modal sky forces (and feed-forward), as v_s.
+
+    Accelerometers outside their range (or NaN): the integrators hold and every v_s is NaN
+    (each corner's fail-safe).
+    """
+    a0 = _signal(values, columns, int(p[VM_ACCEL]))
+    a1 = _signal(values, columns, int(p[VM_ACCEL + 1]))
+    a2 = _signal(values, columns, int(p[VM_ACCEL + 2]))
+    lo, hi = p[VM_A_RANGE], p[VM_A_RANGE + 1]
+    if not (lo <= a0 and a0 <= hi and lo <= a1 and a1 <= hi and lo <= a2 and a2 <= hi):   # NaN too
+        return
+    for k in range(3):
+        r = VM_SOLVE + 3 * k
+        s[VS_MODAL + k] = sos_step(p, int(p[VM_INTEGRATORS + 2 * k]), s, int(p[VM_INTEGRATORS + 2 * k + 1]),
+                                   p[r] * a0 + p[r + 1] * a1 + p[r + 2] * a2)
+    v0, v1, v2 = s[VS_MODAL], s[VS_MODAL + 1], s[VS_MODAL + 2]
+    feedforward, c_ref, v_limit = p[VM_FEEDFORWARD], p[VM_C_REF], p[VM_V_LIMIT]
+    a_x = _signal(values, columns, int(p[VM_AX]))
+    a_y = _signal(values, columns, int(p[VM_AY]))
+    for c in range(N_CORNERS):
+        g = VM_SHARE + 3 * c
+        force_n = p[g] * v0 + p[g + 1] * v1 + p[g + 2] * v2
+        if feedforward != 0.0:
+            force_n = force_n - feedforward * suspension_load_transfer_n(p, VM_TRANSFER, a_x, a_y, c)
+        v = force_n / c_ref
+        if -v_limit > v:              # max(v, -v_limit), min(., v_limit): NaN passes (fail-safe)
+            v = -v_limit
+        if v_limit < v:
+            v = v_limit
+        out[VO_MEAS + N_MEAS * c + MEAS_V_S] = v
+
+
+@_jit
+def vehicle_controller_step(vlaw_id, params, state, values, columns, out):
+    """One control period of the vehicle law ``vlaw_id``: four currents into ``out[VO_CURRENT:]``.
+
+    Each corner's measurements are its signals (NaN where it reads none), modal Skyhook's
+    velocity as its v_s; each corner's law is :func:`controller_step` on its own arrays.
+    """
+    dt_s = params[VP_DT_S]
+    for c in range(N_CORNERS):
+        m = VO_MEAS + N_MEAS * c
+        out[m + MEAS_DT_S] = dt_s
+        for j in range(1, N_MEAS):
+            out[m + j] = _signal(values, columns, int(params[VP_SIGNALS + (N_MEAS - 1) * c + j - 1]))
+    if vlaw_id == _V_MODAL:
+        _modal_skyhook(params, state, values, columns, out)
+    for c in range(N_CORNERS):
+        k = VP_CORNERS + 3 * c
+        o = VO_CORNER + N_OUT_LAW * c
+        po, so, m = int(params[k + 1]), int(params[k + 2]), VO_MEAS + N_MEAS * c
+        controller_step(int(params[k]), params[po:], state[so:], out[m:m + N_MEAS], out[o:o + N_OUT_LAW])
+        out[VO_CURRENT + c], out[VO_MODE + c] = out[o + OUT_CURRENT], out[o + OUT_MODE]
+
+
+def _warm_up_vehicle(corner_params: np.ndarray) -> None:
+    """Compile (or load) :func:`vehicle_controller_step` for every vehicle law, on a throw-away controller.
+
+    ``corner_params`` at every corner, no signals; a sample vector writable and read-only (a
+    plant's values view, a message's bytes are read-only).
+    """
+    header = np.zeros(N_VEHICLE_HEADER)
+    header[VP_SIGNALS:VM_A_RANGE] = -1.0
+    header[VM_AX:VM_AY + 1] = -1.0
+    for c in range(N_CORNERS):
+        header[VP_CORNERS + 3 * c:VP_CORNERS + 3 * c + 3] = 0.0, N_VEHICLE_HEADER, S_VEHICLE_BLOCKS
+    header[VM_INTEGRATORS:VM_SOLVE:2] = N_VEHICLE_HEADER + P_I_MIN     # a zero: no sections
+    header[VM_C_REF] = header[VM_FEEDFORWARD] = 1.0
+    header[VM_TRANSFER + 2:VM_TRANSFER + 7] = 1.0
+    params = np.concatenate((header, corner_params))
+    values = np.zeros(1)
+    readonly = values.copy()
+    readonly.flags.writeable = False
+    columns = np.zeros(1, dtype=np.int64)
+    for vlaw_id in VLAW_IDS.values():
+        for v in (values, readonly):
+            vehicle_controller_step(vlaw_id, params, np.zeros(S_VEHICLE_BLOCKS + 16), v, columns,
+                                    np.zeros(N_VEHICLE_OUT))
+    suspension_load_transfer_n(params, VM_TRANSFER, 0.0, 0.0, 0)       # the ECU geometry's Python caller
+

@@ -241,7 +241,7 @@ def vehicle_run(scenario: str, controller, duration_s: float | None = None,
         identical = recorded.shape == traj.values.shape and bool(np.array_equal(recorded, traj.values))
         traj = VehicleTrajectory(recorded, sc.params.name)
     return {"scenario": sc.name, "controller": controller.name, **vehicle_metrics(traj, sc.params),
-            "invalid_inputs": sum(c.invalid_input_count for c in controller.corners), "identical": identical}
+            "invalid_inputs": sum(controller.invalid_input_counts), "identical": identical}
 
 
 def best_passive(scenario: str, duration_s: float | None = None) -> tuple[dict, list[dict]]:

@@ -1,17 +1,24 @@
-"""Vehicle-level laws (suspension_ctrl.vehicle) against independent truth: rigid-body kinematics, the quarter car."""
+"""Vehicle-level laws (suspension_ctrl.vehicle) against independent truth: rigid-body kinematics, the quarter car.
+
+And the compiled vehicle kernel (law_kernels.vehicle_controller_step) against the streams the
+Python laws it replaced recorded (test/data/vehicle_law_streams/, scripts/capture_vehicle_law_streams.py).
+"""
 from __future__ import annotations
 
+import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from suspension_common.params import ParameterError, config_path, load_params_file
-from suspension_ctrl.measurements import MODE_FAILSAFE, Measurements
+from suspension_ctrl.measurements import MODE_CONTINUOUS, MODE_FAILSAFE, MODE_HARD, Measurements
 from suspension_ctrl.registry import make_controller
 from suspension_ctrl.vehicle import (VEHICLE_SIGNALS, VehicleGeometry, load_vehicle_controller_preset,
                                      make_vehicle_controller, vehicle_controller_from_preset)
-from suspension_ctrl.vehicle.geometry import SPECS as GEOMETRY_SPECS
+from suspension_ctrl.vehicle.geometry import CORNERS, SPECS as GEOMETRY_SPECS
 from suspension_sim.road import FlatRoad, HalfSineBump
 from suspension_sim.road.speed import SpeedProfile
 from suspension_sim.runner import run_offline
@@ -20,9 +27,17 @@ from suspension_sim.vehicle import (VEHICLE_FIELDS, HandlingInput, Manoeuvre, Tw
                                     load_vehicle_preset, run_vehicle_offline)
 from suspension_sim.plant import kernel
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_vehicle_geometry import link_forces, steady  # noqa: E402
+
 DT = 0.001
 DEFAULTS = {s.name: s.default for s in GEOMETRY_SPECS}
 PRESETS = ("vehicle_passive", "vehicle_corner_skyhook", "vehicle_modal_skyhook", "vehicle_modal_skyhook_ff")
+STREAMS = Path(__file__).parent / "data" / "vehicle_law_streams"
+#: The recorded streams (scripts/capture_vehicle_law_streams.py STREAMS).
+STREAM_NAMES = ("passive", "corner_continuous_skyhook", "corner_skyhook", "corner_feb", "corner_mix1_velocity",
+                "corner_groundhook_true_velocity", "corner_hybrid_compensate_lag", "corner_clipped_lqr", "corner_pdd",
+                "modal_skyhook", "modal_skyhook_ff", "modal_skyhook_ff_compensate_lag", "swap")
 
 
 class _SameUnderEveryWheel(TwoTrackRoad):
@@ -146,7 +161,8 @@ def test_corner_law_on_the_decoupled_vehicle_is_the_quarter_car_closed_loop():
 def test_feedforward_load_transfer_is_the_plants_steady_state():
     """The ECU's predicted load change per corner (a_x and a_y) is the plant's steady dynamic tire load.
 
-    On linear-damper corners (the MR damper's stiffness terms would hold part of the load).
+    Without link geometry the suspension carries the whole transfer. On linear-damper corners
+    (the MR damper's stiffness terms would hold part of the load).
     """
     d = dict(load_params_file(config_path("vehicles", "vehicle_sedan.yaml")))
     car = VehicleParams.from_params({**d, "corners": {"front": "sedan_linear", "rear": "sedan_linear"}})
@@ -161,7 +177,54 @@ def test_feedforward_load_transfer_is_the_plants_steady_state():
     traj = run_vehicle_offline(car, run, lambda v: 1.0)
     plant = np.array([traj[f"{c}_tire_force_n"][-1] for c in ("fl", "fr", "rl", "rr")])
     # slowest mode 1.9 1/s (test_vehicle_plant): e^(-1.9 x 7.5) = 6e-7 of the transient left
-    assert np.allclose(g.load_transfer_n(a_x, a_y), plant, rtol=1e-5, atol=0)
+    assert np.allclose(g.suspension_load_transfer_n(a_x, a_y), plant, rtol=1e-5, atol=0)
+
+
+@pytest.mark.parametrize("a_x, a_y", [(-6.0, 0.0), (3.0, 0.0), (0.0, 4.0)])
+def test_feedforward_leaves_out_what_the_links_carry(a_x, a_y):
+    """With roll centres and anti fractions, the ECU's load change is the plant's steady suspension force change.
+
+    The plant's: tire load change less link force (linear dampers: no damper force at rest).
+    Longitudinal (braking, then driving), per corner: the tires carry m a_x h / L, each axle's
+    links their anti fraction of it. Lateral, both axles together (the moment sum of t_c / 2
+    x the change, right +): the tires carry the whole m a_y h, the links F_y,i h_i, so the
+    suspensions carry m a_y (h - h_rc) whatever the tire rates; the split between the axles is
+    the ECU's roll-share calibration.
+    """
+    geometry = {"roll_centre_front_m": 0.06, "roll_centre_rear_m": 0.12, "anti_dive_front": 0.3,
+                "anti_lift_rear": 0.2, "anti_lift_front": 0.1, "anti_squat_rear": 0.4}
+    body = {"cg_to_front_axle_m": 1.18, "track_rear_m": 1.50}
+    v, last = steady(geometry, a_x, a_y, **body)
+    plant = np.array([last[f"{c}_tire_force_n"] for c in CORNERS]) - link_forces(v, a_x, a_y)
+    g = VehicleGeometry.from_values({**DEFAULTS, **{f"vehicle.{k}": x for k, x in {**geometry, **body}.items()}})
+    ecu = g.suspension_load_transfer_n(a_x, a_y)
+    if a_y == 0.0:
+        np.testing.assert_allclose(ecu, plant, rtol=1e-6)
+    else:
+        arm = np.array([-1.55, 1.55, -1.50, 1.50]) / 2
+        assert arm @ ecu == pytest.approx(arm @ plant, rel=1e-6)
+        h_rc = ((2.8 - 1.18) * 0.06 + 1.18 * 0.12) / 2.8
+        assert arm @ ecu == pytest.approx(1660.0 * a_y * (0.55 - h_rc), rel=1e-12)   # less than m a_y h
+
+
+def test_feedforward_asks_nothing_under_braking_when_the_links_carry_all_of_it():
+    """Anti-dive and anti-lift 1: the springs carry none of the braking transfer, so the feed-forward is silent.
+
+    Braking over a bump (the modal sky forces work): the feed-forward law's currents are the
+    plain modal Skyhook's bit for bit; with half the transfer on the springs they are not.
+    """
+    car = load_vehicle_preset("vehicle_sedan")
+    run = short_braking_run(1.0)
+
+    def currents(gain: float, anti: float) -> np.ndarray:
+        values = {"modal_skyhook.feedforward_gain": gain, "vehicle.anti_dive_front": anti,
+                  "vehicle.anti_lift_rear": anti}
+        traj = run_vehicle_offline(car, run, make_vehicle_controller("modal_skyhook", values, DT).bind(VEHICLE_FIELDS))
+        return np.stack([traj[f"{c}_command_a"] for c in CORNERS])
+
+    plain = currents(0.0, 1.0)
+    assert np.array_equal(currents(1.0, 1.0), plain)
+    assert not np.array_equal(currents(1.0, 0.5), plain)
 
 
 def test_feedforward_stiffens_the_corners_while_the_body_rolls_in():
@@ -177,6 +240,37 @@ def test_feedforward_stiffens_the_corners_while_the_body_rolls_in():
 
 
 @pytest.mark.parametrize("preset", PRESETS)
+def test_a_bound_law_runs_compiled_bit_for_bit_the_stepped_loop(preset):
+    """run_vehicle_offline runs a bound law inside its compiled loop; wrapped in a lambda it is stepped from Python.
+
+    Both give the same record byte for byte and leave the law's state the same (its
+    integrators, fail-safe counts); so do constant currents (HeldCommands), out-of-range and
+    NaN ones included (clamped and counted alike), over more than one road block.
+    """
+    from suspension_sim.vehicle.simulation import HeldCommands, VehicleSimulation
+    car = load_vehicle_preset("vehicle_sedan")
+    run = short_braking_run(1.5)
+    assert run.n_steps > VehicleSimulation.ROAD_BLOCK_STEPS
+    compiled, stepped = vehicle_controller_from_preset(preset), vehicle_controller_from_preset(preset)
+    law = stepped.bind(VEHICLE_FIELDS)
+    a = run_vehicle_offline(car, run, compiled.bind(VEHICLE_FIELDS))
+    b = run_vehicle_offline(car, run, lambda values: law(values))
+    assert a.values.tobytes() == b.values.tobytes()
+    assert compiled.pack()[2].tobytes() == stepped.pack()[2].tobytes()
+    for currents in (0.7, [0.1, 5.0, math.nan, -1.0]):
+        held = np.empty(4)
+        held[:] = currents
+        a = run_vehicle_offline(car, run, HeldCommands(currents))
+        b = run_vehicle_offline(car, run, lambda values: held)
+        assert a.values.tobytes() == b.values.tobytes(), currents
+    fast, slow = VehicleSimulation(car, run), VehicleSimulation(car, run)
+    fast.run_periods(HeldCommands(held), np.empty((run.n_steps + 1, a.values.shape[1])))
+    for _ in range(run.n_steps):
+        slow.advance(held)
+    assert fast.clamp_count == slow.clamp_count == 3 * run.n_steps      # 5 A, NaN and -1 A each period
+
+
+@pytest.mark.parametrize("preset", PRESETS)
 def test_every_vehicle_preset_runs_within_its_limits(preset):
     car = load_vehicle_preset("vehicle_sedan")
     _, _, params = load_vehicle_controller_preset(preset)
@@ -186,7 +280,7 @@ def test_every_vehicle_preset_runs_within_its_limits(preset):
     traj = run_vehicle_offline(car, short_braking_run(1.0), c.bind(VEHICLE_FIELDS))
     commands = np.stack([traj[f"{k}_command_a"] for k in ("fl", "fr", "rl", "rr")])
     assert np.all((commands >= lo) & (commands <= hi))
-    assert all(k.invalid_input_count == 0 for k in c.corners)
+    assert c.invalid_input_counts == (0, 0, 0, 0)
     assert c.last_modes.dtype == np.uint8 and c.last_modes.shape == (4,)
 
 
@@ -201,6 +295,9 @@ def test_a_missing_or_implausible_signal_fails_safe_at_the_corners_that_need_it(
     bad[0] = math.nan
     assert full(bad).tolist() == [1.25] * 4
     assert full(np.zeros(len(VEHICLE_SIGNALS))).tolist() == [0.0] * 4 and np.all(np.isfinite(c.modal_velocities))
+    # a vector shorter than its columns say: the signals beyond it read as missing (no read past its end)
+    short = c.bind_columns(np.array([0, 1, 2, *[10 ** 9] * (len(VEHICLE_SIGNALS) - 3)]))
+    assert short(np.zeros(3)).tolist() == [1.25] * 4 and c.last_modes.tolist() == [MODE_FAILSAFE] * 4
     corner = make_vehicle_controller("corner", {"corner_strategy": "continuous_skyhook"}, DT)
     values = np.zeros(len(corner.signals))
     values[corner.signals.index("fr_a_s_mps2")] = 1e6                  # beyond the accelerometer's range
@@ -218,3 +315,67 @@ def test_bad_parameters_are_one_line_errors():
         make_vehicle_controller("sky")
     with pytest.raises(ParameterError, match="corner_strategy"):
         make_vehicle_controller("corner", {"corner_strategy": "nope"})
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    """float64 as their bit patterns, every NaN as one pattern (a NaN's payload is no answer)."""
+    return np.where(np.isnan(a), math.nan, a).view(np.uint64)
+
+
+def test_the_recorded_streams_are_all_there():
+    assert sorted(p.stem for p in STREAMS.glob("*.npz")) == sorted(STREAM_NAMES)
+
+
+@pytest.mark.parametrize("name", STREAM_NAMES)
+def test_the_compiled_vehicle_laws_answer_the_recorded_streams_bit_for_bit(name):
+    """Each segment's controller fed what the Python law read answers what it answered, to the bit, every period.
+
+    The currents, the four modes, each corner's invalid-input count and modal Skyhook's three
+    velocity estimates, through NaN, +-inf, out-of-range and missing stretches (each signal
+    in turn, the accelerometers included) and the fail-safe. Every controller reads its
+    signals out of the stream's column order (bind), ``swap``'s three laws out of their union.
+    """
+    data = np.load(STREAMS / f"{name}.npz")
+    signals, configs = json.loads(str(data["signals"])), json.loads(str(data["configs"]))
+    x, recorded = data["x"], data["out"]
+    bounds = [*data["segments"].tolist(), len(x)]
+    got = np.empty_like(recorded)
+    for config, first, end in zip(configs, bounds, bounds[1:]):
+        c = make_vehicle_controller(config["strategy"], config["params"], config["control_period_s"])
+        step = c.bind(signals)
+        for k in range(first, end):
+            currents = step(x[k])
+            modal = c.modal_velocities if config["strategy"] == "modal_skyhook" else [math.nan] * 3
+            got[k] = [*currents, *c.last_modes, *c.invalid_input_counts, *modal]
+    for what, cols in (("currents", slice(0, 4)), ("modes", slice(4, 8)), ("invalid counts", slice(8, 12)),
+                       ("modal velocities", slice(12, 15))):
+        differs = np.flatnonzero(np.any(_bits(got[:, cols]) != _bits(recorded[:, cols]), axis=1))
+        assert differs.size == 0, f"{name}: {what} differ from step {differs[:1].tolist()} on ({differs.size} steps)"
+    modes = recorded[:, 4:8]
+    if name != "passive":       # passive reads nothing: no fault reaches it
+        assert 500 < np.count_nonzero(modes == MODE_FAILSAFE) < 0.1 * modes.size      # faults, and law between them
+        assert np.count_nonzero((modes == MODE_HARD) | (modes == MODE_CONTINUOUS)) > 0.1 * modes.size
+    if name.startswith("modal"):   # the integrators hold through accelerometer faults (every corner fails safe)
+        v, held = recorded[:, 12:15], np.flatnonzero(np.all(modes[1:] == MODE_FAILSAFE, axis=1)) + 1
+        assert np.all(np.isfinite(v)) and held.size > 100 and np.array_equal(v[held], v[held - 1])
+        assert np.count_nonzero(np.all(v[1:] != v[:-1], axis=1)) > 0.6 * len(v)     # they move between faults
+
+
+def test_the_vehicle_law_takes_its_signals_from_any_column_order_and_a_read_only_vector():
+    """bind(names) reads each signal by name (a state message's float block is read-only): the same answers."""
+    rng = np.random.default_rng(11)
+    rows = rng.normal(scale=0.5, size=(300, len(VEHICLE_SIGNALS)))
+    order = rng.permutation(len(VEHICLE_SIGNALS))
+    names = ["fl_x_m", *(VEHICLE_SIGNALS[i] for i in order)]            # and one it does not read
+    a = make_vehicle_controller("modal_skyhook", {"modal_skyhook.feedforward_gain": 0.5}, DT)
+    b = make_vehicle_controller("modal_skyhook", {"modal_skyhook.feedforward_gain": 0.5}, DT)
+    step_a, step_b = a.bind(VEHICLE_SIGNALS), b.bind(names)
+    worked = 0
+    for row in rows:
+        shuffled = np.concatenate(([7.0], row[order]))
+        shuffled.flags.writeable = False
+        currents = step_a(row)
+        assert _bits(currents).tolist() == _bits(step_b(shuffled)).tolist()
+        assert a.last_modes.tolist() == b.last_modes.tolist()
+        worked += int(np.count_nonzero(currents > 0.0))
+    assert a.modal_velocities == b.modal_velocities and worked > 100

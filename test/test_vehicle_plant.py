@@ -21,10 +21,15 @@ G = 9.80665
 
 
 def vehicle(**body) -> VehicleParams:
-    """vehicle_sedan with body values replaced; ``corner`` names the corners' quarter-car preset."""
+    """vehicle_sedan with body values replaced; ``corner``: the corners' quarter-car preset (or mapping).
+
+    ``geometry``: the link geometry section (docs/vehicle.md, "Link geometry").
+    """
     d = dict(load_params_file(config_path("vehicles", "vehicle_sedan.yaml")))
     corner = body.pop("corner", None)
     bars = body.pop("bars", None)
+    if "geometry" in body:
+        d["geometry"] = body.pop("geometry")
     d["body"] = {**d["body"], **body}
     if corner is not None:
         d["corners"] = {"front": corner, "rear": corner}
@@ -33,12 +38,14 @@ def vehicle(**body) -> VehicleParams:
     return VehicleParams.from_params(d, name="test")
 
 
-def hand_matrices(v: VehicleParams, k_s: float, k_t: float, m_u: float) -> tuple[np.ndarray, np.ndarray]:
+def hand_matrices(v: VehicleParams, k_s, k_t: float, m_u: float) -> tuple[np.ndarray, np.ndarray]:
     """Mass and stiffness matrices of the linear 7-DOF model written from its energy (docs/vehicle.md).
 
     Suspension 1/2 k_s (z_b - z_u)^2 with z_b = z - x theta + y phi, tire 1/2 k_t z_u^2, bar
-    1/2 k_bar (d_L - d_R)^2; written out independently of the kernel.
+    1/2 k_bar (d_L - d_R)^2; written out independently of the kernel. ``k_s``: one wheel rate
+    [N/m] or four (FL FR RL RR).
     """
+    k_s = np.broadcast_to(np.asarray(k_s, dtype=float), (4,))
     b = v.body
     a, rear = b["cg_to_front_axle_m"], b["cg_to_front_axle_m"] - b["wheelbase_m"]
     pos = [(a, b["track_front_m"] / 2), (a, -b["track_front_m"] / 2), (rear, b["track_rear_m"] / 2),
@@ -49,7 +56,7 @@ def hand_matrices(v: VehicleParams, k_s: float, k_t: float, m_u: float) -> tuple
         g = np.zeros(7)
         g[:3] = (1.0, -x, y)
         g[3 + c] = -1.0                    # suspension deflection z_b - z_u
-        K += k_s * np.outer(g, g)
+        K += k_s[c] * np.outer(g, g)
         K[3 + c, 3 + c] += k_t
         d.append(g)
     for (left, right), k_bar in zip(((0, 1), (2, 3)), (v.bars["front_n_per_m"], v.bars["rear_n_per_m"])):

@@ -17,7 +17,16 @@ vehicle_controller:
       wheelbase_m: 2.8
       track_front_m: 1.55
       track_rear_m: 1.55
-      roll_stiffness_front_share: 0.54   # docs/vehicle.md: 59.3 of 109.4 kN m/rad at the front
+      roll_stiffness_front_share: 0.5419102636062447   # 59.3 of 109.4 kN m/rad at the front (docs/vehicle.md; what
+                                         # suspension_sim.vehicle.ecu_calibration gives for vehicle_sedan)
+      # the link geometry (the vehicle's section geometry; vehicle_sedan: none): the links' share of
+      # the load transfer is left out of the feed-forward
+      roll_centre_front_m: 0.0
+      roll_centre_rear_m: 0.0
+      anti_dive_front: 0.0
+      anti_lift_rear: 0.0
+      anti_lift_front: 0.0
+      anti_squat_rear: 0.0
       accelerometer_x_m: [1.4, 1.4, -1.4]
       accelerometer_y_m: [0.775, -0.775, 0.775]
     modal_skyhook:

@@ -21,6 +21,20 @@
       # stiffness at the front (mild understeer); docs/vehicle.md gives the arithmetic
       front_n_per_m: 10000.0
       rear_n_per_m: 4000.0
+    geometry:
+      # link geometry (docs/vehicle.md, "Link geometry"): 0 on this car, every load transfer through
+      # the springs, which the demo's and the README's numbers and the vehicle tests are written for.
+      # Typical road-car values, for a variant: roll centres 0.03-0.10 m front (MacPherson, double
+      # wishbone) and 0.05-0.30 m rear (Milliken & Milliken, RCVD ch. 17); anti-dive, anti-lift and
+      # anti-squat 0.1-0.5 (Gillespie, Fundamentals of Vehicle Dynamics, ch. 7)
+      roll_centre_front_m: 0.0
+      roll_centre_rear_m: 0.0
+      anti_dive_front: 0.0           # braking: fraction of the front axle's load transfer the links carry
+      anti_lift_rear: 0.0            # braking, rear
+      anti_lift_front: 0.0           # accelerating, front (a front-driven car)
+      anti_squat_rear: 0.0           # accelerating, rear (a rear-driven car)
     corners:
+      # a quarter-car preset per axle (mirrored left/right), constant rate or spring table
+      # (docs/vehicle.md, "Springs at the corners")
       front: sedan_mr
       rear: sedan_mr

@@ -25,8 +25,7 @@ each corner's controller).
 """
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +34,12 @@ import numpy as np
 from suspension_common.params import (ParameterError, ParamSpec, check_choice, check_positive, flatten,
                                       load_params_file, resolve_config_file, unknown_names_message, validate_all)
 
+from .. import law_kernels as lk
 from ..body_motion import SPECS as BODY_SPECS
 from ..ecu_model import PRESET, SPECS as ECU_SPECS, corner_model
+from ..estimator_pool import StateBlock
 from ..failsafe import Controller
 from ..filters import band_limited_integrator
-from ..measurements import Measurements
 from ..registry import NODE_SPECS as CORNER_NODE_SPECS, STRATEGIES as CORNER_STRATEGIES, controller_specs, \
     make_controller
 from ..sensor_ranges import sensor_ranges, SPECS as RANGE_SPECS
@@ -81,41 +81,93 @@ def vehicle_controller_specs() -> tuple[ParamSpec, ...]:
 
 
 class VehicleController:
-    """Four corner controllers and what feeds them; :meth:`bind` gives the per-period callable."""
+    """Four corner controllers and what feeds them, in the arrays of one compiled vehicle law.
 
-    def __init__(self, name: str, corners: Sequence[Controller], signals: Sequence[str]):
+    One period is :func:`~suspension_ctrl.law_kernels.vehicle_controller_step` on :meth:`pack`'s
+    arrays: :meth:`bind` gives the per-period callable over it (the node, the offline run and
+    the studies call that), a batch the arrays themselves. ``corner_signals[c]``: the signal
+    each Measurements field of corner c's law reads (NaN for the others).
+    """
+
+    def __init__(self, name: str, vlaw: str, dt_s: float, corners: Sequence[Controller], signals: Sequence[str],
+                 corner_signals: Sequence[Mapping[str, str]], integrators: Sequence[StateBlock] = ()):
         self.name = name
-        self.corners = tuple(corners)
         self.signals = tuple(signals)
-        self.last_modes = np.zeros(4, dtype=np.uint8)
-        self._currents = np.zeros(4)
+        self.dt_s = dt_s
+        self._vlaw_id = lk.VLAW_IDS[vlaw]
+        index = {s: i for i, s in enumerate(self.signals)}
+        header = np.zeros(lk.N_VEHICLE_HEADER)
+        header[lk.VP_DT_S] = dt_s
+        header[lk.VM_AX] = header[lk.VM_AY] = -1.0
+        params, state = [header], [np.zeros(lk.S_VEHICLE_BLOCKS)]
+        sizes = [lk.N_VEHICLE_HEADER, lk.S_VEHICLE_BLOCKS]
 
-    def bind(self, field_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
-        """``step(values) -> float64[4]`` (FL FR RL RR [A]) for sample vectors in ``field_names`` order.
+        def place(p: np.ndarray, s: np.ndarray) -> tuple[int, int]:
+            params.append(p)
+            state.append(s)
+            sizes[0], sizes[1] = sizes[0] + p.size, sizes[1] + s.size
+            return sizes[0] - p.size, sizes[1] - s.size
+
+        for c, (corner, fields) in enumerate(zip(corners, corner_signals)):
+            law_id, p, s = corner.pack()
+            header[lk.VP_CORNERS + 3 * c:lk.VP_CORNERS + 3 * c + 3] = (law_id, *place(p, s))
+            header[lk.VP_SIGNALS + (lk.N_MEAS - 1) * c:lk.VP_SIGNALS + (lk.N_MEAS - 1) * (c + 1)] = [
+                index[fields[f]] if f in fields else -1 for f in lk.MEAS_FIELDS[1:]]
+        for k, block in enumerate(integrators):
+            header[lk.VM_INTEGRATORS + 2 * k:lk.VM_INTEGRATORS + 2 * k + 2] = place(block.params, block.state)
+        self._params, self._state = np.concatenate(params), np.concatenate(state)
+        self._corner_states = [int(so) for so in header[lk.VP_CORNERS + 2:lk.VP_SIGNALS:3]]
+        self._out = np.zeros(lk.N_VEHICLE_OUT)
+
+    def pack(self) -> tuple[int, np.ndarray, np.ndarray]:
+        """``(vlaw_id, params, state)`` for :func:`~suspension_ctrl.law_kernels.vehicle_controller_step`: copies."""
+        return self._vlaw_id, self._params.copy(), self._state.copy()
+
+    def columns(self, field_names: Sequence[str]) -> np.ndarray:
+        """The kernel's ``columns`` for sample vectors in ``field_names`` order: each signal's index, -1 if absent."""
+        index = {name: i for i, name in enumerate(field_names)}
+        return np.array([index.get(s, -1) for s in self.signals], dtype=np.int64)
+
+    def bind(self, field_names: Sequence[str]) -> "BoundVehicleLaw":
+        """``step(values) -> float64[4]`` (FL FR RL RR [A]) for float64 sample vectors in ``field_names`` order.
 
         A signal the controller reads that is not among ``field_names`` reads as NaN (fail-safe).
         """
-        index = {name: i for i, name in enumerate(field_names)}
-        nan_slot = len(field_names)
-        columns = np.array([index.get(s, nan_slot) for s in self.signals], dtype=np.intp)
-        read = self._reader(dict(zip(self.signals, range(len(self.signals)))))
-        if nan_slot not in columns:
-            return lambda values: read(np.asarray(values, dtype=float)[columns])
+        return self.bind_columns(self.columns(field_names))
 
-        def step(values: np.ndarray) -> np.ndarray:
-            return read(np.append(np.asarray(values, dtype=float), math.nan)[columns])
+    def bind_columns(self, columns: np.ndarray) -> "BoundVehicleLaw":
+        """``step(values) -> float64[4]`` for sample vectors holding signal i at ``columns[i]`` (-1: absent)."""
+        return BoundVehicleLaw(self._vlaw_id, self._params, self._state, np.ascontiguousarray(columns, dtype=np.int64),
+                               self._out)
 
-        return step
+    @property
+    def last_modes(self) -> np.ndarray:
+        """The four corners' modes (MODE_*) of the last period, uint8."""
+        return self._out[lk.VO_MODE:lk.VO_MODE + lk.N_CORNERS].astype(np.uint8)
 
-    def _reader(self, slot: Mapping[str, int]) -> Callable[[np.ndarray], np.ndarray]:
-        """``read(x) -> currents`` for x the signals in :attr:`signals` order; ``slot``: signal -> its index in x."""
-        raise NotImplementedError
+    @property
+    def invalid_input_counts(self) -> tuple[int, ...]:
+        """Periods each corner (FL FR RL RR) answered with its fail-safe current."""
+        return tuple(int(self._state[so + lk.S_INVALID_COUNT]) for so in self._corner_states)
 
-    def _corner_outputs(self, measurements: Sequence[Measurements]) -> np.ndarray:
-        for i, (c, m) in enumerate(zip(self.corners, measurements)):
-            out = c.step(m)
-            self._currents[i] = out.current_a
-            self.last_modes[i] = out.mode
+
+class BoundVehicleLaw:
+    """A vehicle law on one sample layout: ``law(values) -> float64[4]`` (FL FR RL RR [A]), one period per call.
+
+    Its arrays are the controller's own (``state`` is updated in place), so a compiled run loop
+    can call :func:`~suspension_ctrl.law_kernels.vehicle_controller_step` on them instead, period
+    for period the same (suspension_sim.vehicle.simulation.run_vehicle_offline does).
+    """
+
+    __slots__ = ("vlaw_id", "params", "state", "columns", "out", "_currents")
+
+    def __init__(self, vlaw_id: int, params: np.ndarray, state: np.ndarray, columns: np.ndarray, out: np.ndarray):
+        self.vlaw_id, self.params, self.state, self.columns, self.out = vlaw_id, params, state, columns, out
+        self._currents = out[lk.VO_CURRENT:lk.VO_CURRENT + lk.N_CORNERS]
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        """One period on the sample ``values``: the four currents (a copy)."""
+        lk.vehicle_controller_step(self.vlaw_id, self.params, self.state, values, self.columns, self.out)
         return self._currents.copy()
 
 
@@ -124,81 +176,45 @@ class CornerVehicleController(VehicleController):
 
     def __init__(self, name: str, corners: Sequence[Controller]):
         fields = _corner_fields(corners[0])
-        super().__init__(name, corners, [f"{c}_{f}" for c in CORNERS for f in fields])
-        self._fields = fields
-
-    def _reader(self, slot):
-        n = len(self._fields)
-        dt_s = self.corners[0].dt_s
-        fields = self._fields
-
-        def read(x: np.ndarray) -> np.ndarray:
-            ms = []
-            for i in range(4):
-                values = dict(zip(fields, x[i * n:(i + 1) * n].tolist()))
-                ms.append(Measurements(dt_s, **values))
-            return self._corner_outputs(ms)
-
-        return read
+        super().__init__(name, "corner", corners[0].dt_s, corners, [f"{c}_{f}" for c in CORNERS for f in fields],
+                         [{f: f"{c}_{f}" for f in fields} for c in CORNERS])
 
 
 class ModalSkyhookController(VehicleController):
     """Modal Skyhook (module docstring) on the three accelerometers, four deflection sensors, a_x and a_y."""
 
     def __init__(self, values: Mapping[str, Any], corner_params: Mapping[str, Any], dt_s: float):
-        self.geometry = VehicleGeometry.from_values(values)
+        self.geometry = geometry = VehicleGeometry.from_values(values)
         corner = {**corner_params, "use_true_velocity": True, "continuous_skyhook.zeta": 1.0}
         corners = [make_controller("continuous_skyhook", corner, dt_s) for _ in CORNERS]
-        super().__init__("modal_skyhook", corners, VEHICLE_SIGNALS)
-        # the corner law's sky gain at zeta 1: a desired force F is asked as the velocity F / c
-        self._c_ref = corner_model({PRESET: corner.get(PRESET, ECU_SPECS[0].default)}).critical_damping_n_s_per_m
-        self._gains = np.array([values["modal_skyhook.heave_n_s_per_m"], values["modal_skyhook.pitch_n_m_s_per_rad"],
-                                values["modal_skyhook.roll_n_m_s_per_rad"]])
-        self._feedforward = values["modal_skyhook.feedforward_gain"]
-        # the corner laws' integrator settings (as validated there), for the three modal velocities
+        # the corner law's integrator settings (as validated there), for the three modal velocities
         cutoff_hz = validate_all(BODY_SPECS, {k: v for k, v in corner_params.items()
                                               if k in {b.name for b in BODY_SPECS}})["integrator_cutoff_hz"]
-        self.integrators = [band_limited_integrator(1, cutoff_hz, dt_s) for _ in range(3)]
+        super().__init__("modal_skyhook", "modal_skyhook", dt_s, corners, VEHICLE_SIGNALS,
+                         [{f: f"{c}_{f}" for f in ("z_def_m", "v_def_mps")} for c in CORNERS],
+                         [band_limited_integrator(1, cutoff_hz, dt_s) for _ in range(3)])
         ranges = sensor_ranges(validate_all(RANGE_SPECS, {k: v for k, v in corner_params.items()
                                                           if k.startswith("sensor_range.")}))
-        self._a_range = ranges["a_s_mps2"]
-        # a velocity inside the corner law's plausible v_s range: beyond it would read as a sensor fault
-        self._v_limit = 0.999 * min(-ranges["v_s_mps"][0], ranges["v_s_mps"][1])
-        self._dt_s = dt_s
-        #: [heave [m/s], pitch [rad/s], roll [rad/s]] velocity estimates of the last valid period.
-        self.modal_velocities = [0.0, 0.0, 0.0]
-
-    def _reader(self, slot):
-        dt_s, c_ref, v_limit = self._dt_s, self._c_ref, self._v_limit
-        lo, hi = self._a_range
-        z_def = [slot[f"{c}_z_def_m"] for c in CORNERS]
-        v_def = [slot[f"{c}_v_def_mps"] for c in CORNERS]
-        i_ax, i_ay = slot["a_x_mps2"], slot["a_y_mps2"]
-        geometry, feedforward = self.geometry, self._feedforward
-        steps = [f.step for f in self.integrators]
-        # plain floats: this runs every period, and 3 x 3 / 4 x 3 products are cheaper without numpy
-        modal = np.linalg.inv(geometry.sensor_matrix).tolist()
+        gains = np.array([values["modal_skyhook.heave_n_s_per_m"], values["modal_skyhook.pitch_n_m_s_per_rad"],
+                          values["modal_skyhook.roll_n_m_s_per_rad"]])
+        p, index = self._params, {s: i for i, s in enumerate(VEHICLE_SIGNALS)}
+        p[lk.VM_ACCEL:lk.VM_ACCEL + 3] = [index[f"{c}_a_s_mps2"] for c in CORNERS[:3]]
+        p[lk.VM_A_RANGE:lk.VM_A_RANGE + 2] = ranges["a_s_mps2"]
+        p[lk.VM_SOLVE:lk.VM_SOLVE + 9] = geometry.sensor_inverse.ravel()
         # damper force (tension +) per modal velocity: minus the corner forces of the skyhook wrench -c v
-        to_corner = (np.linalg.pinv(geometry.corner_matrix) * self._gains).tolist()
-        failed = [math.nan] * 4
+        p[lk.VM_SHARE:lk.VM_SHARE + 12] = (geometry.corner_distribution * gains).ravel()
+        # the corner law's sky gain at zeta 1: a desired force F is asked as the velocity F / c
+        p[lk.VM_C_REF] = corner_model({PRESET: corner.get(PRESET, ECU_SPECS[0].default)}).critical_damping_n_s_per_m
+        # a velocity inside the corner law's plausible v_s range: beyond it would read as a sensor fault
+        p[lk.VM_V_LIMIT] = 0.999 * min(-ranges["v_s_mps"][0], ranges["v_s_mps"][1])
+        p[lk.VM_FEEDFORWARD] = values["modal_skyhook.feedforward_gain"]
+        p[lk.VM_AX], p[lk.VM_AY] = index["a_x_mps2"], index["a_y_mps2"]
+        p[lk.VM_TRANSFER:lk.VM_TRANSFER + lk.N_TRANSFER] = geometry.transfer_block()
 
-        def read(x: np.ndarray) -> np.ndarray:
-            s = x.tolist()
-            a0, a1, a2 = s[0], s[1], s[2]
-            if lo <= a0 <= hi and lo <= a1 <= hi and lo <= a2 <= hi:   # False for NaN too: hold the integrators
-                v = [step(r[0] * a0 + r[1] * a1 + r[2] * a2) for step, r in zip(steps, modal)]
-                self.modal_velocities = v
-                force_n = [g[0] * v[0] + g[1] * v[1] + g[2] * v[2] for g in to_corner]
-                if feedforward:
-                    transfer = geometry.load_transfer_n(s[i_ax], s[i_ay]).tolist()
-                    force_n = [f - feedforward * w for f, w in zip(force_n, transfer)]
-                v_eq = [min(max(f / c_ref, -v_limit), v_limit) for f in force_n]
-            else:
-                v_eq = failed
-            return self._corner_outputs([Measurements(dt_s, z_def_m=s[z_def[i]], v_def_mps=s[v_def[i]],
-                                                      v_s_mps=v_eq[i]) for i in range(4)])
-
-        return read
+    @property
+    def modal_velocities(self) -> list[float]:
+        """[heave [m/s], pitch [rad/s], roll [rad/s]] velocity estimates of the last valid period."""
+        return self._state[lk.VS_MODAL:lk.VS_MODAL + 3].tolist()
 
 
 def _corner_fields(c: Controller) -> tuple[str, ...]:

@@ -695,9 +695,12 @@ def fe_step(y, command_a, z_r_rows, stamps, i, A, b_road, BG, P, S, m_row, geo, 
 # axle pushes on the body at its left corner with -k (z_def,L - z_def,R) and on the right one
 # with the opposite (k: the bar's rate at one wheel with the other held). Imposed handling
 # accelerations a_x, a_y act on the body as the moments of its inertial force about the
-# ground (roll and pitch axes at ground level): pitch -m a_x h, roll +m a_y h.
+# ground: pitch -m a_x h, roll +m a_y h. The links carry part of the load transfer (roll
+# centres, anti-dive / anti-squat): a vertical link force per corner, proportional to a_x and
+# a_y, pushes the body up and the wheel down (no spring deflection), so the springs carry only
+# the rest (the elastic part); no link force at all when the geometry is 0.
 
-# --- slots of the vehicle parameter array ``pv``; the corners' rows are ``pc`` (4, N_PARAMS) ---
+# --- slots of the vehicle parameter array ``pv``; the corners' rows are ``pc`` (4, VC_SPRING_TABLE + 2 n) ---
 V_BODY_MASS = 0
 V_PITCH_INERTIA = 1
 V_ROLL_INERTIA = 2
@@ -706,8 +709,15 @@ V_CORNER_X = 4          # 4 slots, FL FR RL RR: corner ahead of the CG [m]
 V_CORNER_Y = 8          # 4 slots: corner left of the CG [m]
 V_ARB_FRONT = 12        # anti-roll bar rates [N/m] (see above)
 V_ARB_REAR = 13
-N_VEHICLE_PARAMS = 14
+V_LINK_BRAKE = 14       # 4 slots: link force per unit a_x while braking (a_x < 0) [N/(m/s^2)]
+V_LINK_DRIVE = 18       # 4 slots: the same while driving (a_x >= 0)
+V_LINK_LATERAL = 22     # 4 slots: link force per m/s^2 of a_y
+N_VEHICLE_PARAMS = 26
 N_CORNERS = 4
+#: Slots of a corner row of ``pc`` after its quarter-car row: the number n of spring table points
+#: (0: the constant rate P_SPRING_RATE), then n elongations (ascending) and n tensions.
+VC_SPRING_POINTS = N_PARAMS
+VC_SPRING_TABLE = N_PARAMS + 1
 #: Generalised coordinates q: heave [m], pitch [rad], roll [rad], the four z_u [m].
 N_VEHICLE_DOF = 7
 #: State y = [q (7), q' (7), effective current of each corner (4)].
@@ -754,8 +764,15 @@ def vehicle_accelerations(q, qd, cur, zr, vr, ax, ay, pv, pc, acc, f):
         yc = pv[V_CORNER_Y + c]
         zb = q[0] - xc * q[1] + yc * q[2]
         vb = qd[0] - xc * qd[1] + yc * qd[2]
-        _, _, spring, damper, tire, chassis = _forces(zb, vb, q[3 + c], qd[3 + c], cur[c], zr[c], vr[c], pc[c],
-                                                      None, None)
+        p = pc[c]
+        n = int(p[VC_SPRING_POINTS])
+        if n == 0:      # constant rate: the quarter car's compiled branch, bit for bit
+            _, _, spring, damper, tire, chassis = _forces(zb, vb, q[3 + c], qd[3 + c], cur[c], zr[c], vr[c], p,
+                                                          None, None)
+        else:
+            table = p[VC_SPRING_TABLE:VC_SPRING_TABLE + 2 * n]
+            _, _, spring, damper, tire, chassis = _forces(zb, vb, q[3 + c], qd[3 + c], cur[c], zr[c], vr[c], p,
+                                                          table[:n], table[n:])
         f[c, 0] = spring
         f[c, 1] = damper
         f[c, 2] = tire
@@ -768,6 +785,11 @@ def vehicle_accelerations(q, qd, cur, zr, vr, ax, ay, pv, pc, acc, f):
     f[1, 3] += bar_front
     f[2, 3] -= bar_rear
     f[3, 3] += bar_rear
+    links = V_LINK_BRAKE if ax < 0.0 else V_LINK_DRIVE
+    for c in range(N_CORNERS):
+        link = pv[links + c] * ax + pv[V_LINK_LATERAL + c] * ay
+        if link != 0.0:     # without geometry no term at all: -0.0 + 0.0 would change today's zero signs
+            f[c, 3] += link
     m = pv[V_BODY_MASS]
     f0, f1, f2, f3 = f[0, 3], f[1, 3], f[2, 3], f[3, 3]
     x = V_CORNER_X
@@ -914,5 +936,26 @@ def vehicle_step(y, commands_a, rows_block, stamps, i, pv, pc, substeps, h, w, f
     vehicle_advance_period(y, rows, pv, pc, substeps, h, w, f)
     _vehicle_road(w, rows, substeps - 1, 1.0 / h)
     _vehicle_sample(y, rows, 2 * substeps, 2, pv, pc, w, f, stamps[i + 1], out)
+    return clamped
+
+
+@jit_stamped_with(law_kernels)
+def vehicle_run_periods(y, commands_a, rows_block, stamps, first, last, pv, pc, substeps, h, w, f, out,
+                        vlaw_id, law_params, law_state, columns, law_out, record, k0):
+    """Periods ``first..last-1`` of the block, each as the stepped run does: sample -> law -> :func:`vehicle_step`.
+
+    Before period i its sample ``out`` is recorded as ``record[k0 + i - first]``; the vehicle law
+    ``vlaw_id`` (:func:`suspension_ctrl.law_kernels.vehicle_controller_step` on ``law_params``,
+    ``law_state`` updated in place, signals by ``columns``) gives the four commands; ``vlaw_id``
+    < 0 holds ``commands_a`` as given (a constant-current run). Returns the clamped commands.
+    """
+    clamped = 0
+    for i in range(first, last):
+        record[k0 + i - first] = out
+        if vlaw_id >= 0:
+            law_kernels.vehicle_controller_step(vlaw_id, law_params, law_state, out, columns, law_out)
+            for c in range(N_CORNERS):
+                commands_a[c] = law_out[law_kernels.VO_CURRENT + c]
+        clamped += vehicle_step(y, commands_a, rows_block, stamps, i, pv, pc, substeps, h, w, f, out)
     return clamped
 

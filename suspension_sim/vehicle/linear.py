@@ -1,8 +1,9 @@
 """The vehicle linearised about static equilibrium: M^-1 K and M^-1 C from the plant kernel itself.
 
 Central differences of the kernel's accelerations in q and q' (springs, bars and tires
-are linear, so the stiffness part is exact to rounding; a damper's slope across v = 0 is
-the mean of its extension and compression slopes). The modes of M^-1 K are the body's
+are linear, so the stiffness part is exact to rounding; a table spring gives its slope at the
+corner's static point, the mean of two where that is a breakpoint; a damper's slope across
+v = 0 is the mean of its extension and compression slopes). The modes of M^-1 K are the body's
 heave, pitch and roll and the four wheel hops, coupled as the geometry couples them.
 """
 from __future__ import annotations

@@ -16,6 +16,7 @@ cosine of the phase difference), and the quadrature part averages out over the c
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any, Mapping
 
 import numpy as np
@@ -83,7 +84,11 @@ class TwoTrackRoad:
 
 def coherent_two_track(left: ISO8608Road, track_m: float, wheelbase_m: float) -> TwoTrackRoad:
     """The ISO 8608 two-track road whose right track is coherent with ``left`` (module docstring)."""
-    return TwoTrackRoad(left, _CoherentTrack(left, track_m), wheelbase_m)
+    return TwoTrackRoad(left, _coherent_track(left, float(track_m)), wheelbase_m)
+
+
+#: One right track per left road and track, as ``road.iso8608_road`` shares the left ones across runs.
+_coherent_track = lru_cache(maxsize=64)(_CoherentTrack)
 
 
 #: ``road.tracks`` of a vehicle road spec.

@@ -17,6 +17,8 @@ import numpy as np
 
 from suspension_common.params import (ParameterError, check_finite, check_int, check_nonnegative, check_positive,
                                       unknown_names_message)
+from suspension_ctrl.vehicle import BoundVehicleLaw
+
 from ..plant import kernel
 from ..plant.quarter_car import road_time_grid
 from ..road.speed import SpeedProfile
@@ -150,6 +152,29 @@ class VehicleSimulation(SteppedPlant):
                             self._block_index(self._k), self._pv, self._pc, self._n_sub, self._h, work, forces,
                             self._out.copy())
 
+    def run_periods(self, commands: "BoundVehicleLaw | HeldCommands", record: np.ndarray) -> None:
+        """Run to the end in compiled code, as :func:`run_vehicle_offline`'s loop steps: sample -> commands -> advance.
+
+        ``record[k]`` gets the sample before period k, for each k from here to the end (``record``
+        rows n_steps + 1; the last sample too). A :class:`BoundVehicleLaw` is evaluated inside the
+        loop on its own arrays (its state updated as by calling it); :class:`HeldCommands` are held.
+        """
+        if isinstance(commands, HeldCommands):
+            vlaw_id, law = -1, _NO_LAW
+            self._commands[:] = commands.currents_a
+        else:
+            vlaw_id, law = commands.vlaw_id, commands
+        n, block = self._n_steps, self.ROAD_BLOCK_STEPS
+        while self._k < n:
+            k, i = self._k, self._block_index(self._k)
+            last = min(n, k - i + block)         # this block's periods up to the run's end
+            self.clamp_count += kernel.vehicle_run_periods(
+                self._y, self._commands, self._rows, self._stamps, i, i + last - k, self._pv, self._pc, self._n_sub,
+                self._h, self._work, self._forces, self._out, vlaw_id, law.params, law.state, law.columns, law.out,
+                record, k)
+            self._k = last
+        record[n] = self._out
+
     def _road_block(self, first: int) -> tuple[np.ndarray, np.ndarray]:
         """Kernel input rows (four corner road heights, a_x, a_y) and sample stamps of the block from ``first``."""
         n = self.ROAD_BLOCK_STEPS
@@ -160,6 +185,28 @@ class VehicleSimulation(SteppedPlant):
         rows[:, kernel.VI_AX], rows[:, kernel.VI_AY] = self.run.handling.accelerations_mps2(t)
         return rows, sample_stamps(first, t, x, self.run.speed)
 
+
+class HeldCommands:
+    """Four currents [A] held every period (one for all four corners): a constant-current run.
+
+    A command function like any other; :func:`run_vehicle_offline` holds it in compiled code.
+    """
+
+    __slots__ = ("currents_a",)
+
+    def __init__(self, currents_a: Any):
+        currents = np.empty(kernel.N_CORNERS)
+        currents[:] = currents_a          # broadcasts one current, as VehicleSimulation.advance does
+        currents.flags.writeable = False
+        self.currents_a = currents
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        """The held currents, whatever the sample."""
+        return self.currents_a
+
+
+#: The arrays run_periods passes for "no law" (HeldCommands): never read.
+_NO_LAW = BoundVehicleLaw(-1, np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(1))
 
 #: What the offline run steps with: sample values -> four commands [A] (or one for all four).
 VehicleCommandFunction = Callable[[np.ndarray], Any]
@@ -207,16 +254,23 @@ def run_vehicle_offline(params: VehicleParams, run: VehicleRun,
                         controller: VehicleCommandFunction) -> VehicleTrajectory:
     """Loop k: sample k -> controller -> advance; records samples 0..n (n periods).
 
+    A vehicle law bound by ``VehicleController.bind`` and :class:`HeldCommands` run in compiled
+    code (:meth:`VehicleSimulation.run_periods`), bit for bit the stepped loop; any other callable
+    is called once per period.
+
     A run whose state went non-finite raises :class:`suspension_sim.nonfinite.NonFiniteStateError`
     naming the first such sample.
     """
     sim = VehicleSimulation(params, run)
     n = sim.n_steps
     record = np.empty((n + 1, kernel.N_VEHICLE_OUT))
-    advance = sim.advance
-    for k in range(n):
-        record[k] = sim.values
-        advance(controller(sim.values))
-    record[n] = sim.values
+    if isinstance(controller, (BoundVehicleLaw, HeldCommands)):
+        sim.run_periods(controller, record)      # the same periods, compiled
+    else:
+        advance = sim.advance
+        for k in range(n):
+            record[k] = sim.values
+            advance(controller(sim.values))
+        record[n] = sim.values
     check_finite_record(record, VEHICLE_FIELDS, f"vehicle {params.name}", run.control_period_s, hint=NONFINITE_HINT)
     return VehicleTrajectory(record, params.name)
