@@ -190,3 +190,17 @@ def test_iso8608_grid_nodes_are_the_sum_of_cosines():
     np.testing.assert_allclose(road.height_m(x), direct, rtol=0, atol=1e-12)
     dn = road.n_cpm[1] - road.n_cpm[0]
     np.testing.assert_allclose(road.amplitude_m, np.sqrt(2 * 256e-6 * (road.n_cpm / 0.1) ** -2 * dn))
+
+
+def test_an_iso_road_is_made_once_per_process_and_equals_one_made_afresh():
+    """make_road shares one ISO road per parameters and seed (studies run each road many times); the heights are
+    those of a road built on its own, and its tables cannot be written to.
+    """
+    spec = {"type": "iso8608", "iso_class": "C", "fade_in_m": 5.0}
+    shared = make_road(spec, 20.0, seed=7)
+    assert make_road(dict(spec), 20.0, seed=7) is shared and make_road(spec, 20.0, seed=8) is not shared
+    x = np.linspace(-1.0, 900.0, 5001)
+    alone = ISO8608Road("C", 7, fade_in_m=5.0)
+    assert alone is not shared and np.array_equal(shared.height_m(x), alone.height_m(x))
+    with pytest.raises(ValueError):
+        shared._cos_offset[0, 0] = 1.0

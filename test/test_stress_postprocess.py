@@ -225,3 +225,22 @@ def test_bag_paths_go_through_the_bag_reader(tmp_path, monkeypatch):
     (tmp_path / "run.mcap").write_bytes(b"")
     load_history(tmp_path / "run.mcap")
     assert [c[1] for c in calls] == [["/suspension/state"]] * 2
+
+
+def test_a_preloaded_component_is_made_once_per_load_and_scales_the_static_solution():
+    """A corner's component (preload at that corner's body load) is reused per load; linear FE scales its statics.
+
+    The influence of a unit channel force does not depend on the preload (the parent's exactly);
+    the static displacements are the file's times the load ratio; the parent is left as it was.
+    """
+    from suspension_sim.stress import load_component
+    component = load_component("lower_a_arm")
+    file_load_n = component.loads[0].static_n / component.loads[0].scale
+    before = component.static_forces().copy()
+    heavy = component.preloaded(1.2 * file_load_n)
+    assert component.preloaded(1.2 * file_load_n) is heavy and component.preloaded(file_load_n) is not heavy
+    u_static, influence = heavy.unit_solutions
+    assert np.array_equal(influence, component.unit_solutions[1])
+    reference = 1.2 * component.unit_solutions[0]
+    np.testing.assert_allclose(u_static, reference, rtol=1e-12, atol=1e-12 * np.abs(reference).max())
+    assert np.array_equal(component.static_forces(), before)

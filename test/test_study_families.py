@@ -17,8 +17,9 @@ from suspension_sim.runner import run_offline
 from suspension_sim.study import load_study, run_study
 from suspension_sim.study.cli import main as study_main
 from suspension_sim.study.design import StressSpec, expand, load_controllers, load_plants, load_roads
-from suspension_sim.study.runs import STRESS_COLUMNS, batchable
+from suspension_sim.study.runs import batchable
 from suspension_sim.stress.component import load_component
+from suspension_sim.stress.corners import SUMMARY_COLUMNS
 from suspension_sim.stress.postprocess import analyse
 from suspension_ctrl.registry import controller_from_preset
 from test_study import _write_study
@@ -88,7 +89,7 @@ def _offline_row(run, plant_d: dict, command_a: float) -> dict:
     row = compute_metrics(traj.columns, **metric_references(params))
     row["zeta_eq"] = equivalent_damping_ratio(traj.columns, params)
     critical = analyse(load_component("lower_a_arm"), traj.columns, "quasi_static").critical   # StressSpec()
-    row.update({name: float(getattr(critical, attribute)) for name, attribute in STRESS_COLUMNS.items()})
+    row.update({name: float(getattr(critical, attribute)) for name, attribute in SUMMARY_COLUMNS.items()})
     return row
 
 

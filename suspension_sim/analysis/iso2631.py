@@ -16,6 +16,8 @@ of them and the rule of 6.3.3 for when RMS alone is not enough.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import signal
 
@@ -62,8 +64,13 @@ def _gain(frequency_hz: np.ndarray | float, weighting: str) -> np.ndarray:
 
 
 def _sos(sample_rate_hz: float, weighting: str) -> np.ndarray:
-    """Bilinear-transform second-order sections of weighting ``weighting`` (see :func:`wk_sos`)."""
-    fs = check_positive("sample_rate_hz", sample_rate_hz, "Hz")
+    """Bilinear-transform second-order sections of weighting ``weighting`` (see :func:`wk_sos`), a fresh copy."""
+    return _designed_sos(check_positive("sample_rate_hz", sample_rate_hz, "Hz"), weighting).copy()
+
+
+@lru_cache(maxsize=64)
+def _designed_sos(fs: float, weighting: str) -> np.ndarray:
+    """:func:`_sos`, designed once per rate and weighting (the design costs more than filtering a 10 s run)."""
     sos = []
     for b, a in _sections(F2_HZ < 0.45 * fs, weighting):
         bz, az = signal.bilinear(b, a, fs=fs)

@@ -155,17 +155,21 @@ def simulate_batch(params: QuarterCarParams, road: RoadCallable | np.ndarray, cu
                     raise ParameterError(f"road for run {first + j} returned shape {rows.shape} for stage "
                                          f"times of shape {z_r.shape[1:]}; it must return that shape")
                 z_r[j] = rows
+            # The kernels get C-contiguous blocks whatever the batch's shape: numba compiles one machine code per
+            # array layout, and a strided view of the record would miss the one bootstrap warms (minutes per process).
+            block = np.empty((y.shape[1], len(fields), k1 - k0))
             if lanes is None:
-                kernel.run_batch(y, currents[runs, k0:k1], z_r, p_values, table_e, table_t, substeps, h,
-                                 field_idx, record[runs, :, k0:k1], clamps[runs])
-                continue
-            if k0 == 0:     # the samples at rest, by the Simulation's own evaluation of them
-                for j in range(y.shape[1]):
-                    kernel.evaluate(np.ascontiguousarray(y[:, j]), y[4, j], z_r[j], _NO_STAMPS, 0, p,
-                                    table_e, table_t, h, samples[j])
-            kernel.run_batch_closed_loop(y, samples, lanes.law_ids[runs], lanes.params[runs], lanes.states[runs],
-                                         lanes.dt_s[runs], lanes.true_motion[runs], z_r, p_values, table_e,
-                                         table_t, substeps, h, field_idx, record[runs, :, k0:k1], clamps[runs])
+                kernel.run_batch(y, np.ascontiguousarray(currents[runs, k0:k1]), z_r, p_values, table_e, table_t,
+                                 substeps, h, field_idx, block, clamps[runs])
+            else:
+                if k0 == 0:     # the samples at rest, by the Simulation's own evaluation of them
+                    for j in range(y.shape[1]):
+                        kernel.evaluate(np.ascontiguousarray(y[:, j]), y[4, j], z_r[j], _NO_STAMPS, 0, p,
+                                        table_e, table_t, h, samples[j])
+                kernel.run_batch_closed_loop(y, samples, lanes.law_ids[runs], lanes.params[runs], lanes.states[runs],
+                                             lanes.dt_s[runs], lanes.true_motion[runs], z_r, p_values, table_e,
+                                             table_t, substeps, h, field_idx, block, clamps[runs])
+            record[runs, :, k0:k1] = block
 
     firsts = range(0, n_runs, group)
     if workers == 1 or len(firsts) == 1:

@@ -11,7 +11,7 @@ from suspension_common.params import ParameterError, ParamSpec, check_choice, ch
 from .base import MAX_DISTANCE_M, FlatRoad, Road, RoadSequence
 from .bumps import HalfSineBump, SineBump, StepBump, standard_bump
 from .harmonic import SWEEP_LAWS, Harmonic, SineSweep, SteppedSine
-from .iso8608 import CLASS_GD_N0_M3, FADE_IN, GRID_STEP, N_MAX, N_MIN, ISO8608Road
+from .iso8608 import CLASS_GD_N0_M3, FADE_IN, GRID_STEP, N_MAX, N_MIN, iso8608_road
 from .measured import MeasuredProfile
 
 ROAD_TYPES = ("flat", "half_sine", "standard_bump", "step", "sine_bump", "harmonic", "sweep",
@@ -112,8 +112,8 @@ def make_road(spec: Mapping[str, Any], speed_mps: float | None = None, seed: int
         freqs = [check_positive(f"road.frequencies_hz[{i}]", f, "Hz") for i, f in enumerate(p["frequencies_hz"])]
         return SteppedSine(p["amplitude_m"], [f / v for f in freqs], p["cycles_per_step"], p["start_m"])
     if kind == "iso8608":
-        return ISO8608Road(p["iso_class"], seed, p["n_min_cpm"], p["n_max_cpm"], p["n_components"],
-                           p["start_m"], p["fade_in_m"], p["grid_step_m"])
+        return iso8608_road(p["iso_class"], seed, p["n_min_cpm"], p["n_max_cpm"], p["n_components"],
+                            p["start_m"], p["fade_in_m"], p["grid_step_m"])
     if kind == "csv":
         return MeasuredProfile(p["csv_path"], p["start_m"])
     # sequence

@@ -15,6 +15,7 @@ single-threaded, unlike BLAS).
 from __future__ import annotations
 
 import threading
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -61,6 +62,20 @@ def _chunk_nodes(cos_offset, sin_offset, a_cos, a_sin):
     return out
 
 
+@lru_cache(maxsize=8)
+def _offset_tables(n_min: float, n_max: float, n: int, grid_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cosines and sines of 2 pi n_i j dx [component, node], read-only: one table per band and grid.
+
+    Tabled once per process (8 MB for the default 1000 components), not once per road.
+    """
+    dn = (n_max - n_min) / n
+    offset = 2.0 * np.pi * np.outer(n_min + (np.arange(n) + 0.5) * dn, np.arange(_CHUNK_NODES + 1) * grid_step)
+    tables = np.cos(offset), np.sin(offset)
+    for table in tables:
+        table.flags.writeable = False
+    return tables
+
+
 class ISO8608Road(Road):
     """ISO 8608 class road (see the module docstring), seeded, from ``start_m`` on.
 
@@ -101,8 +116,7 @@ class ISO8608Road(Road):
         self.phase_rad = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, n)
         self._chunks: dict[int, np.ndarray] = {}
         self._lock = threading.Lock()     # batch runs may share one road across threads
-        offset = 2.0 * np.pi * np.outer(self.n_cpm, np.arange(_CHUNK_NODES + 1) * self.grid_step)  # [component, node]
-        self._cos_offset, self._sin_offset = np.cos(offset), np.sin(offset)
+        self._cos_offset, self._sin_offset = _offset_tables(self.n_min, self.n_max, n, self.grid_step)
 
     @property
     def gd_n0_m3(self) -> float:
@@ -151,3 +165,10 @@ class ISO8608Road(Road):
             zl = zl * (0.5 - 0.5 * np.cos(np.pi * w))
         z[on] = zl
         return z
+
+
+#: The :class:`ISO8608Road` of these arguments, one per process (the recently used 64). A study
+#: runs each road under many settings and vehicles: they share one road and so its synthesised
+#: chunks (a road is never changed once made; its chunk cache is locked), not synthesise it
+#: again per run.
+iso8608_road = lru_cache(maxsize=64)(ISO8608Road)

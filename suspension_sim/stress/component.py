@@ -7,7 +7,8 @@ static preload (the share of vehicle weight the channel carries at rest).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Mapping
 
@@ -51,6 +52,19 @@ class ComponentModel:
     maps: StressMaps
     material: Material
     sn_curve: SNCurve
+    # preloaded(): the variants made so far, by preload factor (each keeps its unit solutions)
+    _preloaded: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def preloaded(self, body_load_n: float) -> "ComponentModel":
+        """The component with each channel's static preload ``scale x body_load_n`` [N]; made once per load.
+
+        A vehicle study analyses every run's corners at the same few loads (front and rear): the
+        variant, and so its :attr:`unit_solutions`, is reused, not solved again per run.
+        """
+        key = float(body_load_n)
+        if key not in self._preloaded:
+            self._preloaded[key] = replace(self, loads=[replace(ch, static_n=ch.scale * key) for ch in self.loads])
+        return self._preloaded[key]
 
     def load_matrix(self) -> np.ndarray:
         """(n_dof x n_loads): unit force of each channel at its node DOF."""
@@ -62,6 +76,19 @@ class ComponentModel:
     def static_forces(self) -> np.ndarray:
         """Static preload [N] of each channel."""
         return np.array([ch.static_n for ch in self.loads])
+
+    @cached_property
+    def unit_solutions(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(u_static, influence)``: displacements (all DOFs) under the preload and per unit channel force, read-only.
+
+        ``influence`` is n_dof x n_loads. Solved once per component (a model is not changed once built): a study
+        analyses every run of one component, and assembling and factorising the stiffness was a sixth of a run's cost.
+        """
+        P = self.load_matrix()
+        solutions = self.model.static(P @ self.static_forces()), self.model.static(P)
+        for u in solutions:
+            u.flags.writeable = False
+        return solutions
 
     def force_history(self, history: Mapping[str, np.ndarray]) -> np.ndarray:
         """(n_t x n_loads) dynamic channel forces."""

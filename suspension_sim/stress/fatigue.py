@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import rainflow
+from numba import njit
 
 from suspension_common.params import (ParameterError, check_choice, check_positive, check_range, config_path,
                                       load_params_file, require)
@@ -92,8 +92,62 @@ def rainflow_cycles(series) -> np.ndarray:
     x = np.asarray(series, dtype=float)
     if x.ndim != 1:
         raise ParameterError(f"stress series has shape {x.shape}; a 1-D series is required")
-    rows = [(rng, mean, cnt) for rng, mean, cnt, _, _ in rainflow.extract_cycles(x)]
-    return np.array(rows, dtype=float).reshape(-1, 3)
+    return _rainflow(np.ascontiguousarray(x))
+
+
+@njit(cache=True)
+def _rainflow(x):
+    """The cycles of the ``rainflow`` package's ``extract_cycles`` (3.2.0), in its order and arithmetic, compiled.
+
+    A study summarises four points of every run; the package's Python loop was a third of a run's cost.
+    Written here because no compiled library counts the same cycles (fatpack keeps a residue instead
+    of the ASTM half cycles, rfcnt counts into classes); the package is the test's reference.
+    Reversals: the first and last samples and each sample where the slope changes sign (plateaus skipped).
+    """
+    n = x.size
+    rev = np.empty(n)
+    m = 0
+    if n >= 2:
+        x_cur = x[1]
+        d_last = x_cur - x[0]
+        rev[0] = x[0]
+        m = 1
+        for i in range(2, n):
+            if x[i] == x_cur:
+                continue
+            d_next = x[i] - x_cur
+            if d_last * d_next < 0:
+                rev[m] = x_cur
+                m += 1
+            x_cur = x[i]
+            d_last = d_next
+        if n > 2:
+            rev[m] = x[n - 1]
+            m += 1
+    out = np.empty((m, 3))
+    c = 0
+    stack = np.empty(m)
+    lo = hi = 0                 # stack[lo:hi] holds the points not yet counted
+    for r in range(m):
+        stack[hi] = rev[r]
+        hi += 1
+        while hi - lo >= 3:
+            x1, x2, x3 = stack[hi - 3], stack[hi - 2], stack[hi - 1]
+            if abs(x3 - x2) < abs(x2 - x1):
+                break
+            if hi - lo == 3:    # the range holds the starting point: a half cycle
+                out[c, 0], out[c, 1], out[c, 2] = abs(stack[lo] - stack[lo + 1]), 0.5 * (stack[lo] + stack[lo + 1]), 0.5
+                lo += 1
+            else:               # a full cycle: its peak and valley leave the stack
+                out[c, 0], out[c, 1], out[c, 2] = abs(x1 - x2), 0.5 * (x1 + x2), 1.0
+                stack[hi - 3] = x3
+                hi -= 2
+            c += 1
+    while hi - lo > 1:          # the residue: half cycles
+        out[c, 0], out[c, 1], out[c, 2] = abs(stack[lo] - stack[lo + 1]), 0.5 * (stack[lo] + stack[lo + 1]), 0.5
+        lo += 1
+        c += 1
+    return out[:c]
 
 
 def miner_damage(cycles: np.ndarray, curve: SNCurve) -> float:

@@ -98,12 +98,10 @@ def stress_history(component: ComponentModel, history: Mapping[str, np.ndarray],
     t = _time(history)
     forces = component.force_history(history)            # (n_t, n_loads)
     model, maps = component.model, component.maps
-    P = component.load_matrix()
     kinds = {k: getattr(maps, k) for k in STRESS_KINDS}
-    u_static = model.static(P @ component.static_forces())
+    u_static, influence = component.unit_solutions        # influence: (n_dof, n_loads) unit-load solutions
     static = complete_stresses({k: A @ u_static for k, A in kinds.items()})
     if mode == "quasi_static":
-        influence = model.static(P)                       # (n_dof, n_loads) unit-load solutions
         dynamic = {k: forces @ (A @ influence).T for k, A in kinds.items()}
     else:
         dt = np.diff(t)
@@ -111,6 +109,7 @@ def stress_history(component: ComponentModel, history: Mapping[str, np.ndarray],
             raise ParameterError(f"t_s is not uniformly sampled (steps {dt.min():.6g}..{dt.max():.6g} s); "
                                  "transient mode needs a constant step")
         stepper = NewmarkStepper.from_model(model, float(dt.mean()))
+        P = component.load_matrix()
         free = model.free_dofs
         # Start in equilibrium with the first sample, held long enough for any
         # viscoelastic branch to have relaxed (branch forces zero).

@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Collection, Iterator, Mapping, Sequence
 
 import numpy as np
 from scipy.stats import qmc
@@ -36,7 +36,7 @@ from ..analysis.feb_bands import feb_bands_for_plant
 from ..analysis.metrics import METRIC_INFO
 from ..analysis.scenario_matrix import bump_family
 from ..plant.presets import load_plant_preset, plant_from_params
-from .families import FAMILY_KEYS, family_members, linear_damper, mr_current_label
+from .families import FAMILY_KEYS, family_members, member_damper, mr_current_label
 from suspension_common.params import (ParameterError, check_choice, check_int, check_positive, check_range, flatten,
                                       load_params_file, resolve_config_file, unflatten, unknown_names_message,
                                       validate_all)
@@ -163,16 +163,25 @@ class ControllerSetting:
             if plant.build().damper.is_passive:
                 return None             # a current command means nothing to a passive damper
         if self.family == "linear":
-            ratio = dict(self.per_plant)["rebound_to_compression"]
-            return replace(self, damper=tuple(sorted(linear_damper(plant.build(), self.family_value, ratio).items())))
+            return replace(self, damper=member_damper(self, plant.build()))
         if self.is_constant:
             return self         # mr_current; valved: the same damper on every plant
         params, varied = dict(self.params), {name for name, _ in self.factors}
         if dict(self.per_plant).get("feb.derive_for_plant") and "feb.soft_bands_hz" not in varied:
             params["feb.soft_bands_hz"] = derived_feb_bands(plant.preset)
-        if ECU_PLANT_PRESET in params and ECU_PLANT_PRESET not in varied:
-            params[ECU_PLANT_PRESET] = plant.preset
-        return replace(self, params=tuple(sorted(params.items())))
+        calibration = {ECU_PLANT_PRESET: plant.preset} if ECU_PLANT_PRESET in params else {}   # a law with a model
+        return replace(self, params=tuple(sorted(with_ecu_calibration(params, varied, calibration).items())))
+
+
+def with_ecu_calibration(params: dict[str, Any], varied: Collection[str], calibration: Mapping[str, Any]
+                         ) -> dict[str, Any]:
+    """A law's parameters with its ECU calibrated for the plant it runs on, unless the study varies a value itself.
+
+    The quarter car's and the vehicle's rule: each entry of ``calibration`` (what the law's ECU
+    would be calibrated with on that plant: its damper model ``ecu.plant_preset``, the car's
+    geometry) replaces the law's own, except those the study varies (``varied``).
+    """
+    return {**params, **{k: v for k, v in calibration.items() if k not in varied}}
 
 
 @lru_cache(maxsize=None)
@@ -314,6 +323,42 @@ class StressSpec:
 
     component: str = "lower_a_arm"
     mode: str = "quasi_static"
+
+
+@lru_cache(maxsize=None)
+def stress_component(name: str):
+    """The stress component ``name`` (:func:`.stress.component.load_component`), loaded once per process."""
+    return load_component(name)
+
+
+def load_stress(spec: Mapping[str, Any], where: str) -> StressSpec:
+    """A study's ``stress`` section (component, mode), the component loaded to check it.
+
+    Parameters
+    ----------
+    spec : mapping
+        The section (keys :data:`STRESS_KEYS`, both optional).
+    where : str
+        Where it is, for error messages, e.g. ``"smoke.yaml"``.
+
+    Returns
+    -------
+    StressSpec
+        The settings.
+
+    Raises
+    ------
+    ParameterError
+        If the mode is not quasi_static / transient or the component is unknown, naming the key.
+    """
+    stress = StressSpec(str(spec.get("component", StressSpec.component)),
+                        check_choice(f"{where}: stress.mode", spec.get("mode", StressSpec.mode),
+                                     ("quasi_static", "transient")))
+    try:
+        stress_component(stress.component)
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: stress.component: {exc}") from None
+    return stress
 
 
 @dataclass
@@ -760,19 +805,56 @@ def load_plants(spec: Mapping[str, Any], design: str, samples: int, seed: int,
         base = flatten(load_params_file(path))
         name = str(base.get("name", path.stem))
         for factors in ({**c, **s} for c in combos for s in sampled):
-            params = dict(base)
-            for key, factor in factors.items():
-                value = params.get(key)
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    numeric = sorted(k for k, v in base.items() if isinstance(v, float))
-                    raise ParameterError(f"{where}.scale: '{key}' is not a numeric parameter of plant preset "
-                                         f"{name}; numeric ones: {', '.join(numeric)}")
-                params[key] = value * check_positive(f"{where}.scale.{key}", factor)
-            label = name if not factors else f"{name} ({', '.join(f'{k} x{f:.4g}' for k, f in factors.items())})"
-            variant = PlantVariant(label, str(preset), tuple(sorted(params.items())), tuple(factors.items()))
+            params = scaled_values(base, factors, f"{where}.scale", f"plant preset {name}")
+            variant = PlantVariant(scaled_label(name, factors), str(preset), tuple(sorted(params.items())),
+                                   tuple(factors.items()))
             variant.build()     # a scale that makes the plant unphysical fails here, named
             out.append(variant)
     return out
+
+
+def scaled_values(base: Mapping[str, Any], factors: Mapping[str, float], where: str, what: str,
+                  targets=lambda key: (key,)) -> dict[str, Any]:
+    """A preset's flat values with each scaled parameter times its factor: the plant scaling of every study.
+
+    Parameters
+    ----------
+    base : mapping
+        Flat (dotted name -> value) parameters of the preset.
+    factors : mapping of str to float
+        Scaled parameter as written in the study -> factor [-] (positive).
+    where : str
+        The ``scale`` section, for error messages, e.g. ``"smoke.yaml: plants.scale"``.
+    what : str
+        The preset in error messages, e.g. ``"plant preset sedan_mr"``.
+    targets : callable, optional
+        Scaled parameter -> the keys of ``base`` it scales (a vehicle's ``corners.<name>``: both axles).
+
+    Returns
+    -------
+    dict of str to object
+        The scaled flat parameters.
+
+    Raises
+    ------
+    ParameterError
+        If a scaled parameter is not a numeric one of the preset or a factor is not positive.
+    """
+    params = dict(base)
+    for key, factor in factors.items():
+        for target in targets(key):
+            value = params.get(target)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                numeric = sorted(k for k, v in base.items() if isinstance(v, float))
+                raise ParameterError(f"{where}: '{key}' is not a numeric parameter of {what}; numeric ones: "
+                                     f"{', '.join(numeric)}")
+            params[target] = value * check_positive(f"{where}.{key}", factor)
+    return params
+
+
+def scaled_label(name: str, factors: Mapping[str, float]) -> str:
+    """A scaled variant's label, e.g. ``"sedan_mr (sprung_mass_kg x1.1)"``; the preset's name when unscaled."""
+    return name if not factors else f"{name} ({', '.join(f'{k} x{f:.4g}' for k, f in factors.items())})"
 
 
 def _iso_population(spec: Mapping[str, Any], where: str) -> list[RoadCase]:
@@ -997,11 +1079,7 @@ def load_study(path: str | Path) -> "Study | VehicleStudy":
         raise ParameterError(f"{where}: no controller setting runs on the plants (laws and passive_currents_a need a "
                              "plant whose damper is type: mr)")
     roads = load_roads(_section(d, "roads", where, ROAD_KEYS, True), f"{where}: roads")
-    stress_d = _section(d, "stress", where, STRESS_KEYS)
-    stress = StressSpec(str(stress_d.get("component", StressSpec.component)),
-                        check_choice(f"{where}: stress.mode", stress_d.get("mode", StressSpec.mode),
-                                     ("quasi_static", "transient")))
-    load_component(stress.component)         # fails here, named, if the component is unknown
+    stress = load_stress(_section(d, "stress", where, STRESS_KEYS), where)
     optimize = None
     if "optimize" in d:
         optimize = parse_optimize(d["optimize"], controllers, f"{where}: optimize", plants[0])

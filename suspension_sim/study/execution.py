@@ -62,8 +62,9 @@ MAX_RUNS_UNCONFIRMED = 100_000
 #: 1.1-1.4x that; the FE corner's bare core at 47x real time, plus metrics): the basis of the estimate printed
 #: at the start.
 CORE_S_PER_SIM_S = {"batched": 0.002, "batched closed-loop": 0.003, "FE corner": 0.025,
-                    # a 2 s vehicle run with metrics here: 0.09 s at constant currents, 0.15-0.23 s with a law
-                    "vehicle": 0.08}
+                    # a vehicle run compiled, law inside, with metrics and the stress of four corners: vehicle_tradeoff
+                    # (4280 simulated s) ran in about 80 s on 2 workers (docs/benchmarks.md, "Round 5")
+                    "vehicle": 0.037}
 
 
 class StudyStopped(SuspensionError):
@@ -625,6 +626,6 @@ def run_study(study: Study, out_dir: str | Path, scheduler: str = LOCAL, workers
             tuned = tune(study.optimize, study.plants[0], study.roads, executor, out, log)
             study = study.with_controllers([tuned])
         table = execute_study(study, out, executor, progress, log, chunk_sim_s)
-    if report:
-        log(f"[study] report: {write_report(study, table, out)}")
+        if report:      # while the cluster is up: its workers draw the figures
+            log(f"[study] report: {write_report(study, table, out, executor)}")
     return table

@@ -14,7 +14,9 @@ names any of three families (``controllers`` section of the study file):
   with every force coefficient (``*_n_s_per_m``) times each ``force_scale``, knees unchanged.
 
 A ``linear`` or ``valved`` member replaces the plant's damper by its own (flat damper
-parameters, part of the run's definition) and commands nothing (0 A).
+parameters, part of the run's definition) and commands nothing (0 A). On a vehicle it does
+so at all four corners (:mod:`.vehicle`): :func:`member_damper` of each axle's corner, the
+linear member designed on that corner at the body load it carries in the vehicle.
 """
 from __future__ import annotations
 
@@ -84,6 +86,38 @@ def linear_damper(plant, zeta: float, rebound_to_compression: float = 1.0) -> di
     compression = 2.0 * c / (1.0 + rebound_to_compression)
     return {"type": "linear", "rebound_n_s_per_m": rebound_to_compression * compression,
             "compression_n_s_per_m": compression}
+
+
+def member_damper(member: Any, plant) -> tuple:
+    """The flat damper parameters (sorted pairs) a linear or valved member puts on ``plant``.
+
+    One code path for the quarter car and each corner of a vehicle.
+
+    Parameters
+    ----------
+    member : ControllerSetting or VehicleSetting
+        A ``linear`` or ``valved`` member (its ``family``, ``family_value``, ``per_plant`` and ``damper``).
+    plant : QuarterCarParams
+        The quarter car it goes on (a vehicle's corner at the body mass it carries): a linear
+        member's coefficients are designed on it, a valved member's damper is its own.
+
+    Returns
+    -------
+    tuple of (str, object)
+        The flat damper parameters, sorted.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from suspension_sim.plant import load_plant_preset
+    >>> member = SimpleNamespace(family="linear", family_value=0.5, per_plant=(("rebound_to_compression", 1.0),))
+    >>> dict(member_damper(member, load_plant_preset("sedan_mr")))["type"]
+    'linear'
+    """
+    if member.family == "linear":
+        ratio = dict(member.per_plant)["rebound_to_compression"]
+        return tuple(sorted(linear_damper(plant, member.family_value, ratio).items()))
+    return member.damper
 
 
 def scaled_damper(damper: Mapping[str, Any], scale: float) -> dict[str, Any]:

@@ -5,7 +5,9 @@ Written as report.md and report.html (the same blocks) with PNG figures in figur
 from __future__ import annotations
 
 import re
+import tempfile
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -29,6 +31,41 @@ VEHICLE_AXIS = {COMFORT: "a_v, ISO 2631-1 8.2.3 (heave Wk, roll and pitch We) [m
                 HOLDING: "worst corner: RMS dynamic tire load / static [-]", STROKE: "worst corner: stroke usage [-]"}
 #: The laws the MR study compares, reported at their preset values.
 FOCUS_LAWS = ("feb", "mix1")
+
+
+class _Figures:
+    """A report's figures as jobs, drawn together at the end: on the study's executor, where its workers are idle.
+
+    A job is a plot function of this module and its arguments, the PNG path last (as every ``plot_*`` takes it).
+    Through an executor each is drawn into a scratch folder where it runs and comes back as bytes, so a cluster on
+    other machines writes nothing there; the PNG is the same as drawn here.
+    """
+
+    def __init__(self):
+        self.jobs: list[tuple[Callable, tuple, Path]] = []
+
+    def __call__(self, plot: Callable, *args) -> Path:
+        """Queue ``plot(*args)``; returns its PNG path (``args[-1]``), where the figure will be."""
+        self.jobs.append((plot, args[:-1], Path(args[-1])))
+        return Path(args[-1])
+
+    def draw(self, executor=None) -> None:
+        """Draw every queued figure: here (``executor`` None) or by ``executor.map``."""
+        if executor is None:
+            for plot, args, path in self.jobs:
+                plot(*args, path)
+            return
+        pngs = executor.map(_png, [(plot, args, path.name) for plot, args, path in self.jobs])
+        for (_, _, path), png in zip(self.jobs, pngs):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(png)
+
+
+def _png(job: tuple[Callable, tuple, str]) -> bytes:
+    """The PNG bytes of one :class:`_Figures` job, drawn in a scratch folder (a task on any worker)."""
+    plot, args, name = job
+    with tempfile.TemporaryDirectory() as scratch:
+        return plot(*args, Path(scratch) / name).read_bytes()
 
 
 def _slug(text: str) -> str:
@@ -317,18 +354,28 @@ def _paired_tables(rep: Report, paired: pd.DataFrame, plant: str, group: str, sh
                                          for law in dict.fromkeys(pooled["controller"])])
 
 
-def _standing_table(g: pd.DataFrame) -> tuple[list[str], list[list]]:
-    """Header and rows of a group's standing table: every setting, laws first, then each passive member."""
+#: Headers of the three objectives in a quarter-car standing table (a vehicle's: :data:`VEHICLE_OBJECTIVE_HEADERS`).
+OBJECTIVE_HEADERS = ("Wk RMS [m/s^2]", "tire load ratio", "stroke usage")
+
+
+def _standing_table(g: pd.DataFrame, objectives: tuple = OBJECTIVE_HEADERS,
+                    extra: tuple = ()) -> tuple[list[str], list[list]]:
+    """Header and rows of a group's standing table: every setting, laws first, then each passive member.
+
+    ``objectives``: the headers of comfort, road holding and stroke usage; ``extra``: metrics of
+    ``g`` shown after them (a vehicle's body modes).
+    """
     yes = {True: "yes", False: "no"}
     zeta = ["zeta_eq"] if "zeta_eq" in g.columns else []
     event = ["fatigue_damage_per_event"] if "fatigue_damage_per_event" in g.columns else []
-    header = ["setting", "family", "value", *zeta, "Wk RMS [m/s^2]", "tire load ratio", "stroke usage",
+    header = ["setting", "family", "value", *zeta, *objectives, *extra,
               "runs on end stops", "damage/km", *(["damage/event"] if event else []), "beyond passive curve",
               "dominates every passive", "nearest passive (rel. distance)", "Pareto",
               "beyond passive curve (comfort vs stroke)", "dominates every passive (comfort vs stroke)",
               "nearest passive (comfort vs stroke)"]
     rows = [[r["controller"], r["family"] or "law", r["family_value"] if r["passive"] else "", *r[zeta],
-             r[COMFORT], r[HOLDING], r[STROKE], f"{r['end_stop_share']:.0%}", r["fatigue_damage_per_km"], *r[event],
+             r[COMFORT], r[HOLDING], r[STROKE], *r[list(extra)], f"{r['end_stop_share']:.0%}",
+             r["fatigue_damage_per_km"], *r[event],
              r["beyond_passive_curve_ci"], r["dominates_every_passive_ci"], _nearest(r, ""), yes[r["pareto"]],
              r["beyond_passive_curve_ci_stroke"], r["dominates_every_passive_ci_stroke"], _nearest(r, "_stroke")]
             for _, r in pd.concat([g[~g["passive"]], g[g["passive"]]]).iterrows()]
@@ -353,7 +400,7 @@ def report_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     return standing_significance(classify(population_means(table)), paired), paired
 
 
-def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path:
+def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path, executor=None) -> Path:
     """Write the study report: trade-off plots, standings and paired statistics per group, populations, fatigue.
 
     Parameters
@@ -365,6 +412,9 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     out_dir : str or pathlib.Path
         Output folder: ``report.md``, ``report.html``, ``statistics.csv`` (every paired comparison)
         and ``figures/``.
+    executor : InProcessExecutor or DaskExecutor, optional
+        Where the quarter-car report's figures are drawn (:func:`.execution.open_executor`, the study's own);
+        None: here. The files are the same either way.
 
     Returns
     -------
@@ -383,6 +433,7 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
                                      out, report_tables)
     if standing is None:
         return rep.write(out, "report")[0]
+    figure = _Figures()
     plants = ", ".join(dict.fromkeys(table["plant"]))
     roads_per_group = table.groupby("road_group", sort=False)["road"].nunique()
     groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads_per_group.items())
@@ -410,8 +461,8 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
     for (plant, group), g in standing.groupby(["plant", "road_group"], sort=False):
         rep.heading(f"{group} — {plant}")
         note = end_stop_note(g)
-        rep.image(plot_tradeoff(g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
-                                figures / f"tradeoff_{_slug(plant)}_{_slug(group)}.png"),
+        rep.image(figure(plot_tradeoff, g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
+                         figures / f"tradeoff_{_slug(plant)}_{_slug(group)}.png"),
                   f"{group}: comfort vs road holding (left) and vs stroke usage (right), Pareto fronts dashed")
         rep.table(*_standing_table(g))
         active = g[~g["passive"]]
@@ -430,14 +481,15 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path) -> Path
         rep.heading("Distributions over the road populations")
         for plant, group in populations:
             for metric in (COMFORT, HOLDING):
-                rep.image(plot_population(table, plant, group, metric,
-                                          figures / f"box_{_slug(plant)}_{_slug(group)}_{metric}.png"),
+                rep.image(figure(plot_population, table, plant, group, metric,
+                                 figures / f"box_{_slug(plant)}_{_slug(group)}_{metric}.png"),
                           f"{group} on {plant}: {METRIC_INFO[metric][1]}, one box per setting and speed")
     rep.heading("Fatigue")
-    rep.image(plot_fatigue(standing, study.stress.component, figures / "fatigue_damage_per_km.png"),
+    rep.image(figure(plot_fatigue, standing, study.stress.component, figures / "fatigue_damage_per_km.png"),
               f"{study.stress.component}: Miner damage per km, mean per road group")
     rep.heading("Columns of results.parquet")
     rep.table(["metric", "unit", "meaning"], [[m, u, d] for m, (u, d) in METRIC_INFO.items()])
+    figure.draw(executor)
     return rep.write(out, "report")[0]
 
 
@@ -472,6 +524,7 @@ VEHICLE_SHOWN = {("best", COMFORT, ""): "a_v - best passive", ("best", HOLDING, 
 #: Vehicle metrics shown beside the trade-off objectives, as population means.
 VEHICLE_SHOWN_METRICS = ("heave_a_w_rms_mps2", "pitch_a_w_rms_radps2", "roll_a_w_rms_radps2", "roll_peak_rad",
                          "lateral_transfer_peak_n")
+VEHICLE_OBJECTIVE_HEADERS = ("a_v [m/s^2]", "worst tire load ratio", "worst stroke usage")
 
 
 def vehicle_report_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -486,36 +539,35 @@ def vehicle_report_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFra
 
 
 def _write_vehicle_report(study: VehicleStudy, failed: pd.DataFrame, table: pd.DataFrame, out: Path) -> Path:
-    """The report of a vehicle study: per group the standing against the constant-current family, paired tables."""
-    rep, standing, paired = _opening(f"Vehicle study {study.name}: vehicle laws against constant currents", failed,
+    """The report of a vehicle study: per group the standing against the passive families, paired tables, fatigue."""
+    rep, standing, paired = _opening(f"Vehicle study {study.name}: vehicle laws against the passive families", failed,
                                      table, out, vehicle_report_tables)
     if standing is None:
         return rep.write(out, "report")[0]
     roads = table.groupby("road_group", sort=False)["road"].nunique()
     groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads.items())
+    families = ", ".join(f for f in dict.fromkeys(standing.loc[standing["passive"], "family"])) or "none"
     rep.paragraph(f"{len(table)} vehicle runs: {table['controller'].nunique()} controller settings x "
                   f"{table['plant'].nunique()} vehicle(s) ({', '.join(dict.fromkeys(table['plant']))}) x roads: "
-                  f"{groups}. {study.description} Comfort is a_v (ISO 2631-1 8.2.3: heave Wk with roll and pitch "
-                  "We at the seat factors), road holding the worst corner's RMS dynamic tire load / static load, "
-                  "stroke usage the worst corner's. The passive reference is the family of constant currents at all "
-                  "four corners; the verdicts and paired statistics are those of the quarter-car studies "
-                  "(docs/studies.md), on these objectives.")
-    yes = {True: "yes", False: "no"}
-    header = ["setting", "value [A]", "a_v [m/s^2]", "worst tire load ratio", "worst stroke usage",
-              *VEHICLE_SHOWN_METRICS, "beyond passive curve", "dominates every passive",
-              "nearest passive (rel. distance)", "Pareto", "beyond passive curve (a_v vs stroke)",
-              "Pareto (a_v vs stroke)"]
+                  f"{groups}. Passive families at all four corners: {families}. {study.description} Comfort is a_v "
+                  "(ISO 2631-1 8.2.3: heave Wk with roll and pitch We at the seat factors), road holding the worst "
+                  "corner's RMS dynamic tire load / static load, stroke usage the worst corner's. Stress: component "
+                  f"'{study.stress.component}', {study.stress.mode}, at each corner from its strut forces; the "
+                  "columns here are the worst corner's (results.parquet has every corner's). The verdicts and "
+                  "paired statistics are those of the quarter-car studies (docs/studies.md), on these objectives.")
     for (plant, group), g in standing.groupby(["plant", "road_group"], sort=False):
         rep.heading(f"{group} — {plant}")
         rep.image(plot_tradeoff(g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
                                 out / "figures" / f"tradeoff_{_slug(plant)}_{_slug(group)}.png", VEHICLE_AXIS),
                   f"{group}: a_v vs worst-corner road holding (left) and vs worst-corner stroke usage (right)")
-        rep.table(header, [[r["controller"], r["family_value"] if r["passive"] else "", r[COMFORT], r[HOLDING],
-                            r[STROKE], *r[list(VEHICLE_SHOWN_METRICS)], r["beyond_passive_curve_ci"],
-                            r["dominates_every_passive_ci"], _nearest(r, ""), yes[r["pareto"]],
-                            r["beyond_passive_curve_ci_stroke"], yes[r["pareto_stroke"]]]
-                           for _, r in pd.concat([g[~g["passive"]], g[g["passive"]]]).iterrows()])
+        rep.table(*_standing_table(g, VEHICLE_OBJECTIVE_HEADERS, VEHICLE_SHOWN_METRICS))
         _paired_tables(rep, paired, plant, group, VEHICLE_SHOWN)
+    rep.heading("Fatigue")
+    rep.image(plot_fatigue(standing, study.stress.component, out / "figures" / "fatigue_damage_per_km.png"),
+              f"{study.stress.component}: Miner damage per km of the worst corner, mean per road group")
     rep.heading("Columns of results.parquet")
-    rep.table(["metric", "unit", "meaning"], [[m, u, d] for m, (u, d) in VEHICLE_METRIC_INFO.items()])
+    rep.table(["metric", "unit", "meaning"], [*([m, u, d] for m, (u, d) in VEHICLE_METRIC_INFO.items()),
+                                              ["stress_worst_corner", "-", "corner of the lowest yield safety factor"],
+                                              ["<corner>_<stress column>", "as the column", "that corner's critical "
+                                               "point (fl, fr, rl, rr); the stress columns are the worst corner's"]])
     return rep.write(out, "report")[0]

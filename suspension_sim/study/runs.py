@@ -11,7 +11,6 @@ bit, so a row never depends on how the runs were chunked or grouped.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -27,16 +26,11 @@ from ..nonfinite import check_finite_record
 from ..plant.quarter_car import QuarterCarParams, road_time_grid
 from ..runner import Trajectory, run_offline
 from ..simulation import Simulation, sample_stamps
-from ..stress.component import load_component
+from ..stress.corners import point_summary
 from ..stress.postprocess import analyse
-from .design import ControllerSetting, RunSpec, StressSpec, definition_digest
+from .design import ControllerSetting, RunSpec, StressSpec, definition_digest, stress_component
 from .vehicle import VehicleRunSpec, vehicle_factor_row, vehicle_result_row
 
-#: Result columns after the factors: the stress and fatigue summary of the study's component, each the named
-#: attribute of its critical :class:`.stress.postprocess.PointSummary` (damage per km NaN where the run is an event).
-STRESS_COLUMNS = {"peak_von_mises_pa": "peak_von_mises_pa", "safety_factor_yield": "safety_factor_yield",
-                  "dynamic_load_factor": "dynamic_load_factor", "fatigue_damage_per_event": "damage",
-                  "fatigue_damage_per_km": "damage_per_km"}
 _STAMP_COLUMNS = [kernel.OUT[f] for f in kernel.STAMP_FIELDS]
 #: ``status`` of a row: the run gave its numbers, or it stopped with a ParameterError (its ``error`` says why).
 STATUS_OK, STATUS_FAILED = "ok", "failed"
@@ -56,12 +50,6 @@ def plant_of(run: RunSpec):
         The built plant, shared by every run of the same plant definition in this process.
     """
     return run.effective_plant.build()
-
-
-@lru_cache(maxsize=None)
-def _component(name: str):
-
-    return load_component(name)
 
 
 def batchable(run: RunSpec) -> bool:
@@ -210,8 +198,8 @@ def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, 
     dict of str to object
         One result row: :func:`factor_row`, the metrics of :data:`.metrics.METRIC_INFO`, ``zeta_eq`` (the run's
         energy-equivalent damping ratio, :func:`.equivalent_damping.equivalent_damping_ratio`; NaN on an FE
-        corner), ``stress_component`` and :data:`STRESS_COLUMNS` (``peak_von_mises_pa`` in Pa,
-        ``fatigue_damage_per_event`` per run, ``fatigue_damage_per_km`` in 1/km where the run stands for a road
+        corner), ``stress_component`` and :data:`.stress.corners.SUMMARY_COLUMNS` (``peak_von_mises_pa`` in
+        Pa, ``fatigue_damage_per_event`` per run, ``fatigue_damage_per_km`` in 1/km where the run stands for a road
         (:func:`.stress.postprocess.damage_basis_of`, else NaN), the others dimensionless), ``status`` ``"ok"``
         and an empty ``error``.
 
@@ -228,9 +216,8 @@ def result_row(run: RunSpec, traj: Trajectory, stress: StressSpec) -> dict[str, 
     row.update(compute_metrics(traj.columns, **metric_references(params)))
     row["zeta_eq"] = (equivalent_damping_ratio(traj.columns, params) if isinstance(params, QuarterCarParams)
                       else math.nan)      # defined on the quarter car's body mode
-    critical = analyse(_component(stress.component), traj.columns, stress.mode).critical
     row["stress_component"] = stress.component
-    row.update({name: float(getattr(critical, attribute)) for name, attribute in STRESS_COLUMNS.items()})
+    row.update(point_summary(analyse(stress_component(stress.component), traj.columns, stress.mode)))
     row.update(status=STATUS_OK, error="")
     return row
 
@@ -268,8 +255,8 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
     runs : sequence of RunSpec or VehicleRunSpec
         The chunk; its batchable runs go through the batched plant, the others through the stepped loop. A chunk
         of vehicle runs (:mod:`.vehicle`, all of them) goes through :func:`.vehicle.vehicle_result_row`.
-    stress : StressSpec or None
-        Component and mode of the stress summary (None for vehicle runs).
+    stress : StressSpec
+        Component and mode of the stress summary.
 
     Returns
     -------
@@ -277,7 +264,7 @@ def run_chunk(runs: Sequence[RunSpec], stress: StressSpec) -> list[dict[str, Any
         One :func:`result_row` per run.
     """
     if runs and isinstance(runs[0], VehicleRunSpec):
-        return [{**vehicle_result_row(run), "status": STATUS_OK, "error": ""} for run in runs]
+        return [{**vehicle_result_row(run, stress), "status": STATUS_OK, "error": ""} for run in runs]
     return [result_row(run, traj, stress) for run, traj in zip(runs, trajectories(runs))]
 
 

@@ -19,16 +19,17 @@ from typing import Any, Callable, Sequence
 import pandas as pd
 
 from ..analysis.metrics import METRIC_INFO
+from ..stress.corners import SUMMARY_COLUMNS
 from suspension_common.params import ParameterError
 from .design import Study
-from .runs import STATUS_OK, STRESS_COLUMNS
+from .runs import STATUS_OK
 from .vehicle import VEHICLE_RESULT_COLUMNS, VehicleStudy
 
 #: Factor columns every study has, in table order; ``ctrl.*`` and ``scale.*`` follow.
 FACTOR_COLUMNS = ("run_key", "run_index", "controller", "strategy", "controller_preset", "current_a", "family",
                   "family_value", "passive", "plant", "plant_preset", "road", "road_group", "road_type", "road_class",
                   "bump", "speed_kph", "road_seed", "duration_s_planned")
-RESULT_COLUMNS = (*METRIC_INFO, "zeta_eq", "stress_component", *STRESS_COLUMNS, "status", "error")
+RESULT_COLUMNS = (*METRIC_INFO, "zeta_eq", "stress_component", *SUMMARY_COLUMNS, "status", "error")
 #: Suffix of the file beside results.parquet holding the hash of its bytes.
 HASH_SUFFIX = ".hash"
 #: Where damaged chunk files are moved (inside ``chunks/``), out of the way of every reader.
