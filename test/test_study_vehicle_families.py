@@ -29,8 +29,8 @@ from suspension_sim.scenario import Scenario, load_scenario
 from suspension_sim.stress.component import load_component
 from suspension_sim.stress.corners import analyse_corners
 from suspension_sim.study.design import load_study
-from suspension_sim.study.execution import run_study
-from suspension_sim.study.report import vehicle_report_tables
+from suspension_sim.study.execution import open_executor, run_study
+from suspension_sim.study.report import vehicle_report_tables, write_report
 from suspension_sim.vehicle import TwoTrackRoad, VehicleRun, load_vehicle_preset, run_vehicle_offline
 from suspension_sim.vehicle.simulation import VEHICLE_FIELDS
 from suspension_ctrl.vehicle.controller import vehicle_controller_from_preset
@@ -353,3 +353,40 @@ def test_a_vehicle_law_runs_with_the_corners_preset_as_its_ecu_model(tmp_path):
         (tmp_path / f"{axle}.yaml").write_text(yaml.safe_dump(mixed))
         mixed_variant, = load_vehicle_variants({"presets": [str(tmp_path / f"{axle}.yaml")]}, "t")
         assert own.for_vehicle(mixed_variant) == own, axle
+
+
+class _CountingExecutor:
+    """An executor that draws here and counts the tasks it was handed (the report's figures)."""
+
+    def __init__(self):
+        self.tasks = 0
+
+    def map(self, function, items):
+        items = list(items)
+        self.tasks += len(items)
+        return [function(item) for item in items]
+
+
+def _files(folder) -> dict:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("scheduler", ["counting", "local"])
+def test_the_vehicle_reports_figures_are_drawn_on_the_executor_as_the_quarter_cars(scaled, tmp_path, scheduler):
+    """Every figure of the vehicle report is a task of the study's executor, and the files equal those drawn here."""
+    folder, table = scaled
+    study = load_study(folder / "study.yaml")
+    write_report(study, table, tmp_path / "here")
+    if scheduler == "counting":
+        executor = _CountingExecutor()
+        write_report(study, table, tmp_path / "there", executor)
+    else:
+        with open_executor(scheduler, 1) as executor:
+            write_report(study, table, tmp_path / "there", executor)
+    here, there = _files(tmp_path / "here"), _files(tmp_path / "there")
+    figures = [name for name in here if name.startswith("figures/")]
+    assert "figures/fatigue_damage_per_km.png" in figures and any(n.startswith("figures/tradeoff_") for n in figures)
+    if scheduler == "counting":
+        assert executor.tasks == len(figures)
+    assert here.keys() == there.keys()
+    assert [name for name in here if here[name] != there[name]] == []

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 import tempfile
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -413,7 +414,7 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path, executo
         Output folder: ``report.md``, ``report.html``, ``statistics.csv`` (every paired comparison)
         and ``figures/``.
     executor : InProcessExecutor or DaskExecutor, optional
-        Where the quarter-car report's figures are drawn (:func:`.execution.open_executor`, the study's own);
+        Where the report's figures are drawn (:func:`.execution.open_executor`, the study's own);
         None: here. The files are the same either way.
 
     Returns
@@ -428,7 +429,7 @@ def write_report(study: Study, table: pd.DataFrame, out_dir: str | Path, executo
     failed, table = table[~ok], table[ok]
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(study, VehicleStudy):
-        return _write_vehicle_report(study, failed, table, out)
+        return _write_vehicle_report(study, failed, table, out, executor)
     rep, standing, paired = _opening(f"Study {study.name}: controllers against the passive families", failed, table,
                                      out, report_tables)
     if standing is None:
@@ -538,12 +539,14 @@ def vehicle_report_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFra
     return standing.merge(extra, on=keys, how="left"), paired
 
 
-def _write_vehicle_report(study: VehicleStudy, failed: pd.DataFrame, table: pd.DataFrame, out: Path) -> Path:
+def _write_vehicle_report(study: VehicleStudy, failed: pd.DataFrame, table: pd.DataFrame, out: Path,
+                          executor=None) -> Path:
     """The report of a vehicle study: per group the standing against the passive families, paired tables, fatigue."""
     rep, standing, paired = _opening(f"Vehicle study {study.name}: vehicle laws against the passive families", failed,
                                      table, out, vehicle_report_tables)
     if standing is None:
         return rep.write(out, "report")[0]
+    figure = _Figures()
     roads = table.groupby("road_group", sort=False)["road"].nunique()
     groups = ", ".join(f"{g} ({_roads(n)})" for g, n in roads.items())
     families = ", ".join(f for f in dict.fromkeys(standing.loc[standing["passive"], "family"])) or "none"
@@ -557,17 +560,19 @@ def _write_vehicle_report(study: VehicleStudy, failed: pd.DataFrame, table: pd.D
                   "paired statistics are those of the quarter-car studies (docs/studies.md), on these objectives.")
     for (plant, group), g in standing.groupby(["plant", "road_group"], sort=False):
         rep.heading(f"{group} — {plant}")
-        rep.image(plot_tradeoff(g, f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
-                                out / "figures" / f"tradeoff_{_slug(plant)}_{_slug(group)}.png", VEHICLE_AXIS),
+        rep.image(figure(partial(plot_tradeoff, axis=VEHICLE_AXIS), g,
+                         f"{group} ({plant}): {_roads(g['runs'].iloc[0])} per setting",
+                         out / "figures" / f"tradeoff_{_slug(plant)}_{_slug(group)}.png"),
                   f"{group}: a_v vs worst-corner road holding (left) and vs worst-corner stroke usage (right)")
         rep.table(*_standing_table(g, VEHICLE_OBJECTIVE_HEADERS, VEHICLE_SHOWN_METRICS))
         _paired_tables(rep, paired, plant, group, VEHICLE_SHOWN)
     rep.heading("Fatigue")
-    rep.image(plot_fatigue(standing, study.stress.component, out / "figures" / "fatigue_damage_per_km.png"),
+    rep.image(figure(plot_fatigue, standing, study.stress.component, out / "figures" / "fatigue_damage_per_km.png"),
               f"{study.stress.component}: Miner damage per km of the worst corner, mean per road group")
     rep.heading("Columns of results.parquet")
     rep.table(["metric", "unit", "meaning"], [*([m, u, d] for m, (u, d) in VEHICLE_METRIC_INFO.items()),
                                               ["stress_worst_corner", "-", "corner of the lowest yield safety factor"],
                                               ["<corner>_<stress column>", "as the column", "that corner's critical "
                                                "point (fl, fr, rl, rr); the stress columns are the worst corner's"]])
+    figure.draw(executor)
     return rep.write(out, "report")[0]
