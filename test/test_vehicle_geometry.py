@@ -6,6 +6,9 @@ the springs, bars and tires are linear, so the statics are exact) after a 0.5 s 
 """
 from __future__ import annotations
 
+import dataclasses
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -13,10 +16,13 @@ import numpy as np
 import pytest
 
 from suspension_common.params import ParameterError
+from suspension_sim.analysis.vehicle_metrics import vehicle_metrics
 from suspension_sim.plant import kernel
 from suspension_sim.road import FlatRoad, HalfSineBump
 from suspension_sim.road.speed import SpeedProfile
 from suspension_sim.vehicle import HandlingInput, Manoeuvre, TwoTrackRoad, VehicleRun, run_vehicle_offline
+from suspension_sim.vehicle.scenario import load_vehicle_scenario
+from suspension_sim.vehicle.simulation import HeldCommands
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_vehicle_plant import constant, vehicle  # noqa: E402
@@ -183,3 +189,25 @@ def test_bad_geometry_values_are_one_line_errors():
 if __name__ == "__main__":
     # PYTHONPATH=<a checkout of 2145ba4> .venv/bin/python test/test_vehicle_geometry.py  (writes REFERENCE)
     np.savez_compressed(REFERENCE, values=reference_run())
+
+
+def test_the_scale_figures_of_docs_vehicle_md_are_the_shipped_scenarios_runs():
+    """docs/vehicle.md's "For scale" peaks cannot drift: the two scenarios at 0 A, geometry 0 and the typical one."""
+    text = " ".join((Path(__file__).resolve().parent.parent / "docs" / "vehicle.md").read_text().split())
+    found = re.search(r"For scale: vehicle_sedan with roll centres ([\d.]+) / ([\d.]+) m and anti-dive and anti-lift "
+                      r"([\d.]+), at 0 A, peaks at ([\d.]+) deg of pitch in `braking_over_bumps` \(([\d.]+) with the "
+                      r"geometry 0\) and ([\d.]+) deg of roll in `cornering` \(([\d.]+)\)", text)
+    assert found, "the sentence of docs/vehicle.md this test reads has changed"
+    front, rear, anti, *documented = map(float, found.groups())
+    typical = {"roll_centre_front_m": front, "roll_centre_rear_m": rear, "anti_dive_front": anti,
+               "anti_lift_rear": anti}
+    peaks = {}
+    for name, metric in (("braking_over_bumps", "pitch_peak_rad"), ("cornering", "roll_peak_rad")):
+        scenario = load_vehicle_scenario(name)
+        for label, geometry in (("typical", typical), ("zero", {})):
+            car = dataclasses.replace(scenario.params, geometry=geometry)
+            peaks[name, label] = math.degrees(vehicle_metrics(run_vehicle_offline(car, scenario.run, HeldCommands(0.0)),
+                                                              car)[metric])
+    computed = [peaks[k] for k in (("braking_over_bumps", "typical"), ("braking_over_bumps", "zero"),
+                                   ("cornering", "typical"), ("cornering", "zero"))]
+    assert [round(p, 2) for p in computed] == documented
