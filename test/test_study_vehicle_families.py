@@ -32,8 +32,9 @@ from suspension_sim.study.design import load_study
 from suspension_sim.study.execution import open_executor, run_study
 from suspension_sim.study.report import vehicle_report_tables, write_report
 from suspension_sim.vehicle import TwoTrackRoad, VehicleRun, load_vehicle_preset, run_vehicle_offline
+from suspension_sim.vehicle.ecu_calibration import ecu_calibration
 from suspension_sim.vehicle.simulation import VEHICLE_FIELDS
-from suspension_ctrl.vehicle.controller import vehicle_controller_from_preset
+from suspension_ctrl.vehicle.controller import load_vehicle_controller_preset, vehicle_controller_from_preset
 
 CORNERS = ("fl", "fr", "rl", "rr")
 ZETAS = (0.25, 0.6)
@@ -390,3 +391,17 @@ def test_the_vehicle_reports_figures_are_drawn_on_the_executor_as_the_quarter_ca
         assert executor.tasks == len(figures)
     assert here.keys() == there.keys()
     assert [name for name in here if here[name] != there[name]] == []
+
+
+@pytest.mark.parametrize("preset", ["vehicle_modal_skyhook", "vehicle_modal_skyhook_ff"])
+def test_the_shipped_modal_presets_carry_the_calibration_of_vehicle_sedan(preset):
+    """Every ``vehicle.*`` value of a shipped modal preset is ecu_calibration(vehicle_sedan)'s, exactly.
+
+    So a study of vehicle_sedan runs the preset as written (docs/studies.md), and an edit of the
+    car that changes its calibration fails here instead of leaving the presets behind.
+    """
+    calibration = ecu_calibration(load_vehicle_preset("vehicle_sedan"))
+    _, _, params = load_vehicle_controller_preset(preset)
+    shipped = {k: (list(v) if isinstance(v, (list, tuple)) else v) for k, v in params.items()
+               if k.startswith("vehicle.")}
+    assert shipped == calibration
